@@ -1,0 +1,208 @@
+"""Main-canopy descent with altitude as the independent variable (fixed-step RK4 in h).
+
+With ``h`` independent, every trajectory from ``h0`` ends exactly at ``h = 0`` after the same
+number of steps, which is what the planner's back-propagation needs.  The state is
+``(x, y, vx, vy, vh, t)`` and ``dX/dh = dX/dt / vh`` with the fully inflated main canopy of Eq. (12).
+
+Because all trajectories share the same altitudes, everything that depends on altitude only (air
+density, apparent mass, the wind grid's vertical cell) is computed once per half-step level by the
+caller and passed in as tables indexed by half-level ``2k``, ``2k+1``, ``2k+2``.
+
+Samples are integrated in blocks of ``BLOCK`` lanes: each RK4 stage is evaluated for every lane
+of the block before the next stage, so the CPU overlaps the latency chains of independent
+samples.  The stage derivative is an inner function, which numba inlines, so no array crosses a
+function call inside the hot loop.
+"""
+
+import math
+
+import numba as nb
+import numpy as np
+
+OK = 0
+LEFT_WIND_DOMAIN = 2
+NOT_DESCENDING = 4
+
+#: Samples integrated together by one thread.
+BLOCK = 64
+
+
+@nb.njit(cache=True, parallel=True)
+def descend_main(x0, y0, vx0, vy0, vh0, cd, wind_cos, wind_sin, wind_scale, dh, drag_coef, grav,
+                 lvl_k, lvl_f, wind, out, path, record):
+    """Integrate N main-canopy descents from a common altitude to the ground.
+
+    Parameters
+    ----------
+    x0, y0, vx0, vy0, vh0 : ndarray, shape (N,)
+        Initial position [m] and velocity [m s-1] at the start altitude (``vh0 < 0``).
+    cd, wind_cos, wind_sin, wind_scale : ndarray, shape (N,)
+        Main drag coefficient and wind perturbation per sample (Eq. 22-26).
+    dh : float
+        Altitude step [m], positive; the number of steps is ``(len(drag_coef) - 1) // 2``.
+    drag_coef, grav : ndarray, shape (2 n + 1,)
+        Per half-level ``rho S / (2 (m + m_a))`` [m-1] and ``m g / (m + m_a)`` [m s-2].
+    lvl_k, lvl_f : ndarray, shape (2 n + 1,)
+        Wind-grid altitude cell index and fraction per half-level.
+    wind : tuple
+        Wind grid, see :mod:`airdrop.core.wind_interp`.
+    out : ndarray, shape (N, 7)
+        Written: ``x, y, t, vx, vy, vh, status`` at the ground.
+    path : ndarray, shape (N, n + 1, 3)
+        Written when ``record``: ``x, y, t`` at every level (row 0 is the start altitude).
+    """
+    ax, ay, ah, w, uniform, origin, inv_spacing, clamp = wind
+    n = x0.shape[0]
+    nblocks = (n + BLOCK - 1) // BLOCK
+    for blk in nb.prange(nblocks):
+        _block(blk * BLOCK, min(n, (blk + 1) * BLOCK), x0, y0, vx0, vy0, vh0, cd, wind_cos,
+               wind_sin, wind_scale, dh, drag_coef, grav, lvl_k, lvl_f, ax, ay, w, uniform[0], uniform[1], origin[0], origin[1],
+             inv_spacing[0], inv_spacing[1], clamp, out, path, record)
+
+
+@nb.njit(cache=True, fastmath=True)
+def _block(p0, p1, x0, y0, vx0, vy0, vh0, cd, wind_cos, wind_sin, wind_scale, dh, drag_coef,
+           grav, lvl_k, lvl_f, ax, ay, w, ux_uniform, uy_uniform, ox, oy, ix, iy, clamp, out,
+           path, record):
+    nx = ax.shape[0]
+    ny = ay.shape[0]
+    nh = w.shape[2]
+    nsteps = (drag_coef.shape[0] - 1) // 2
+
+    def cell(axis, n, uni, o, inv, v):
+        if n == 1:
+            return 0, 0.0, True
+        if uni:
+            s = (v - o) * inv
+            fi = math.floor(s)
+            i = 0 if fi < 0.0 else (n - 2 if fi > n - 2 else int(fi))
+            f = s - i
+        else:
+            i = np.searchsorted(axis, v, side="right") - 1
+            i = 0 if i < 0 else (n - 2 if i > n - 2 else i)
+            f = (v - axis[i]) / (axis[i + 1] - axis[i])
+        good = True
+        if f < 0.0:
+            good = clamp or f > -1e-9
+            f = 0.0
+        elif f > 1.0:
+            good = clamp or f < 1.0 + 1e-9
+            f = 1.0
+        return i, f, good
+
+    def wind_lane(x, y, k, fh):
+        i, fx, okx = cell(ax, nx, ux_uniform, ox, ix, x)
+        j, fy, oky = cell(ay, ny, uy_uniform, oy, iy, y)
+        i1 = i + 1 if nx > 1 else i
+        j1 = j + 1 if ny > 1 else j
+        k1 = k + 1 if nh > 1 else k
+        gx, gy, gh = 1.0 - fx, 1.0 - fy, 1.0 - fh
+        c00 = gx * gy
+        c01 = gx * fy
+        c10 = fx * gy
+        c11 = fx * fy
+        wn = (c00 * (gh * w[i, j, k, 0] + fh * w[i, j, k1, 0])
+              + c01 * (gh * w[i, j1, k, 0] + fh * w[i, j1, k1, 0])
+              + c10 * (gh * w[i1, j, k, 0] + fh * w[i1, j, k1, 0])
+              + c11 * (gh * w[i1, j1, k, 0] + fh * w[i1, j1, k1, 0]))
+        we = (c00 * (gh * w[i, j, k, 1] + fh * w[i, j, k1, 1])
+              + c01 * (gh * w[i, j1, k, 1] + fh * w[i, j1, k1, 1])
+              + c10 * (gh * w[i1, j, k, 1] + fh * w[i1, j, k1, 1])
+              + c11 * (gh * w[i1, j1, k, 1] + fh * w[i1, j1, k1, 1]))
+        wu = (c00 * (gh * w[i, j, k, 2] + fh * w[i, j, k1, 2])
+              + c01 * (gh * w[i, j1, k, 2] + fh * w[i, j1, k1, 2])
+              + c10 * (gh * w[i1, j, k, 2] + fh * w[i1, j, k1, 2])
+              + c11 * (gh * w[i1, j1, k, 2] + fh * w[i1, j1, k1, 2]))
+        return wn, we, wu, okx and oky
+
+    # State of the block, one lane per sample; lanes are independent, so the CPU overlaps the
+    # long sqrt/divide latency chains of different samples.
+    m = p1 - p0
+    st = np.empty((6, m))
+    kk = np.empty((4, 6, m))
+    tmp = np.empty((6, m))
+    ok = np.ones(m, dtype=np.bool_)
+    descending = np.ones(m, dtype=np.bool_)
+    wbuf = np.empty((3, m))
+    cdl = cd[p0:p1]
+    cs = wind_cos[p0:p1]
+    sn = wind_sin[p0:p1]
+    sc = wind_scale[p0:p1]
+    constant_levels = nx == 1 and ny == 1
+    for b in range(m):
+        p = p0 + b
+        st[0, b], st[1, b], st[2, b], st[3, b], st[4, b], st[5, b] = \
+            x0[p], y0[p], vx0[p], vy0[p], vh0[p], 0.0
+        if record:
+            path[p, 0, 0] = x0[p]
+            path[p, 0, 1] = y0[p]
+            path[p, 0, 2] = 0.0
+    hs = -dh
+    q = 0.5 * hs
+    g = hs / 6.0
+    for k in range(nsteps):
+        lev = 2 * k
+        for stage in range(4):
+            src = st if stage == 0 else tmp
+            lv = lev if stage == 0 else (lev + 1 if stage < 3 else lev + 2)
+            kz = lvl_k[lv]
+            fz = lvl_f[lv]
+            if not constant_levels:
+                for b in range(m):
+                    wn, we, wu, good = wind_lane(src[0, b], src[1, b], kz, fz)
+                    wbuf[0, b] = wn
+                    wbuf[1, b] = we
+                    wbuf[2, b] = wu
+                    if not good:
+                        ok[b] = False
+            else:
+                wn, we, wu, good = wind_lane(0.0, 0.0, kz, fz)
+                for b in range(m):
+                    wbuf[0, b] = wn
+                    wbuf[1, b] = we
+                    wbuf[2, b] = wu
+            dcl = drag_coef[lv]
+            gl = grav[lv]
+            for b in range(m):
+                vx = src[2, b]
+                vy = src[3, b]
+                vh = min(src[4, b], -0.1)  # a stalled lane stays finite; flagged below
+                rx = vx - sc[b] * (cs[b] * wbuf[0, b] - sn[b] * wbuf[1, b])
+                ry = vy - sc[b] * (sn[b] * wbuf[0, b] + cs[b] * wbuf[1, b])
+                rh = vh - wbuf[2, b]
+                c = dcl * cdl[b] * math.sqrt(rx * rx + ry * ry + rh * rh)
+                inv = 1.0 / vh
+                kk[stage, 0, b] = vx * inv
+                kk[stage, 1, b] = vy * inv
+                kk[stage, 2, b] = -c * rx * inv
+                kk[stage, 3, b] = -c * ry * inv
+                kk[stage, 4, b] = (-c * rh - gl) * inv
+                kk[stage, 5, b] = inv
+            if stage < 3:
+                f = q if stage < 2 else hs
+                for c in range(6):
+                    for b in range(m):
+                        tmp[c, b] = st[c, b] + f * kk[stage, c, b]
+        for c in range(6):
+            for b in range(m):
+                st[c, b] += g * (kk[0, c, b] + 2.0 * kk[1, c, b] + 2.0 * kk[2, c, b]
+                                 + kk[3, c, b])
+        for b in range(m):
+            if not st[4, b] < -0.1:
+                descending[b] = False
+        if record:
+            for b in range(m):
+                path[p0 + b, k + 1, 0] = st[0, b]
+                path[p0 + b, k + 1, 1] = st[1, b]
+                path[p0 + b, k + 1, 2] = st[5, b]
+    for b in range(m):
+        p = p0 + b
+        out[p, 0] = st[0, b]
+        out[p, 1] = st[1, b]
+        out[p, 2] = st[5, b]
+        out[p, 3] = st[2, b]
+        out[p, 4] = st[3, b]
+        out[p, 5] = st[4, b]
+        out[p, 6] = OK if ok[b] else LEFT_WIND_DOMAIN
+        if ok[b] and not descending[b]:
+            out[p, 6] = NOT_DESCENDING

@@ -1,0 +1,138 @@
+"""Main-canopy descent with altitude as the independent variable (batched).
+
+This is the trajectory model of the planner's boundary-value problem (thesis Eq. 30): the package
+starts at altitude ``h0`` in quasi-steady descent under the fully inflated main canopy and every
+trajectory reaches the ground after the same number of altitude steps.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .atmosphere import Atmosphere, ThesisAtmosphere
+from .core import descent as kernel
+from .core.dynamics import G0
+from .errors import InputError, finite_array, positive
+from .uncertainty import Parameters
+from .vehicle import Vehicle, steady_descent_rate
+from .wind import WindField
+
+
+@dataclass
+class MainDescent:
+    """Result of :func:`descend_main`.
+
+    Attributes
+    ----------
+    impact_xy : ndarray, shape (N, 2)
+        Ground impact north, east [m].
+    impact_time_s : ndarray, shape (N,)
+        Time from the start altitude to the ground [s].
+    impact_velocity_ms : ndarray, shape (N, 3)
+    altitude_m : ndarray, shape (n + 1,)
+        The altitude levels, from the start altitude to 0.
+    path : ndarray or None, shape (N, n + 1, 3)
+        ``x, y, t`` at every level when recorded.
+    status : ndarray of int, shape (N,)
+        0 ok, 2 left the wind domain, 4 stopped descending.
+    """
+
+    impact_xy: np.ndarray
+    impact_time_s: np.ndarray
+    impact_velocity_ms: np.ndarray
+    altitude_m: np.ndarray
+    path: np.ndarray | None
+    status: np.ndarray
+
+
+def altitude_levels(start_altitude_m: float, step_m: float) -> np.ndarray:
+    """Levels from ``start_altitude_m`` down to exactly 0 with steps of at most ``step_m``."""
+    h0 = positive("start_altitude_m", start_altitude_m)
+    dh = positive("altitude_step_m", step_m)
+    n = max(1, int(np.ceil(h0 / dh - 1e-9)))
+    return h0 - (h0 / n) * np.arange(n + 1)
+
+
+def descend_main(x_m, y_m, start_altitude_m: float, wind: WindField,
+                 vehicle: Vehicle | None = None, parameters: Parameters | None = None, *,
+                 step_m: float = 4.0, atmosphere: Atmosphere | None = None,
+                 velocity_ms=None, record_path: bool = False) -> MainDescent:
+    """Integrate N main-canopy descents from ``start_altitude_m`` to the ground.
+
+    Parameters
+    ----------
+    x_m, y_m : array_like, shape (N,)
+        Start positions [m].
+    start_altitude_m : float
+        Common start altitude [m].
+    wind : WindField
+    vehicle : Vehicle, optional
+    parameters : Parameters, optional
+        Per-sample main C_d and wind perturbation; nominal if omitted.
+    step_m : float
+        Largest altitude step [m]; the thesis's slices use 4 m.
+    velocity_ms : array_like (N, 3), optional
+        Start velocity; by default the thesis's Eq. (30): horizontal velocity equal to the local
+        (perturbed) wind and vertical speed the quasi-steady rate of Eq. (31).
+    record_path : bool
+        Keep ``x, y, t`` at every level.
+    """
+    vehicle = vehicle or Vehicle()
+    atmosphere = atmosphere or ThesisAtmosphere()
+    x = np.atleast_1d(finite_array("x_m", x_m)).astype(float).ravel()
+    y = np.atleast_1d(finite_array("y_m", y_m)).astype(float).ravel()
+    x, y = (np.ascontiguousarray(a) for a in np.broadcast_arrays(x, y))
+    n = x.size
+    if parameters is None:
+        parameters = Parameters.nominal(vehicle.main.drag_coefficient, n)
+    if len(parameters) != n:
+        raise InputError("parameters", f"{len(parameters)} samples", f"must match {n} positions")
+    levels = altitude_levels(start_altitude_m, step_m)
+    dh = levels[0] - levels[1]
+    half = levels[0] - 0.5 * dh * np.arange(2 * (levels.size - 1) + 1)
+    rho = atmosphere.density(half)
+    ma = vehicle.main.apparent_mass_kg(rho)
+    mt = vehicle.mass_kg + ma
+    drag_coef = np.ascontiguousarray(rho * vehicle.main.area_m2 / (2.0 * mt))
+    grav = np.ascontiguousarray(vehicle.mass_kg * G0 / mt)
+    lvl_k, lvl_f = _levels_on_axis(wind, half)
+
+    cd = parameters.main_drag_coefficient
+    cosd = np.cos(parameters.wind_direction_offset_rad)
+    sind = np.sin(parameters.wind_direction_offset_rad)
+    scale = parameters.wind_magnitude_scale
+    if velocity_ms is None:
+        w = wind.velocity(x, y, np.full(n, levels[0]))
+        vx = scale * (cosd * w[:, 0] - sind * w[:, 1])
+        vy = scale * (sind * w[:, 0] + cosd * w[:, 1])
+        vh = -steady_descent_rate(vehicle.main, vehicle.mass_kg, levels[0], atmosphere, cd)
+    else:
+        v = np.broadcast_to(finite_array("velocity_ms", velocity_ms), (n, 3))
+        vx, vy, vh = (np.ascontiguousarray(v[:, c]) for c in range(3))
+    vx, vy, vh = (np.ascontiguousarray(np.broadcast_to(a, (n,)), dtype=float)
+                  for a in (vx, vy, vh))
+    out = np.empty((n, 7))
+    path = np.empty((n, levels.size, 3)) if record_path else np.empty((1, 1, 3))
+    kernel.descend_main(x, y, vx, vy, vh, cd, cosd, sind, scale, float(dh), drag_coef, grav,
+                        lvl_k, lvl_f, wind.kernel_grid(), out, path, record_path)
+    status = out[:, 6].astype(int)
+    if np.any(status == kernel.LEFT_WIND_DOMAIN):
+        i = int(np.flatnonzero(status == kernel.LEFT_WIND_DOMAIN)[0])
+        wind.raise_outside(out[i, 0], out[i, 1], float("nan"))
+    return MainDescent(out[:, :2].copy(), out[:, 2].copy(), out[:, 3:6].copy(), levels,
+                       path if record_path else None, status)
+
+
+def _levels_on_axis(wind: WindField, h: np.ndarray):
+    """Cell index and fraction of each altitude on the wind's altitude axis."""
+    ax = wind.altitude_m
+    if ax.size == 1:
+        return np.zeros(h.size, dtype=np.int64), np.zeros(h.size)
+    outside = h > ax[-1] + 1e-9
+    if outside.any() and wind.out_of_bounds != "clamp":
+        wind.raise_outside(float("nan"), float("nan"), float(h[np.flatnonzero(outside)[0]]))
+    k = np.clip(np.searchsorted(ax, h, side="right") - 1, 0, ax.size - 2).astype(np.int64)
+    f = np.clip((h - ax[k]) / (ax[k + 1] - ax[k]), 0.0, 1.0)
+    return k, np.ascontiguousarray(f)

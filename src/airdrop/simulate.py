@@ -1,0 +1,275 @@
+"""Simulate complete HALO drops: release -> drogue -> main inflation -> main -> ground.
+
+One call simulates a batch of drops (different release points and parameter draws) through the
+numba kernel of :mod:`airdrop.core.drop`; a single drop is a batch of one.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import xarray as xr
+
+from .atmosphere import Atmosphere, ThesisAtmosphere
+from .core import drop as kernel
+from .errors import InputError, finite_array, in_range, positive
+from .policy import TransitionPolicy
+from .uncertainty import Parameters
+from .vehicle import Vehicle, steady_descent_rate
+from .wind import WindField
+
+STATUS_NAMES = {kernel.RUNNING: "running", kernel.LANDED: "landed",
+                kernel.LEFT_WIND_DOMAIN: "left wind domain", kernel.TIME_LIMIT: "time limit"}
+PHASE_NAMES = {kernel.DROGUE: "drogue", kernel.INFLATING: "inflating", kernel.MAIN: "main"}
+
+
+@dataclass(frozen=True)
+class Release:
+    """Where and how drops leave the aircraft (arrays broadcast over the batch).
+
+    Parameters
+    ----------
+    x_m, y_m : array_like
+        Release position, north and east [m].
+    altitude_m : array_like
+        Release altitude above ground [m].
+    velocity_ms : array_like of shape (3,) or (N, 3), optional
+        Initial velocity ``(north, east, up)`` [m s-1], e.g. the aircraft's; ``None`` starts the
+        package at rest relative to the air (velocity equal to the local wind).
+    """
+
+    x_m: np.ndarray | float = 0.0
+    y_m: np.ndarray | float = 0.0
+    altitude_m: np.ndarray | float = 4000.0
+    velocity_ms: np.ndarray | None = None
+
+    def __post_init__(self):
+        for k in ("x_m", "y_m", "altitude_m"):
+            object.__setattr__(self, k, np.atleast_1d(finite_array(f"release.{k}",
+                                                                   getattr(self, k))))
+        if np.any(self.altitude_m <= 0):
+            raise InputError("release.altitude_m", float(self.altitude_m.min()), "must be > 0")
+        if self.velocity_ms is not None:
+            v = finite_array("release.velocity_ms", self.velocity_ms)
+            if v.shape[-1] != 3 or v.ndim > 2:
+                raise InputError("release.velocity_ms", v, "must be [north, east, up] per drop")
+            object.__setattr__(self, "velocity_ms", np.atleast_2d(v))
+
+    def size(self) -> int:
+        shapes = [self.x_m.shape, self.y_m.shape, self.altitude_m.shape]
+        if self.velocity_ms is not None:
+            shapes.append(self.velocity_ms.shape[:1])
+        try:
+            return int(np.prod(np.broadcast_shapes(*shapes)))
+        except ValueError:
+            raise InputError("release", [s for s in shapes],
+                             "x_m, y_m, altitude_m and velocity_ms must broadcast to one length") \
+                from None
+
+
+@dataclass
+class DropResult:
+    """What :func:`simulate` returns.
+
+    Attributes
+    ----------
+    impacts : xarray.Dataset
+        One row per drop (dimension ``drop``): impact point and time, transition altitude and
+        time, main opening time, status, and the parameters used.
+    history : xarray.Dataset or None
+        Full state history (dimensions ``drop``, ``step``) when requested.
+    warnings : list of str
+        Structured notes about the run (drops that never deployed, ...).
+    """
+
+    impacts: xr.Dataset
+    history: xr.Dataset | None = None
+    warnings: list[str] = field(default_factory=list)
+
+    @property
+    def impact_xy(self) -> np.ndarray:
+        """Impact points ``(N, 2)`` [m] (north, east)."""
+        return np.column_stack([self.impacts.impact_x_m.values, self.impacts.impact_y_m.values])
+
+
+def simulate(release: Release, policy: TransitionPolicy, wind: WindField,
+             vehicle: Vehicle | None = None, parameters: Parameters | None = None, *,
+             atmosphere: Atmosphere | None = None, time_step_s: float = 0.1,
+             sensor_rate_hz: float = 10.0, max_time_s: float | None = None,
+             record_history: bool = False) -> DropResult:
+    """Simulate a batch of complete HALO drops.
+
+    Parameters
+    ----------
+    release : Release
+        Release points (broadcast against ``parameters``).
+    policy : TransitionPolicy
+        Queried at ``sensor_rate_hz`` with the measured state of drops still under the drogue.
+    wind : WindField
+        Nominal wind; each drop's wind is scaled and rotated by its parameters (Eq. 22-25).
+    vehicle : Vehicle, optional
+        Appendix B vehicle by default.
+    parameters : Parameters, optional
+        Per-drop uncertain parameters; nominal if omitted.
+    atmosphere : Atmosphere, optional
+        :class:`~airdrop.atmosphere.ThesisAtmosphere` (Eq. 21) by default.
+    time_step_s : float
+        RK4 step [s]; the thesis uses 0.1 s.
+    sensor_rate_hz : float
+        Policy query rate [Hz]; its period must be a whole number of steps.
+    max_time_s : float, optional
+        Time limit [s]; by default three times the fall time at the main's sea-level rate.
+    record_history : bool
+        Keep the full state history.
+
+    Returns
+    -------
+    DropResult
+    """
+    vehicle = vehicle or Vehicle()
+    atmosphere = atmosphere or ThesisAtmosphere()
+    dt = positive("simulation.time_step_s", time_step_s)
+    rate = positive("simulation.sensor_rate_hz", sensor_rate_hz)
+    sps = (1.0 / rate) / dt
+    if abs(sps - round(sps)) > 1e-9 or round(sps) < 1:
+        raise InputError("simulation.sensor_rate_hz", sensor_rate_hz,
+                         f"its period must be a whole number of time steps ({dt:g} s)")
+    sps = int(round(sps))
+    n = release.size()
+    if parameters is None:
+        parameters = Parameters.nominal(vehicle.main.drag_coefficient, n)
+    elif len(parameters) != n:
+        if n != 1:
+            raise InputError("parameters", f"{len(parameters)} drops",
+                             f"must match the {n} release points")
+        n = len(parameters)
+    x = np.broadcast_to(release.x_m, (n,)).astype(float)
+    y = np.broadcast_to(release.y_m, (n,)).astype(float)
+    h = np.broadcast_to(release.altitude_m, (n,)).astype(float)
+    top = float(h.max())
+    if max_time_s is None:
+        v_main = float(steady_descent_rate(vehicle.main, vehicle.mass_kg, 0.0, atmosphere))
+        max_time_s = 3.0 * top / v_main + 60.0
+    positive("simulation.max_time_s", max_time_s)
+    kmax = int(math.ceil(max_time_s / dt))
+
+    wgrid = wind.kernel_grid()
+    cosd = np.cos(parameters.wind_direction_offset_rad)
+    sind = np.sin(parameters.wind_direction_offset_rad)
+    scale = parameters.wind_magnitude_scale.astype(float)
+    w0 = wind.velocity(x, y, h)  # raises for release points outside the wind field
+    wn = scale * (cosd * w0[:, 0] - sind * w0[:, 1])
+    we = scale * (sind * w0[:, 0] + cosd * w0[:, 1])
+    state = np.empty((n, 6))
+    state[:, 0], state[:, 1], state[:, 2] = x, y, h
+    if release.velocity_ms is None:
+        state[:, 3], state[:, 4], state[:, 5] = wn, we, w0[:, 2]
+    else:
+        state[:, 3:] = np.broadcast_to(release.velocity_ms, (n, 3))
+
+    phase = np.full(n, kernel.DROGUE, dtype=np.int64)
+    status = np.full(n, kernel.RUNNING, dtype=np.int64)
+    t_dep = np.full(n, np.nan)
+    t_open = np.full(n, np.nan)
+    dep_alt = np.full(n, np.nan)
+    impact = np.full((n, 6), np.nan)
+    if record_history:
+        hist = np.full((n, kmax + 1, 9), np.nan)
+        hist[:, 0, 0] = 0.0
+        hist[:, 0, 1:7] = state
+        hist[:, 0, 7] = kernel.DROGUE
+        hist[:, 0, 8] = vehicle.drogue.radius_m
+    else:
+        hist = kernel.empty_history()
+    atmos = atmosphere.table(top + 200.0)
+    args = (vehicle.kernel_tuple(), atmos, wgrid, dt)
+    cd = parameters.main_drag_coefficient.astype(float)
+    warnings: list[str] = []
+
+    def advance(z_dep, k0, k1):
+        kernel.run_drops(state, phase, status, t_dep, t_open, dep_alt, impact, z_dep, cd, cosd,
+                         sind, scale, *args, k0, k1, sps, hist, record_history)
+
+    z_dep = np.full(n, -np.inf)
+    if policy.static:
+        z_dep[:] = _checked_altitudes(policy.transition_altitude(0.0, state.copy()), n, h)
+        advance(z_dep, 0, kmax)
+    else:
+        k = 0
+        while k < kmax:
+            deciding = (phase == kernel.DROGUE) & (status == kernel.RUNNING)
+            if not deciding.any():
+                break
+            z = policy.transition_altitude(k * dt, state[deciding].copy())
+            z = np.asarray(z, float)
+            if z.shape != (int(deciding.sum()),):
+                raise InputError("policy.transition_altitude", z,
+                                 f"must return one altitude per drop ({int(deciding.sum())})")
+            z_dep[deciding] = np.where(np.isfinite(z), z, -np.inf)
+            advance(z_dep, k, min(k + sps, kmax))
+            k += sps
+        if k < kmax:
+            advance(z_dep, k, kmax)
+    status[status == kernel.RUNNING] = kernel.TIME_LIMIT
+
+    if np.any(status == kernel.LEFT_WIND_DOMAIN):
+        i = int(np.flatnonzero(status == kernel.LEFT_WIND_DOMAIN)[0])
+        wind.raise_outside(*state[i, :3])
+    never = (status == kernel.LANDED) & np.isnan(dep_alt)
+    if never.any():
+        warnings.append(f"{int(never.sum())} drop(s) landed under the drogue: the main was "
+                        "never deployed")
+    if np.any(status == kernel.TIME_LIMIT):
+        warnings.append(f"{int(np.sum(status == kernel.TIME_LIMIT))} drop(s) had not landed "
+                        f"after {max_time_s:g} s")
+
+    impacts = xr.Dataset(
+        {
+            "impact_x_m": ("drop", impact[:, 0], {"units": "m", "long_name": "impact north"}),
+            "impact_y_m": ("drop", impact[:, 1], {"units": "m", "long_name": "impact east"}),
+            "impact_time_s": ("drop", impact[:, 2], {"units": "s"}),
+            "impact_velocity_ms": (("drop", "component"), impact[:, 3:], {"units": "m s-1"}),
+            "transition_altitude_m": ("drop", dep_alt, {"units": "m",
+                                                        "long_name": "main deployment altitude"}),
+            "transition_time_s": ("drop", t_dep, {"units": "s"}),
+            "opening_time_s": ("drop", t_open, {"units": "s", "long_name": "t0, Eq. (14)"}),
+            "status": ("drop", status, {"flag_meanings": str(STATUS_NAMES)}),
+            "release_x_m": ("drop", x, {"units": "m"}),
+            "release_y_m": ("drop", y, {"units": "m"}),
+            "release_altitude_m": ("drop", h, {"units": "m"}),
+            "main_drag_coefficient": ("drop", cd),
+            "wind_magnitude_scale": ("drop", scale),
+            "wind_direction_offset_rad": ("drop", parameters.wind_direction_offset_rad),
+        },
+        coords={"drop": np.arange(n), "component": ["north", "east", "up"]},
+        attrs={"frame": "x north, y east, altitude above ground positive up (airdrop.frame)",
+               "time_step_s": dt, "sensor_rate_hz": rate},
+    )
+    history = _history_dataset(hist, status) if record_history else None
+    return DropResult(impacts, history, warnings)
+
+
+def _checked_altitudes(z, n, release_alt):
+    z = np.broadcast_to(np.asarray(z, float), (n,))
+    bad = ~np.isfinite(z) | (z < 0.0) | (z > release_alt)
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        in_range("transition.altitude_m", z[i], 0.0, float(release_alt[i]))
+    return z
+
+
+def _history_dataset(hist, status):
+    rows = np.isfinite(hist[:, :, 0])
+    last = int(rows.sum(axis=1).max())
+    hist = hist[:, :last]
+    data = {name: (("drop", "step"), hist[:, :, c]) for c, name in
+            enumerate(kernel.HISTORY_COLUMNS)}
+    ds = xr.Dataset(data, coords={"drop": np.arange(hist.shape[0]), "step": np.arange(last)})
+    ds["phase"].attrs["flag_meanings"] = str(PHASE_NAMES)
+    for name in ("x_m", "y_m", "altitude_m", "canopy_radius_m"):
+        ds[name].attrs["units"] = "m"
+    ds.attrs["note"] = ("Rows past a drop's landing are NaN; the last finite row of a landed drop "
+                        "is the interpolated ground impact (altitude 0).")
+    return ds

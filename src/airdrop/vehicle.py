@@ -1,0 +1,140 @@
+"""Parachute-package vehicle: canopies, inflation model and package mass.
+
+Defaults are the thesis's Appendix B (Table B1): a 1,048 kg package under a 4.57 m ring-slot
+drogue and a G-12E main canopy.
+"""
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .atmosphere import Atmosphere, ThesisAtmosphere
+from .core.dynamics import G0
+from .errors import InputError, in_range, positive
+
+
+@dataclass(frozen=True)
+class Canopy:
+    """A parachute canopy.
+
+    Parameters
+    ----------
+    drag_coefficient : float
+        Drag coefficient based on ``S = pi R^2`` [-].
+    radius_m : float
+        Fully inflated (reference) radius R [m].
+    apparent_mass_coefficient : float
+        ``k_a`` of Eq. (4) [-].
+    """
+
+    drag_coefficient: float
+    radius_m: float
+    apparent_mass_coefficient: float = 0.25
+
+    def __post_init__(self):
+        positive("canopy.drag_coefficient", self.drag_coefficient)
+        positive("canopy.radius_m", self.radius_m)
+        in_range("canopy.apparent_mass_coefficient", self.apparent_mass_coefficient, 0.0, 10.0)
+
+    @property
+    def area_m2(self) -> float:
+        """Reference area ``S = pi R^2`` [m2]."""
+        return math.pi * self.radius_m ** 2
+
+    def apparent_mass_kg(self, density_kg_m3):
+        """Apparent mass ``m_a = 4/3 k_a rho pi R^3`` [kg], Eq. (4).
+
+        The thesis's C++ listing writes ``(4/3)``, which C++ evaluates in integer arithmetic to 1;
+        the 4/3 factor is applied in floating point here.
+        """
+        return (4.0 / 3.0) * self.apparent_mass_coefficient * np.asarray(density_kg_m3) * math.pi \
+            * self.radius_m ** 3
+
+
+@dataclass(frozen=True)
+class InflationModel:
+    """Main-canopy inflation, Eq. (13)-(15).
+
+    Parameters
+    ----------
+    effective_porosity : float
+        ``C_eff`` of Eq. (14) [-], below 0.121.  Default 0.08: the G-12 is a solid flat circular
+        canopy of low-permeability nylon; this value gives an opening time ``t0 = 8.3 D0 / V_S``,
+        close to the fill constant ``n ~ 8`` reported for solid flat canopies, and with ``eta``
+        below it an inflation distance near the thesis's 130 m (``z_inf``, Chapter 3) for the
+        Appendix B vehicle.
+    eta : float
+        Line-stretch ratio ``eta`` of Eq. (13)/(15) [-], in (0, 1).  Default 0.1.
+    power : float
+        1 for the radius law of Eq. (15) (default), 2 for Eq. (13); see
+        :mod:`airdrop.core.inflation` for why they differ.
+    """
+
+    effective_porosity: float = 0.08
+    eta: float = 0.1
+    power: float = 1.0
+
+    def __post_init__(self):
+        in_range("inflation.effective_porosity", self.effective_porosity, 0.0, 0.121,
+                 hi_open=True)
+        in_range("inflation.eta", self.eta, 0.0, 1.0, lo_open=True, hi_open=True)
+        if self.power not in (1.0, 2.0):
+            raise InputError("inflation.power", self.power, "must be 1 (Eq. 15) or 2 (Eq. 13)")
+
+    def opening_time_s(self, radius_m: float, snatch_speed_ms):
+        """Opening time ``t0`` [s], Eq. (14)."""
+        return 0.339 / (0.121 - self.effective_porosity) * 2.0 * radius_m / np.asarray(
+            snatch_speed_ms, float)
+
+    def radius_m(self, t_s, radius_m: float, opening_time_s: float):
+        """Canopy radius [m] ``t_s`` seconds after line stretch (vectorized)."""
+        s = np.clip(np.asarray(t_s, float) / opening_time_s, 0.0, 1.0)
+        return radius_m * (self.eta + (1.0 - self.eta) * s ** 3) ** self.power
+
+
+@dataclass(frozen=True)
+class Vehicle:
+    """Package plus drogue and main canopies (thesis Appendix B by default)."""
+
+    mass_kg: float = 1048.0
+    main: Canopy = field(default_factory=lambda: Canopy(1.0487, 9.75, 0.25))
+    drogue: Canopy = field(default_factory=lambda: Canopy(0.6, 2.3, 0.25))
+    inflation: InflationModel = field(default_factory=InflationModel)
+
+    def __post_init__(self):
+        positive("vehicle.mass_kg", self.mass_kg)
+
+    def kernel_tuple(self):
+        """Parameters in the order :func:`airdrop.core.drop.run_drops` takes them."""
+        return (float(self.mass_kg), float(self.drogue.drag_coefficient),
+                float(self.drogue.radius_m), float(self.drogue.apparent_mass_coefficient),
+                float(self.main.radius_m), float(self.main.apparent_mass_coefficient),
+                float(self.inflation.effective_porosity), float(self.inflation.eta),
+                float(self.inflation.power))
+
+
+def steady_descent_rate(canopy: Canopy, mass_kg: float, altitude_m=0.0,
+                        atmosphere: Atmosphere | None = None, drag_coefficient=None):
+    """Quasi-steady descent speed ``sqrt(2 m g / (rho C_d S))`` [m s-1], Eq. (31).
+
+    Parameters
+    ----------
+    canopy : Canopy
+    mass_kg : float
+    altitude_m : array_like
+        Altitude above ground [m].
+    atmosphere : Atmosphere, optional
+        Defaults to :class:`ThesisAtmosphere`.
+    drag_coefficient : array_like, optional
+        Overrides ``canopy.drag_coefficient`` (e.g. perturbed samples).
+
+    Examples
+    --------
+    >>> round(float(steady_descent_rate(Vehicle().main, 1048.0)), 2)
+    7.32
+    """
+    atmosphere = atmosphere or ThesisAtmosphere()
+    cd = canopy.drag_coefficient if drag_coefficient is None else np.asarray(drag_coefficient)
+    rho = atmosphere.density(altitude_m)
+    return np.sqrt(2.0 * mass_kg * G0 / (rho * cd * canopy.area_m2))
