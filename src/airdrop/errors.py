@@ -12,11 +12,11 @@ import numpy as np
 class InputError(ValueError):
     """Bad input: names the field, the value and what is allowed."""
 
-    def __init__(self, field: str, value, allowed: str):
+    def __init__(self, field: str, value, allowed: str, *, message: str | None = None):
         self.field = field
         self.value = value
         self.allowed = allowed
-        super().__init__(f"{field} = {_show(value)} is not allowed: {allowed}")
+        super().__init__(message or f"{field} = {_show(value)} is not allowed: {allowed}")
 
 
 def _show(value) -> str:

@@ -76,10 +76,10 @@ class DropResult:
     Attributes
     ----------
     impacts : xarray.Dataset
-        One row per drop (dimension ``drop``): impact point and time, transition altitude and
+        One row per drop (dimension ``run``): impact point and time, transition altitude and
         time, main opening time, status, and the parameters used.
     history : xarray.Dataset or None
-        Full state history (dimensions ``drop``, ``step``) when requested.
+        Full state history (dimensions ``run``, ``step``) when requested.
     warnings : list of str
         Structured notes about the run (drops that never deployed, ...).
     """
@@ -227,23 +227,23 @@ def simulate(release: Release, policy: TransitionPolicy, wind: WindField,
 
     impacts = xr.Dataset(
         {
-            "impact_x_m": ("drop", impact[:, 0], {"units": "m", "long_name": "impact north"}),
-            "impact_y_m": ("drop", impact[:, 1], {"units": "m", "long_name": "impact east"}),
-            "impact_time_s": ("drop", impact[:, 2], {"units": "s"}),
-            "impact_velocity_ms": (("drop", "component"), impact[:, 3:], {"units": "m s-1"}),
-            "transition_altitude_m": ("drop", dep_alt, {"units": "m",
+            "impact_x_m": ("run", impact[:, 0], {"units": "m", "long_name": "impact north"}),
+            "impact_y_m": ("run", impact[:, 1], {"units": "m", "long_name": "impact east"}),
+            "impact_time_s": ("run", impact[:, 2], {"units": "s"}),
+            "impact_velocity_ms": (("run", "component"), impact[:, 3:], {"units": "m s-1"}),
+            "transition_altitude_m": ("run", dep_alt, {"units": "m",
                                                         "long_name": "main deployment altitude"}),
-            "transition_time_s": ("drop", t_dep, {"units": "s"}),
-            "opening_time_s": ("drop", t_open, {"units": "s", "long_name": "t0, Eq. (14)"}),
-            "status": ("drop", status, {"flag_meanings": str(STATUS_NAMES)}),
-            "release_x_m": ("drop", x, {"units": "m"}),
-            "release_y_m": ("drop", y, {"units": "m"}),
-            "release_altitude_m": ("drop", h, {"units": "m"}),
-            "main_drag_coefficient": ("drop", cd),
-            "wind_magnitude_scale": ("drop", scale),
-            "wind_direction_offset_rad": ("drop", parameters.wind_direction_offset_rad),
+            "transition_time_s": ("run", t_dep, {"units": "s"}),
+            "opening_time_s": ("run", t_open, {"units": "s", "long_name": "t0, Eq. (14)"}),
+            "status": ("run", status, {"flag_meanings": str(STATUS_NAMES)}),
+            "release_x_m": ("run", x, {"units": "m"}),
+            "release_y_m": ("run", y, {"units": "m"}),
+            "release_altitude_m": ("run", h, {"units": "m"}),
+            "main_drag_coefficient": ("run", cd),
+            "wind_magnitude_scale": ("run", scale),
+            "wind_direction_offset_rad": ("run", parameters.wind_direction_offset_rad),
         },
-        coords={"drop": np.arange(n), "component": ["north", "east", "up"]},
+        coords={"run": np.arange(n), "component": ["north", "east", "up"]},
         attrs={"frame": "x north, y east, altitude above ground positive up (airdrop.frame)",
                "time_step_s": dt, "sensor_rate_hz": rate},
     )
@@ -264,9 +264,9 @@ def _history_dataset(hist, status):
     rows = np.isfinite(hist[:, :, 0])
     last = int(rows.sum(axis=1).max())
     hist = hist[:, :last]
-    data = {name: (("drop", "step"), hist[:, :, c]) for c, name in
+    data = {name: (("run", "step"), hist[:, :, c]) for c, name in
             enumerate(kernel.HISTORY_COLUMNS)}
-    ds = xr.Dataset(data, coords={"drop": np.arange(hist.shape[0]), "step": np.arange(last)})
+    ds = xr.Dataset(data, coords={"run": np.arange(hist.shape[0]), "step": np.arange(last)})
     ds["phase"].attrs["flag_meanings"] = str(PHASE_NAMES)
     for name in ("x_m", "y_m", "altitude_m", "canopy_radius_m"):
         ds[name].attrs["units"] = "m"

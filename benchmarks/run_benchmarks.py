@@ -1,0 +1,28 @@
+"""Run airdrop's throughput benchmarks and write benchmarks/results.json.
+
+Usage: python benchmarks/run_benchmarks.py [--quick] [--out FILE.json]
+
+The figures come from :func:`airdrop.benchmarks.run` (the same code as ``airdrop bench``); see
+its docstring for what each figure measures.  Speed is measured here, never in timed tests.
+"""
+
+import argparse
+import json
+from pathlib import Path
+
+from airdrop.benchmarks import run
+from airdrop.io import write_text
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="smaller batches")
+    ap.add_argument("--out", type=Path, default=Path(__file__).with_name("results.json"))
+    args = ap.parse_args()
+    figures = run(quick=args.quick)
+    write_text(args.out, json.dumps(figures, indent=2) + "\n")
+    print(json.dumps(figures, indent=2))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,98 @@
+"""Throughput benchmarks behind ``airdrop bench`` and ``benchmarks/run_benchmarks.py``.
+
+Figures (higher is better):
+
+``drops_per_s``
+    Complete HALO drops per second: Appendix B vehicle, 4,000 m release, 10 Hz policy queries,
+    main deployed at 625 m, wind profile (the bundled P-3 dropsonde), batched.
+``main_descents_per_s``
+    Main-canopy descents from 1,000 m per second with 4 m altitude steps in a 3D grid wind.
+``main_descents_profile_per_s``
+    The same in the wind profile.
+
+Each figure is the best of a few repetitions after a warm-up call (numba compile excluded).
+"""
+
+from __future__ import annotations
+
+import os
+import platform
+import time
+
+import numpy as np
+
+from .descent import descend_main
+from .policy import FixedAltitude
+from .scenario import resolve_path
+from .simulate import Release, simulate
+from .uncertainty import Uncertainty
+from .wind import GridWind, WindProfile
+
+
+class _Every10Hz:
+    """A non-static fixed policy, so the simulator really queries it at every sensor update."""
+
+    static = False
+
+    def __init__(self, altitude_m):
+        self.altitude_m = altitude_m
+
+    def transition_altitude(self, time_s, state):
+        return np.full(len(state), self.altitude_m)
+
+
+def _best(fn, repeat):
+    fn()  # warm-up (compile)
+    best = np.inf
+    for _ in range(repeat):
+        t = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t)
+    return best
+
+
+def _grid_wind(rng):
+    x = np.linspace(-6000.0, 6000.0, 37)
+    y = np.linspace(-6000.0, 6000.0, 37)
+    h = np.linspace(0.0, 1500.0, 31)
+    X, Y, H = np.meshgrid(x, y, h, indexing="ij")
+    north = 2.0 * np.sin(X / 3000.0) + 0.002 * H
+    east = 7.0 + 1.5 * np.cos(Y / 2500.0) - 0.001 * H
+    up = 0.2 * np.sin((X + Y) / 2000.0)
+    return GridWind(x, y, h, north, east, up)
+
+
+def run(quick: bool = False) -> dict:
+    """Run the benchmarks and return a dict of named figures and context."""
+    rng = np.random.default_rng(0)
+    repeat = 2 if quick else 3
+    profile = WindProfile.read_csv(resolve_path("bundled:p3_dropsonde_20200117.csv", None))
+    unc = Uncertainty()
+
+    n_drops = 2_000 if quick else 20_000
+    params = unc.sample(n_drops, 1)
+    release = Release(rng.uniform(-250, 250, n_drops), rng.uniform(-250, 250, n_drops), 4000.0)
+    policy = _Every10Hz(625.0)
+    t_drops = _best(lambda: simulate(release, policy, profile, parameters=params), repeat)
+
+    n_desc = 20_000 if quick else 200_000
+    p2 = unc.sample(n_desc, 2)
+    x0 = rng.uniform(-1000, 1000, n_desc)
+    y0 = rng.uniform(-1000, 1000, n_desc)
+    grid = _grid_wind(rng)
+    t_grid = _best(lambda: descend_main(x0, y0, 1000.0, grid, parameters=p2, step_m=4.0), repeat)
+    t_prof = _best(lambda: descend_main(x0, y0, 1000.0, profile, parameters=p2, step_m=4.0),
+                   repeat)
+    import numba
+
+    return {
+        "drops_per_s": n_drops / t_drops,
+        "main_descents_per_s": n_desc / t_grid,
+        "main_descents_profile_per_s": n_desc / t_prof,
+        "context": {
+            "quick": quick, "drops": n_drops, "descents": n_desc,
+            "numba_threads": numba.get_num_threads(), "cpu_count": os.cpu_count(),
+            "machine": platform.machine(), "processor": platform.processor(),
+            "python": platform.python_version(), "numba": numba.__version__,
+        },
+    }

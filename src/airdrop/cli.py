@@ -1,0 +1,165 @@
+"""The ``airdrop`` command line: a thin shell over the library.
+
+Bad input prints one ``error: ...`` line to stderr and exits with status 2, without a traceback.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+from typing import Optional
+
+import typer
+from rich.console import Console
+from rich.table import Table
+
+from .errors import InputError
+
+app = typer.Typer(add_completion=False, no_args_is_help=True,
+                  help="Plan unguided HALO cargo airdrops under uncertainty.")
+console = Console()
+err_console = Console(stderr=True)
+
+
+@app.command()
+def simulate(
+    scenario: Path = typer.Argument(..., help="scenario TOML file (see `airdrop schema`)"),
+    history: Optional[Path] = typer.Option(None, help="write the state history (.nc or .csv)"),
+    impacts: Optional[Path] = typer.Option(None, help="write the impact table (.csv or .nc)"),
+    plot: Optional[Path] = typer.Option(None, help="write a trajectory plot (.png) of drop 0"),
+    runs: Optional[int] = typer.Option(None, min=1, help="override simulation.runs"),
+    seed: Optional[int] = typer.Option(None, min=0, help="override simulation.seed"),
+):
+    """Simulate the drop(s) of a scenario and print impact points and times."""
+    from . import io
+    from .scenario import load_scenario
+
+    for name, path, allowed in (("--history", history, (".nc", ".csv")),
+                                ("--impacts", impacts, (".nc", ".csv")),
+                                ("--plot", plot, (".png",))):
+        if path is not None and path.suffix not in allowed:
+            raise InputError(name, str(path), f"must end in {' or '.join(allowed)}")
+    sc = load_scenario(scenario)
+    update = {k: v for k, v in (("runs", runs), ("seed", seed)) if v is not None}
+    if update:
+        sc = sc.model_copy(update={"simulation": sc.simulation.model_copy(update=update)})
+    want_history = history is not None or plot is not None
+    if want_history and sc.simulation.runs > 1000:
+        raise InputError("--history/--plot", f"{sc.simulation.runs} runs",
+                         "histories are kept for at most 1000 runs; lower --runs")
+    with console.status(f"simulating {sc.simulation.runs} drop(s) ..."):
+        result = sc.simulate(scenario.resolve().parent, record_history=want_history)
+    _print_impacts(result, sc.name)
+    if history is not None:
+        io.write_dataset(result.history, history)
+        console.print(f"history written to {history}")
+    if impacts is not None:
+        ds = result.impacts
+        io.write_dataset(ds.drop_vars("impact_velocity_ms") if impacts.suffix == ".csv" else ds,
+                         impacts)
+        console.print(f"impacts written to {impacts}")
+    if plot is not None:
+        from .plotting import plot_trajectory
+
+        plot_trajectory(result.history, plot, title=sc.name)
+        console.print(f"plot written to {plot}")
+
+
+def _print_impacts(result, name):
+    ds = result.impacts
+    n = ds.sizes["run"]
+    table = Table(title=f"{name}: {n} drop(s)")
+    for col in ("run", "impact north [m]", "impact east [m]", "time [s]",
+                "transition alt [m]", "transition t [s]", "status"):
+        table.add_column(col, justify="right")
+    from .simulate import STATUS_NAMES
+
+    for i in range(min(n, 20)):
+        r = ds.isel(run=i)
+        table.add_row(str(i), f"{float(r.impact_x_m):.1f}", f"{float(r.impact_y_m):.1f}",
+                      f"{float(r.impact_time_s):.1f}", f"{float(r.transition_altitude_m):.1f}",
+                      f"{float(r.transition_time_s):.1f}", STATUS_NAMES[int(r.status)])
+    console.print(table)
+    if n > 20:
+        import numpy as np
+
+        x, y = ds.impact_x_m.values, ds.impact_y_m.values
+        r = np.hypot(x - np.nanmean(x), y - np.nanmean(y))
+        console.print(f"... {n - 20} more; mean impact ({np.nanmean(x):.1f}, {np.nanmean(y):.1f}) "
+                      f"m, 50 % / 90 % radius about the mean {np.nanpercentile(r, 50):.1f} / "
+                      f"{np.nanpercentile(r, 90):.1f} m")
+    for w in result.warnings:
+        err_console.print(f"warning: {w}")
+
+
+@app.command()
+def demo(
+    out: Path = typer.Option(Path("airdrop-demo"), help="folder for the demo's outputs"),
+    runs: Optional[int] = typer.Option(None, min=1, help="Monte Carlo runs (default 500)"),
+):
+    """Run the bundled example end to end on real data and write its outputs into a folder."""
+    from .demo import run_demo
+
+    with console.status("running the demo ..."):
+        summary = run_demo(out, runs)
+    table = Table(title="airdrop demo: P-3 dropsonde wind, 4,000 m release, main at 625 m")
+    table.add_column("quantity")
+    table.add_column("value", justify="right")
+    for k, v in summary.items():
+        table.add_row(k, f"{v:.2f}" if isinstance(v, float) else str(v))
+    console.print(table)
+    console.print(f"outputs written to {out.resolve()}/ (summary.md, trajectory.png, "
+                  "dispersion.png, history.nc, impacts.csv, scenario.toml)")
+
+
+@app.command()
+def schema():
+    """Print the JSON Schema of scenario files."""
+    from .scenario import json_schema
+
+    typer.echo(json.dumps(json_schema(), indent=2))
+
+
+@app.command()
+def bench(
+    out: Path = typer.Option(..., help="JSON file for the figures"),
+    quick: bool = typer.Option(False, help="smaller batches (for CI)"),
+):
+    """Run the throughput benchmarks and write one JSON object of named figures."""
+    from . import io
+    from .benchmarks import run
+
+    if out.suffix != ".json":
+        raise InputError("--out", str(out), "must end in .json")
+    with console.status("benchmarking ..."):
+        figures = run(quick=quick)
+    io.write_text(out, json.dumps(figures, indent=2) + "\n")
+    for k, v in figures.items():
+        if not isinstance(v, dict):
+            console.print(f"{k}: {v:,.0f}")
+    console.print(f"written to {out}")
+
+
+def main(argv=None):
+    """Entry point: run the app, turning bad input into one line and exit status 2."""
+    try:
+        app(args=argv, standalone_mode=False)
+    except InputError as exc:
+        err_console.print(f"error: {exc}", markup=False, highlight=False, soft_wrap=True)
+        sys.exit(2)
+    except typer.Exit as exc:
+        sys.exit(exc.exit_code)
+    except Exception as exc:  # click usage errors and aborts
+        import click
+
+        if isinstance(exc, click.ClickException):
+            exc.show()
+            sys.exit(exc.exit_code)
+        if isinstance(exc, click.exceptions.Abort):
+            sys.exit(130)
+        raise
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,288 @@
+"""Declarative scenario files (TOML), validated by one pydantic schema.
+
+The CLI reads these files and every later front end writes them; ``airdrop schema`` prints the
+JSON Schema.  A scenario is pure data (no callables); :meth:`Scenario.build` turns it into the
+library's objects.  See ``docs/scenario.md`` for the format.
+
+File references (``wind.file``) are relative to the scenario file; ``bundled:NAME`` names a file
+shipped in ``airdrop/data``.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from importlib import resources
+from pathlib import Path
+from typing import Literal
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+from . import atmosphere as atm
+from . import uncertainty as unc
+from .errors import InputError
+from .policy import FixedAltitude
+from .simulate import Release
+from .vehicle import Canopy, InflationModel, Vehicle
+from .wind import ConstantWind, GridWind, WindField, WindProfile
+
+BUNDLED_PREFIX = "bundled:"
+
+
+class _Model(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+
+class CanopySpec(_Model):
+    drag_coefficient: float = Field(gt=0, description="C_d based on S = pi R^2 [-]")
+    radius_m: float = Field(gt=0, description="fully inflated radius [m]")
+    apparent_mass_coefficient: float = Field(0.25, ge=0, le=10, description="k_a of Eq. (4)")
+
+
+class InflationSpec(_Model):
+    effective_porosity: float = Field(0.08, ge=0, lt=0.121, description="C_eff of Eq. (14)")
+    eta: float = Field(0.1, gt=0, lt=1, description="line-stretch ratio of Eq. (13)/(15)")
+    power: Literal[1, 2] = Field(1, description="1: radius law of Eq. (15); 2: Eq. (13)")
+
+
+class VehicleSpec(_Model):
+    mass_kg: float = Field(1048.0, gt=0, description="package mass [kg]")
+    main: CanopySpec = CanopySpec(drag_coefficient=1.0487, radius_m=9.75)
+    drogue: CanopySpec = CanopySpec(drag_coefficient=0.6, radius_m=2.3)
+    inflation: InflationSpec = InflationSpec()
+
+    def build(self) -> Vehicle:
+        i = self.inflation
+        return Vehicle(self.mass_kg, Canopy(**self.main.model_dump()),
+                       Canopy(**self.drogue.model_dump()),
+                       InflationModel(i.effective_porosity, i.eta, float(i.power)))
+
+
+class AtmosphereSpec(_Model):
+    model: Literal["thesis", "constant"] = Field(
+        "thesis", description="'thesis': Eq. (21); 'constant': uniform density")
+    ground_elevation_m: float = Field(0.0, ge=-500, le=9000,
+                                      description="ground above sea level [m] (thesis model)")
+    density_kg_m3: float = Field(atm.RHO0_KG_M3, gt=0, description="for model = 'constant'")
+
+    def build(self) -> atm.Atmosphere:
+        if self.model == "constant":
+            return atm.ConstantAtmosphere(self.density_kg_m3)
+        return atm.ThesisAtmosphere(self.ground_elevation_m)
+
+
+class WindSpec(_Model):
+    kind: Literal["constant", "profile", "grid"] = Field(
+        "constant", description="constant wind, altitude profile (CSV) or 3D grid (netCDF)")
+    velocity_ms: tuple[float, float, float] = Field(
+        (0.0, 0.0, 0.0), description="[north, east, up] for kind = 'constant' [m s-1]")
+    file: str | None = Field(None, description="profile CSV or grid netCDF; 'bundled:NAME' "
+                             "for a file shipped with airdrop")
+    out_of_bounds: Literal["error", "clamp"] = Field(
+        "error", description="points outside the data: error, or hold the edge value")
+
+    @model_validator(mode="after")
+    def _needs_file(self):
+        if self.kind != "constant" and not self.file:
+            raise ValueError(f"wind.file is required for wind.kind = '{self.kind}'")
+        return self
+
+    def build(self, base: Path) -> WindField:
+        if self.kind == "constant":
+            return ConstantWind(self.velocity_ms)
+        path = resolve_path(self.file, base)
+        if self.kind == "profile":
+            return WindProfile.read_csv(path, self.out_of_bounds)
+        return GridWind.open_netcdf(path, self.out_of_bounds)
+
+
+class ReleaseSpec(_Model):
+    x_m: float = Field(0.0, description="release north [m]")
+    y_m: float = Field(0.0, description="release east [m]")
+    altitude_m: float = Field(4000.0, gt=0, le=15000, description="release altitude AGL [m]")
+    velocity_ms: tuple[float, float, float] | None = Field(
+        None, description="[north, east, up] [m s-1]; omit to start at rest relative to the air")
+    spread_m: tuple[float, float] = Field(
+        (0.0, 0.0), description="half-widths [north, east] of a uniform box of release points "
+        "for runs > 1 [m]")
+
+
+class TransitionSpec(_Model):
+    altitude_m: float = Field(625.0, ge=0, description="fixed main deployment altitude AGL [m]")
+    sensor_rate_hz: float = Field(10.0, gt=0, le=1000, description="policy query rate [Hz]")
+
+
+class DistributionSpec(_Model):
+    distribution: str = Field("norm", description="a scipy.stats distribution name")
+    params: dict[str, float] = Field(default_factory=dict,
+                                     description="its keyword parameters (loc, scale, ...)")
+
+    def build(self) -> unc.Distribution:
+        d = unc.Distribution(self.distribution, dict(self.params))
+        d.frozen()  # validate the name and parameters now
+        return d
+
+
+class UncertaintySpec(_Model):
+    main_drag_coefficient: DistributionSpec | None = Field(
+        None, description="default: normal around vehicle.main.drag_coefficient, sigma 0.0422")
+    wind_magnitude_scale: DistributionSpec = DistributionSpec(
+        params={"loc": 1.0, "scale": unc.SIGMA_WIND_SCALE})
+    wind_direction_offset_rad: DistributionSpec = DistributionSpec(
+        params={"loc": 0.0, "scale": unc.SIGMA_WIND_DIRECTION_RAD})
+
+    def build(self, main_cd: float) -> unc.Uncertainty:
+        cd = (self.main_drag_coefficient.build() if self.main_drag_coefficient
+              else unc.normal(main_cd, unc.SIGMA_MAIN_CD))
+        return unc.Uncertainty(cd, self.wind_magnitude_scale.build(),
+                               self.wind_direction_offset_rad.build())
+
+
+class SimulationSpec(_Model):
+    time_step_s: float = Field(0.1, gt=0, le=1.0, description="RK4 step [s] (thesis: 0.1 s)")
+    runs: int = Field(1, ge=1, le=10_000_000, description="number of drops")
+    seed: int = Field(0, ge=0, description="root seed of every random draw")
+    perturb: bool = Field(False, description="draw uncertain parameters (else nominal)")
+    max_time_s: float | None = Field(None, gt=0, description="time limit [s]")
+
+
+class Scenario(_Model):
+    """A complete drop scenario (the schema of scenario TOML files)."""
+
+    name: str = "scenario"
+    description: str = ""
+    vehicle: VehicleSpec = VehicleSpec()
+    atmosphere: AtmosphereSpec = AtmosphereSpec()
+    wind: WindSpec = WindSpec()
+    release: ReleaseSpec = ReleaseSpec()
+    transition: TransitionSpec = TransitionSpec()
+    uncertainty: UncertaintySpec = UncertaintySpec()
+    simulation: SimulationSpec = SimulationSpec()
+
+    @model_validator(mode="after")
+    def _transition_below_release(self):
+        if self.transition.altitude_m > self.release.altitude_m:
+            raise ValueError(
+                f"transition.altitude_m = {self.transition.altitude_m:g} is not allowed: must be "
+                f"<= release.altitude_m ({self.release.altitude_m:g})")
+        return self
+
+    # -- building ------------------------------------------------------------------------------
+    def build_release(self) -> Release:
+        r, n = self.release, self.simulation.runs
+        if n > 1 and any(self.release.spread_m):
+            rng = np.random.default_rng(np.random.SeedSequence(self.simulation.seed).spawn(2)[1])
+            x = r.x_m + rng.uniform(-1, 1, n) * r.spread_m[0]
+            y = r.y_m + rng.uniform(-1, 1, n) * r.spread_m[1]
+            return Release(x, y, r.altitude_m, r.velocity_ms)
+        return Release(r.x_m, r.y_m, r.altitude_m, r.velocity_ms)
+
+    def build_parameters(self, vehicle: Vehicle) -> unc.Parameters:
+        n = self.simulation.runs
+        if not self.simulation.perturb:
+            return unc.Parameters.nominal(vehicle.main.drag_coefficient, n)
+        seed = np.random.SeedSequence(self.simulation.seed).spawn(2)[0]
+        return self.uncertainty.build(vehicle.main.drag_coefficient).sample(n, seed)
+
+    def simulate(self, base: Path | None = None, record_history: bool = False):
+        """Build everything and run :func:`airdrop.simulate.simulate`."""
+        from .simulate import simulate
+
+        base = Path(".") if base is None else base
+        vehicle = self.vehicle.build()
+        result = simulate(self.build_release(), FixedAltitude(self.transition.altitude_m),
+                          self.wind.build(base), vehicle, self.build_parameters(vehicle),
+                          atmosphere=self.atmosphere.build(),
+                          time_step_s=self.simulation.time_step_s,
+                          sensor_rate_hz=self.transition.sensor_rate_hz,
+                          max_time_s=self.simulation.max_time_s, record_history=record_history)
+        result.impacts.attrs["scenario"] = self.to_toml()
+        result.impacts.attrs["scenario_name"] = self.name
+        return result
+
+    def to_toml(self) -> str:
+        """The scenario as TOML text (round-trips through :func:`load_scenario`)."""
+        return _to_toml(self.model_dump(exclude_none=True))
+
+
+def resolve_path(name: str, base: Path) -> Path:
+    """Resolve ``bundled:NAME`` or a path relative to ``base``."""
+    if name.startswith(BUNDLED_PREFIX):
+        return Path(str(resources.files("airdrop") / "data" / name[len(BUNDLED_PREFIX):]))
+    p = Path(name).expanduser()
+    return p if p.is_absolute() else (base / p)
+
+
+def parse_scenario(data: dict, source: str = "scenario") -> Scenario:
+    """Validate a dict (parsed TOML) into a :class:`Scenario`; bad input raises
+    :class:`~airdrop.errors.InputError` naming the first offending field."""
+    try:
+        return Scenario.model_validate(data)
+    except ValidationError as exc:
+        err = exc.errors()[0]
+        field = ".".join(str(p) for p in err["loc"]) or "scenario"
+        msg = err["msg"]
+        if err["type"] == "extra_forbidden":
+            raise InputError(f"{source}: {field}", err.get("input"),
+                             "unknown key (see `airdrop schema` for the allowed keys)") from None
+        if msg.startswith("Value error, "):  # a cross-field check: its text names the fields
+            text = msg[len("Value error, "):]
+            raise InputError(field or "scenario", None, text,
+                             message=f"{source}: {text}") from None
+        raise InputError(f"{source}: {field}", err.get("input"), msg) from None
+
+
+def load_scenario(path) -> Scenario:
+    """Read and validate a scenario TOML file."""
+    path = Path(path)
+    if not path.is_file():
+        raise InputError("scenario file", str(path), "must be an existing TOML file")
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise InputError("scenario file", str(path), f"must be valid TOML ({exc})") from None
+    return parse_scenario(data, path.name)
+
+
+def json_schema() -> dict:
+    """The JSON Schema of scenario files."""
+    return Scenario.model_json_schema()
+
+
+def _to_toml(data: dict) -> str:
+    tables, lines = [], []
+    for k, v in data.items():
+        if isinstance(v, dict):
+            tables.append((k, v))
+        else:
+            lines.append(f"{k} = {_toml_value(v)}")
+    out = "\n".join(lines) + ("\n" if lines else "")
+    for k, v in tables:
+        out += _toml_table(k, v)
+    return out
+
+
+def _toml_table(name: str, data: dict) -> str:
+    scalars = {k: v for k, v in data.items() if not isinstance(v, dict)}
+    subs = {k: v for k, v in data.items() if isinstance(v, dict)}
+    inline = {k: v for k, v in subs.items() if k == "params"}
+    out = f"\n[{name}]\n" + "".join(f"{k} = {_toml_value(v)}\n" for k, v in scalars.items())
+    out += "".join(f"{k} = {_toml_value(v)}\n" for k, v in inline.items())
+    for k, v in subs.items():
+        if k not in inline:
+            out += _toml_table(f"{name}.{k}", v)
+    return out
+
+
+def _toml_value(v) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, (int, float)):
+        return repr(v)
+    if isinstance(v, str):
+        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    if isinstance(v, dict):
+        return "{ " + ", ".join(f"{k} = {_toml_value(x)}" for k, x in v.items()) + " }"
+    raise TypeError(f"cannot write {type(v).__name__} to TOML")
