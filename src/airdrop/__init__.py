@@ -8,7 +8,7 @@ from .atmosphere import Atmosphere, ConstantAtmosphere, TabulatedAtmosphere, The
 from .descent import MainDescent, descend_main
 from .errors import InputError
 from .policy import FixedAltitude, TransitionPolicy
-from .simulate import DropResult, Release, simulate
+from .simulate import DropResult, Release, inflation_distance, simulate
 from .uncertainty import Distribution, Parameters, Uncertainty, normal
 from .vehicle import Canopy, InflationModel, Vehicle, steady_descent_rate
 from .wind import ConstantWind, GridWind, WindField, WindProfile
@@ -18,7 +18,7 @@ __version__ = "0.1.0"
 __all__ = [
     "Atmosphere", "ConstantAtmosphere", "TabulatedAtmosphere", "ThesisAtmosphere",
     "MainDescent", "descend_main", "InputError", "FixedAltitude", "TransitionPolicy",
-    "DropResult", "Release", "simulate", "Distribution", "Parameters", "Uncertainty", "normal",
+    "DropResult", "Release", "simulate", "inflation_distance", "Distribution", "Parameters", "Uncertainty", "normal",
     "Canopy", "InflationModel", "Vehicle", "steady_descent_rate", "ConstantWind", "GridWind",
     "WindField", "WindProfile", "__version__",
 ]

@@ -40,7 +40,7 @@ class CanopySpec(_Model):
 
 
 class InflationSpec(_Model):
-    effective_porosity: float = Field(0.08, ge=0, lt=0.121, description="C_eff of Eq. (14)")
+    effective_porosity: float = Field(0.065, ge=0, lt=0.121, description="C_eff of Eq. (14)")
     eta: float = Field(0.1, gt=0, lt=1, description="line-stretch ratio of Eq. (13)/(15)")
     power: Literal[1, 2] = Field(1, description="1: radius law of Eq. (15); 2: Eq. (13)")
 

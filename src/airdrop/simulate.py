@@ -273,3 +273,32 @@ def _history_dataset(hist, status):
     ds.attrs["note"] = ("Rows past a drop's landing are NaN; the last finite row of a landed drop "
                         "is the interpolated ground impact (altitude 0).")
     return ds
+
+
+def inflation_distance(vehicle: Vehicle | None = None, deploy_altitude_m: float = 1000.0, *,
+                       atmosphere: Atmosphere | None = None, tolerance: float = 0.01,
+                       time_step_s: float = 0.1) -> float:
+    """Altitude [m] lost from main deployment until the descent speed is within ``tolerance``
+    of the quasi-steady rate of Eq. (31) (the thesis's ``z_inf``, Chapter 3).
+
+    The package is released 1,500 m above ``deploy_altitude_m`` in still air, so it arrives in
+    quasi-steady drogue descent, and the main is deployed at ``deploy_altitude_m``.
+    """
+    from .policy import FixedAltitude
+    from .wind import ConstantWind
+
+    vehicle = vehicle or Vehicle()
+    atmosphere = atmosphere or ThesisAtmosphere()
+    h_dep = positive("deploy_altitude_m", deploy_altitude_m)
+    r = simulate(Release(0.0, 0.0, h_dep + 1500.0), FixedAltitude(h_dep), ConstantWind(),
+                 vehicle, atmosphere=atmosphere, time_step_s=time_step_s, record_history=True)
+    hist = r.history.isel(run=0)
+    alt, vh, ph = hist.altitude_m.values, hist.vh_ms.values, hist.phase.values
+    ok = np.isfinite(alt)
+    alt, vh, ph = alt[ok], vh[ok], ph[ok]
+    v_ss = steady_descent_rate(vehicle.main, vehicle.mass_kg, alt, atmosphere)
+    settled = np.flatnonzero((ph != kernel.DROGUE) & (np.abs(-vh - v_ss) <= tolerance * v_ss))
+    if settled.size == 0:
+        raise InputError("deploy_altitude_m", deploy_altitude_m,
+                         "too low: the main does not reach steady descent before the ground")
+    return float(r.impacts.transition_altitude_m.values[0] - alt[settled[0]])

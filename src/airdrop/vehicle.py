@@ -59,19 +59,22 @@ class InflationModel:
     Parameters
     ----------
     effective_porosity : float
-        ``C_eff`` of Eq. (14) [-], below 0.121.  Default 0.08: the G-12 is a solid flat circular
-        canopy of low-permeability nylon; this value gives an opening time ``t0 = 8.3 D0 / V_S``,
-        close to the fill constant ``n ~ 8`` reported for solid flat canopies, and with ``eta``
-        below it an inflation distance near the thesis's 130 m (``z_inf``, Chapter 3) for the
-        Appendix B vehicle.
+        ``C_eff`` of Eq. (14) [-], below 0.121.  The thesis gives no value for the G-12E (a solid
+        flat circular canopy of low-permeability nylon).  The default 0.065, with ``eta = 0.1``,
+        reproduces the thesis's inflation distance: deployed at 1,000 m from drogue descent
+        (~41 m/s, no wind), the Appendix B package is within 1 % of its Eq. (31) rate 129 m
+        lower, against the thesis's ``z_inf = 130 m`` (Chapter 3).  It gives an opening time
+        ``t0 = 12.1 D0 / V_S`` (2.7 s), a fill constant within the range reported for solid
+        canopies.
     eta : float
-        Line-stretch ratio ``eta`` of Eq. (13)/(15) [-], in (0, 1).  Default 0.1.
+        Line-stretch ratio ``eta`` of Eq. (13)/(15) [-], in (0, 1).  Default 0.1: the canopy mouth
+        at line stretch spans a tenth of the inflated radius.
     power : float
         1 for the radius law of Eq. (15) (default), 2 for Eq. (13); see
         :mod:`airdrop.core.inflation` for why they differ.
     """
 
-    effective_porosity: float = 0.08
+    effective_porosity: float = 0.065
     eta: float = 0.1
     power: float = 1.0
 
