@@ -13,7 +13,7 @@ from .uncertainty import Distribution, Parameters, Uncertainty, normal
 from .vehicle import Canopy, InflationModel, Vehicle, steady_descent_rate
 from .wind import ConstantWind, GridWind, WindField, WindProfile
 
-__version__ = "0.1.0"
+from ._version import __version__
 
 __all__ = [
     "Atmosphere", "ConstantAtmosphere", "TabulatedAtmosphere", "ThesisAtmosphere",

@@ -114,6 +114,73 @@ def demo(
 
 
 @app.command()
+def plan(
+    scenario: Path = typer.Argument(..., help="scenario TOML file with a [planner] section"),
+    out: Path = typer.Option(..., "-o", "--out", help="slices file to write (.nc)"),
+    samples: Optional[int] = typer.Option(None, min=1, help="override planner.samples"),
+    seed: Optional[int] = typer.Option(None, min=0, help="override simulation.seed"),
+):
+    """Run the offline planner: desired distribution -> BVPs -> SLE -> x-y slices (netCDF)."""
+    from rich.progress import Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
+
+    from .scenario import load_scenario
+
+    if out.suffix != ".nc":
+        raise InputError("--out", str(out), "must end in .nc")
+    sc = load_scenario(scenario)
+    if samples is not None:
+        sc = sc.model_copy(update={"planner": sc.planner.model_copy(update={"samples": samples})})
+    if seed is not None:
+        sc = sc.model_copy(update={"simulation": sc.simulation.model_copy(update={"seed": seed})})
+    with Progress(SpinnerColumn(), TextColumn("{task.description}"), TimeElapsedColumn(),
+                  console=console, transient=True) as bar:
+        task = bar.add_task("planning", total=None)
+        result = sc.plan(scenario.resolve().parent,
+                         progress=lambda stage: bar.update(task, description=stage))
+    result.slices.save(out)
+    b = result.bvp.summary()
+    table = Table(title=f"{sc.name}: plan")
+    table.add_column("quantity")
+    table.add_column("value", justify="right")
+    rows = [("samples", f"{len(result.samples):,}"), ("not converged", f"{b['not_converged']:,}"),
+            ("mean BVP shots", f"{b['mean_iterations']:.2f}"),
+            ("mean ground miss [m]", f"{b['mean_miss_m']:.2e}"),
+            ("slices", f"{result.slices.altitude_m.size} ({result.slices.altitude_m[0]:g} to "
+                       f"{result.slices.altitude_m[-1]:g} m)"),
+            ("estimator", result.slices.attrs["estimator"])]
+    rows += [(f"time: {k} [s]", f"{v:.1f}") for k, v in result.seconds.items()]
+    for r in rows:
+        table.add_row(*r)
+    console.print(table)
+    for w in result.warnings:
+        err_console.print(f"warning: {w}")
+    console.print(f"slices written to {out}")
+
+
+@app.command("plot-slices")
+def plot_slices_cmd(
+    slices: Path = typer.Argument(..., help="slices file from `airdrop plan`"),
+    out: Path = typer.Option(..., "-o", "--out", help="figure to write (.png)"),
+    altitude: Optional[list[float]] = typer.Option(None, help="altitudes to show [m]; repeat"),
+):
+    """Plot x-y marginal slices at a few altitudes (thesis Fig. 3.7 / 5.1)."""
+    from .planner import open_slices
+    from .plotting import plot_slices
+
+    if out.suffix != ".png":
+        raise InputError("--out", str(out), "must end in .png")
+    if not slices.is_file():
+        raise InputError("slices", str(slices), "must be an existing slices file (.nc)")
+    try:
+        s = open_slices(slices)
+    except (OSError, ValueError, KeyError) as exc:
+        raise InputError("slices", str(slices), f"must be a slices file from airdrop plan ({exc})")\
+            from None
+    plot_slices(s, out, altitude)
+    console.print(f"figure written to {out}")
+
+
+@app.command()
 def schema():
     """Print the JSON Schema of scenario files."""
     from .scenario import json_schema

@@ -37,6 +37,9 @@ class MainDescent:
         ``x, y, t`` at every level when recorded.
     status : ndarray of int, shape (N,)
         0 ok, 2 left the wind domain, 4 stopped descending.
+    liouville_integral : ndarray, shape (N,)
+        ``-int Tr(J) / vh dh`` from the start altitude to the ground (Eq. 34), so that
+        ``log phi(start) = log phi(ground) - liouville_integral``.
     """
 
     impact_xy: np.ndarray
@@ -45,6 +48,7 @@ class MainDescent:
     altitude_m: np.ndarray
     path: np.ndarray | None
     status: np.ndarray
+    liouville_integral: np.ndarray
 
 
 def altitude_levels(start_altitude_m: float, step_m: float) -> np.ndarray:
@@ -58,7 +62,8 @@ def altitude_levels(start_altitude_m: float, step_m: float) -> np.ndarray:
 def descend_main(x_m, y_m, start_altitude_m: float, wind: WindField,
                  vehicle: Vehicle | None = None, parameters: Parameters | None = None, *,
                  step_m: float = 4.0, atmosphere: Atmosphere | None = None,
-                 velocity_ms=None, record_path: bool = False) -> MainDescent:
+                 velocity_ms=None, record_path: bool = False, slices=None,
+                 on_outside: str = "raise") -> MainDescent:
     """Integrate N main-canopy descents from ``start_altitude_m`` to the ground.
 
     Parameters
@@ -78,6 +83,11 @@ def descend_main(x_m, y_m, start_altitude_m: float, wind: WindField,
         (perturbed) wind and vertical speed the quasi-steady rate of Eq. (31).
     record_path : bool
         Keep ``x, y, t`` at every level.
+    slices : tuple, optional
+        Slice accumulation arrays for the planner (see :mod:`airdrop.core.descent`).
+    on_outside : {"raise", "flag"}
+        A sample that leaves the wind data raises :class:`~airdrop.errors.InputError` naming
+        it, or is only flagged in ``status``.
     """
     vehicle = vehicle or Vehicle()
     atmosphere = atmosphere or ThesisAtmosphere()
@@ -103,8 +113,12 @@ def descend_main(x_m, y_m, start_altitude_m: float, wind: WindField,
     cosd = np.cos(parameters.wind_direction_offset_rad)
     sind = np.sin(parameters.wind_direction_offset_rad)
     scale = parameters.wind_magnitude_scale
+    inside = np.ones(n, dtype=bool)
     if velocity_ms is None:
-        w = wind.velocity(x, y, np.full(n, levels[0]))
+        w, inside = wind.sample(x, y, np.full(n, levels[0]))
+        if on_outside == "raise" and not inside.all():
+            i = int(np.flatnonzero(~inside)[0])
+            wind.raise_outside(x[i], y[i], levels[0])
         vx = scale * (cosd * w[:, 0] - sind * w[:, 1])
         vy = scale * (sind * w[:, 0] + cosd * w[:, 1])
         vh = -steady_descent_rate(vehicle.main, vehicle.mass_kg, levels[0], atmosphere, cd)
@@ -113,16 +127,20 @@ def descend_main(x_m, y_m, start_altitude_m: float, wind: WindField,
         vx, vy, vh = (np.ascontiguousarray(v[:, c]) for c in range(3))
     vx, vy, vh = (np.ascontiguousarray(np.broadcast_to(a, (n,)), dtype=float)
                   for a in (vx, vy, vh))
-    out = np.empty((n, 7))
+    out = np.empty((n, 8))
     path = np.empty((n, levels.size, 3)) if record_path else np.empty((1, 1, 3))
     kernel.descend_main(x, y, vx, vy, vh, cd, cosd, sind, scale, float(dh), drag_coef, grav,
-                        lvl_k, lvl_f, wind.kernel_grid(), out, path, record_path)
+                        lvl_k, lvl_f, wind.kernel_grid(), out, path, record_path,
+                        kernel.no_slices() if slices is None else slices)
     status = out[:, 6].astype(int)
-    if np.any(status == kernel.LEFT_WIND_DOMAIN):
+    status[~inside] = kernel.LEFT_WIND_DOMAIN
+    if on_outside == "raise" and np.any(status == kernel.LEFT_WIND_DOMAIN):
         i = int(np.flatnonzero(status == kernel.LEFT_WIND_DOMAIN)[0])
-        wind.raise_outside(out[i, 0], out[i, 1], float("nan"))
+        raise InputError(f"wind (sample {i} of {n})", f"start ({x[i]:.1f}, {y[i]:.1f}) m",
+                         "its main-canopy descent leaves the wind data; enlarge the wind grid "
+                         "or set wind.out_of_bounds = 'clamp'")
     return MainDescent(out[:, :2].copy(), out[:, 2].copy(), out[:, 3:6].copy(), levels,
-                       path if record_path else None, status)
+                       path if record_path else None, status, out[:, 7].copy())
 
 
 def _levels_on_axis(wind: WindField, h: np.ndarray):

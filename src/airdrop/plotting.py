@@ -68,3 +68,27 @@ def plot_dispersion(impacts, target, title: str | None = None):
         fig.savefig(tmp, dpi=120, format="png")
     plt.close(fig)
     return target
+
+
+def plot_slices(slices, target, altitudes_m=None, title: str | None = None):
+    """x-y marginal slices (thesis Fig. 3.7 / 5.1) at a few altitudes, saved to PNG."""
+    if altitudes_m is None:
+        a = slices.altitude_m
+        altitudes_m = [a[0], a[len(a) // 2], a[-1]]
+    n = len(altitudes_m)
+    fig, axes = plt.subplots(1, n, figsize=(4.6 * n, 4.2), squeeze=False)
+    for ax, alt in zip(axes[0], altitudes_m):
+        lv = slices.level(alt)
+        xe, ye = slices.x_edges_m[lv], slices.y_edges_m[lv]
+        m = ax.pcolormesh(ye, xe, slices.density[lv], shading="flat", cmap="viridis")
+        fig.colorbar(m, ax=ax, label="phi_xy [m-2]")
+        ax.set_title(f"z = {slices.altitude_m[lv]:.0f} m")
+        ax.set_xlabel("east [m]")
+        ax.set_ylabel("north [m]")
+        ax.set_aspect("equal", adjustable="datalim")
+    fig.suptitle(title or f"marginal slices ({slices.attrs.get('estimator', '?')} estimator)")
+    fig.tight_layout()
+    with atomic_path(target) as tmp:
+        fig.savefig(tmp, dpi=110, format="png")
+    plt.close(fig)
+    return target

@@ -112,7 +112,7 @@ class TransitionSpec(_Model):
     sensor_rate_hz: float = Field(10.0, gt=0, le=1000, description="policy query rate [Hz]")
 
 
-class DistributionSpec(_Model):
+class LawSpec(_Model):
     distribution: str = Field("norm", description="a scipy.stats distribution name")
     params: dict[str, float] = Field(default_factory=dict,
                                      description="its keyword parameters (loc, scale, ...)")
@@ -124,11 +124,11 @@ class DistributionSpec(_Model):
 
 
 class UncertaintySpec(_Model):
-    main_drag_coefficient: DistributionSpec | None = Field(
+    main_drag_coefficient: LawSpec | None = Field(
         None, description="default: normal around vehicle.main.drag_coefficient, sigma 0.0422")
-    wind_magnitude_scale: DistributionSpec = DistributionSpec(
+    wind_magnitude_scale: LawSpec = LawSpec(
         params={"loc": 1.0, "scale": unc.SIGMA_WIND_SCALE})
-    wind_direction_offset_rad: DistributionSpec = DistributionSpec(
+    wind_direction_offset_rad: LawSpec = LawSpec(
         params={"loc": 0.0, "scale": unc.SIGMA_WIND_DIRECTION_RAD})
 
     def build(self, main_cd: float) -> unc.Uncertainty:
@@ -136,6 +136,106 @@ class UncertaintySpec(_Model):
               else unc.normal(main_cd, unc.SIGMA_MAIN_CD))
         return unc.Uncertainty(cd, self.wind_magnitude_scale.build(),
                                self.wind_direction_offset_rad.build())
+
+
+class RegionSpec(_Model):
+    rectangle_m: tuple[float, float, float, float] | None = Field(
+        None, description="[x_min, x_max, y_min, y_max] [m]")
+    polygon_m: list[tuple[float, float]] | None = Field(None, description="[[x, y], ...] [m]")
+
+    @model_validator(mode="after")
+    def _one_shape(self):
+        if (self.rectangle_m is None) == (self.polygon_m is None):
+            raise ValueError("a region needs exactly one of rectangle_m or polygon_m")
+        return self
+
+    def build(self):
+        from .distributions import Region
+
+        if self.rectangle_m is not None:
+            return Region.rectangle(*self.rectangle_m)
+        return Region(self.polygon_m)
+
+
+class GaussianSpec(_Model):
+    kind: Literal["gaussian"]
+    mean_m: tuple[float, float] = Field(description="[x, y] [m]")
+    covariance_m2: tuple[tuple[float, float], tuple[float, float]] = Field(
+        ((1e5, 0.0), (0.0, 1e5)), description="2x2 covariance [m2]")
+    weight: float = Field(1.0, gt=0, description="multiplies the density")
+
+    def build(self):
+        from .distributions import Gaussian
+
+        return Gaussian(self.mean_m, self.covariance_m2)
+
+
+class UniformSpec(RegionSpec):
+    kind: Literal["uniform"]
+    level: float | None = Field(None, gt=0, description="density level (relative); default "
+                                "1/area, i.e. unit probability")
+    weight: float = Field(1.0, gt=0, description="multiplies the density")
+
+    def build(self):
+        from .distributions import Uniform
+
+        return Uniform(RegionSpec.build(self), self.level)
+
+
+class RasterSpec(_Model):
+    kind: Literal["raster"]
+    file: str = Field(description="netCDF (x_m, y_m, one 2-D variable) or .npy raster")
+    x_m: list[float] | None = Field(None, description="cell centres north, for .npy")
+    y_m: list[float] | None = Field(None, description="cell centres east, for .npy")
+    weight: float = Field(1.0, gt=0, description="multiplies the density")
+
+    def build(self, base: Path):
+        from .distributions import Raster
+
+        return Raster.read(resolve_path(self.file, base), self.x_m, self.y_m)
+
+
+class ImpactDistributionSpec(_Model):
+    purpose: Literal["inverse_cost", "distribution"] = Field(
+        "inverse_cost", description="inverse cost map (arg max, Eq. 35) or desired statistical "
+        "distribution (sampling, Eq. 36)")
+    components: list[GaussianSpec | UniformSpec | RasterSpec] = Field(
+        default_factory=lambda: [GaussianSpec(kind="gaussian", mean_m=(0.0, 0.0))],
+        description="summed: a weighted union")
+    exclusions: list[RegionSpec] = Field(default_factory=list,
+                                         description="regions forced to zero density")
+
+    def build(self, base: Path):
+        from .distributions import ImpactDistribution
+
+        comps = [c.build(base) if isinstance(c, RasterSpec) else c.build()
+                 for c in self.components]
+        return ImpactDistribution(comps, [c.weight for c in self.components],
+                                  [r.build() for r in self.exclusions], self.purpose)
+
+
+class PlannerSpec(_Model):
+    samples: int = Field(200_000, ge=1, le=50_000_000, description="N, joint-PDF samples")
+    sampling: Literal["sobol", "halton", "random", "grid"] = Field(
+        "sobol", description="how the joint PDF is discretized")
+    z_min_m: float = Field(240.0, ge=0, description="z_t,min [m] (Appendix B)")
+    z_max_m: float = Field(1000.0, gt=0, description="z_t,max [m] (Appendix B)")
+    resolution_m: float = Field(4.0, gt=0, description="altitude between slices, Delta r [m]")
+    bins: tuple[int, int] = Field((60, 60), description="p x q bins per slice")
+    estimator: Literal["mass", "thesis"] = Field("mass", description="marginal estimator")
+    step_m: float = Field(4.0, gt=0, description="largest RK4 altitude step [m]")
+    tol_m: float = Field(1e-3, gt=0, description="BVP tolerance at the ground [m]")
+    smooth_bins: float = Field(0.0, ge=0, description="Gaussian smoothing of slices [bins]")
+    distribution: ImpactDistributionSpec = ImpactDistributionSpec()
+
+    @model_validator(mode="after")
+    def _order(self):
+        if self.z_min_m >= self.z_max_m:
+            raise ValueError(f"planner.z_min_m = {self.z_min_m:g} is not allowed: must be < "
+                             f"planner.z_max_m ({self.z_max_m:g})")
+        if min(self.bins) < 1:
+            raise ValueError(f"planner.bins = {list(self.bins)} is not allowed: both >= 1")
+        return self
 
 
 class SimulationSpec(_Model):
@@ -158,6 +258,7 @@ class Scenario(_Model):
     transition: TransitionSpec = TransitionSpec()
     uncertainty: UncertaintySpec = UncertaintySpec()
     simulation: SimulationSpec = SimulationSpec()
+    planner: PlannerSpec = PlannerSpec()
 
     @model_validator(mode="after")
     def _transition_below_release(self):
@@ -198,6 +299,24 @@ class Scenario(_Model):
                           max_time_s=self.simulation.max_time_s, record_history=record_history)
         result.impacts.attrs["scenario"] = self.to_toml()
         result.impacts.attrs["scenario_name"] = self.name
+        return result
+
+    def plan(self, base: Path | None = None, progress=None):
+        """Build everything and run the offline planner (:func:`airdrop.planner.plan`)."""
+        from .planner import PlannerSettings, plan
+
+        base = Path(".") if base is None else base
+        vehicle = self.vehicle.build()
+        ps = self.planner
+        settings = PlannerSettings(ps.samples, ps.sampling, ps.z_min_m, ps.z_max_m,
+                                   ps.resolution_m, ps.bins, ps.estimator, ps.step_m, ps.tol_m,
+                                   ps.smooth_bins, self.simulation.seed)
+        result = plan(ps.distribution.build(base), self.wind.build(base),
+                      uncertainty=self.uncertainty.build(vehicle.main.drag_coefficient),
+                      vehicle=vehicle, atmosphere=self.atmosphere.build(), settings=settings,
+                      progress=progress)
+        result.slices.attrs["scenario"] = self.to_toml()
+        result.slices.attrs["scenario_name"] = self.name
         return result
 
     def to_toml(self) -> str:

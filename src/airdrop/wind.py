@@ -63,14 +63,20 @@ class WindField:
         InputError
             For a point outside the grid when ``out_of_bounds == "error"``.
         """
+        w, ok = self.sample(x_m, y_m, altitude_m)
+        if not ok.all():
+            i = int(np.flatnonzero(~ok)[0])
+            x, y, h = (np.broadcast_to(a, ok.shape) for a in (x_m, y_m, altitude_m))
+            self.raise_outside(float(np.ravel(x)[i]), float(np.ravel(y)[i]),
+                               float(np.ravel(h)[i]))
+        return w
+
+    def sample(self, x_m, y_m, altitude_m):
+        """Like :meth:`velocity`, but never raises: returns ``(w[N, 3], inside[N])``."""
         x, y, h = (np.ascontiguousarray(np.broadcast_to(a, np.broadcast_shapes(
             np.shape(x_m), np.shape(y_m), np.shape(altitude_m))), dtype=float).ravel()
             for a in (x_m, y_m, altitude_m))
-        w, ok = wind_at_points(self.kernel_grid(), x, y, h)
-        if not ok.all():
-            i = int(np.flatnonzero(~ok)[0])
-            self.raise_outside(x[i], y[i], h[i])
-        return w
+        return wind_at_points(self.kernel_grid(), x, y, h)
 
     def kernel_grid(self) -> tuple:
         """The tuple :mod:`airdrop.core.wind_interp` takes."""

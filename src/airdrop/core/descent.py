@@ -2,7 +2,14 @@
 
 With ``h`` independent, every trajectory from ``h0`` ends exactly at ``h = 0`` after the same
 number of steps, which is what the planner's back-propagation needs.  The state is
-``(x, y, vx, vy, vh, t)`` and ``dX/dh = dX/dt / vh`` with the fully inflated main canopy of Eq. (12).
+``(x, y, vx, vy, vh, t, T)`` with ``dX/dh = dX/dt / vh`` for the fully inflated main canopy of
+Eq. (12), and ``T`` the Stochastic Liouville integral of Eq. (34) from the start altitude down:
+
+    dT/dh = Tr(J) / vh,     Tr(J) = -4 c |V_rel|,     c = rho S C_d / (2 (m + m_a))
+
+(the trace of the Jacobian of Eq. 12 with respect to the state: only the velocity derivatives of
+the drag are on the diagonal; the wind and the density depend on position only).  The log joint
+density at altitude h is ``log phi(h) = log phi_0 - T(0) + T(h)``.
 
 Because all trajectories share the same altitudes, everything that depends on altitude only (air
 density, apparent mass, the wind grid's vertical cell) is computed once per half-step level by the
@@ -10,8 +17,16 @@ caller and passed in as tables indexed by half-level ``2k``, ``2k+1``, ``2k+2``.
 
 Samples are integrated in blocks of ``BLOCK`` lanes: each RK4 stage is evaluated for every lane
 of the block before the next stage, so the CPU overlaps the latency chains of independent
-samples.  The stage derivative is an inner function, which numba inlines, so no array crosses a
-function call inside the hot loop.
+samples.  Blocks are grouped into ``NCHUNK`` fixed chunks, each owning its own partial slice
+arrays, so results do not depend on the number of threads.
+
+Slice modes (every ``stride`` steps, ``n_slices`` levels from the start altitude down):
+
+* ``MODE_NONE``: integrate only;
+* ``MODE_BOUNDS``: per chunk and level, the bounding box of samples with ``mass > 0``;
+* ``MODE_BIN``: per chunk and level, histograms of probability mass and, when ``h_phi`` and
+  ``h_count`` have the histograms' shape, of ``exp(log phi - phi_ref[level])`` and of the count of
+  samples with positive mass on the level's bins.
 """
 
 import math
@@ -23,13 +38,19 @@ OK = 0
 LEFT_WIND_DOMAIN = 2
 NOT_DESCENDING = 4
 
+MODE_NONE = 0
+MODE_BOUNDS = 1
+MODE_BIN = 2
+
 #: Samples integrated together by one thread.
 BLOCK = 64
+#: Fixed number of independent partial results (thread-count independent).
+NCHUNK = 4
 
 
 @nb.njit(cache=True, parallel=True)
 def descend_main(x0, y0, vx0, vy0, vh0, cd, wind_cos, wind_sin, wind_scale, dh, drag_coef, grav,
-                 lvl_k, lvl_f, wind, out, path, record):
+                 lvl_k, lvl_f, wind, out, path, record, slices):
     """Integrate N main-canopy descents from a common altitude to the ground.
 
     Parameters
@@ -46,24 +67,33 @@ def descend_main(x0, y0, vx0, vy0, vh0, cd, wind_cos, wind_sin, wind_scale, dh, 
         Wind-grid altitude cell index and fraction per half-level.
     wind : tuple
         Wind grid, see :mod:`airdrop.core.wind_interp`.
-    out : ndarray, shape (N, 7)
-        Written: ``x, y, t, vx, vy, vh, status`` at the ground.
+    out : ndarray, shape (N, 8)
+        Written: ``x, y, t, vx, vy, vh, status, T`` at the ground (``T`` the SLE integral).
     path : ndarray, shape (N, n + 1, 3)
         Written when ``record``: ``x, y, t`` at every level (row 0 is the start altitude).
+    slices : tuple
+        ``(mode, stride, n_slices, mass, logphi_top, phi_ref, x_lo, inv_dx, y_lo, inv_dy,
+        bounds, h_mass, h_phi, h_count)``, see the module docstring; ``bounds`` has shape
+        ``(NCHUNK, n_slices, 4)``, the histograms ``(NCHUNK, n_slices, p, q)``.
     """
     ax, ay, ah, w, uniform, origin, inv_spacing, clamp = wind
     n = x0.shape[0]
     nblocks = (n + BLOCK - 1) // BLOCK
-    for blk in nb.prange(nblocks):
-        _block(blk * BLOCK, min(n, (blk + 1) * BLOCK), x0, y0, vx0, vy0, vh0, cd, wind_cos,
-               wind_sin, wind_scale, dh, drag_coef, grav, lvl_k, lvl_f, ax, ay, w, uniform[0], uniform[1], origin[0], origin[1],
-             inv_spacing[0], inv_spacing[1], clamp, out, path, record)
+    per_chunk = (nblocks + NCHUNK - 1) // NCHUNK
+    for chunk in nb.prange(NCHUNK):
+        for blk in range(chunk * per_chunk, min(nblocks, (chunk + 1) * per_chunk)):
+            _block(blk * BLOCK, min(n, (blk + 1) * BLOCK), chunk, x0, y0, vx0, vy0, vh0, cd,
+                   wind_cos, wind_sin, wind_scale, dh, drag_coef, grav, lvl_k, lvl_f, ax, ay, w,
+                   uniform[0], uniform[1], origin[0], origin[1], inv_spacing[0], inv_spacing[1],
+                   clamp, out, path, record, slices)
 
 
-@nb.njit(cache=True, fastmath=True)
-def _block(p0, p1, x0, y0, vx0, vy0, vh0, cd, wind_cos, wind_sin, wind_scale, dh, drag_coef,
-           grav, lvl_k, lvl_f, ax, ay, w, ux_uniform, uy_uniform, ox, oy, ix, iy, clamp, out,
-           path, record):
+@nb.njit(cache=True)
+def _block(p0, p1, chunk, x0, y0, vx0, vy0, vh0, cd, wind_cos, wind_sin, wind_scale, dh,
+           drag_coef, grav, lvl_k, lvl_f, ax, ay, w, ux_uniform, uy_uniform, ox, oy, ix, iy,
+           clamp, out, path, record, slices):
+    (mode, stride, n_slices, mass, logphi_top, phi_ref, x_lo, inv_dx, y_lo, inv_dy, bounds,
+     h_mass, h_phi, h_count) = slices
     nx = ax.shape[0]
     ny = ay.shape[0]
     nh = w.shape[2]
@@ -115,12 +145,42 @@ def _block(p0, p1, x0, y0, vx0, vy0, vh0, cd, wind_cos, wind_sin, wind_scale, dh
               + c11 * (gh * w[i1, j1, k, 2] + fh * w[i1, j1, k1, 2]))
         return wn, we, wu, okx and oky
 
-    # State of the block, one lane per sample; lanes are independent, so the CPU overlaps the
-    # long sqrt/divide latency chains of different samples.
+    def visit(level, st, m):
+        if mode == MODE_BOUNDS:
+            for b in range(m):
+                if mass[p0 + b] > 0.0:
+                    x = st[0, b]
+                    y = st[1, b]
+                    if x < bounds[chunk, level, 0]:
+                        bounds[chunk, level, 0] = x
+                    if x > bounds[chunk, level, 1]:
+                        bounds[chunk, level, 1] = x
+                    if y < bounds[chunk, level, 2]:
+                        bounds[chunk, level, 2] = y
+                    if y > bounds[chunk, level, 3]:
+                        bounds[chunk, level, 3] = y
+        elif mode == MODE_BIN:
+            pbins = h_mass.shape[2]
+            qbins = h_mass.shape[3]
+            with_phi = h_phi.shape[0] == h_mass.shape[0] and h_phi.shape[1] == h_mass.shape[1]
+            for b in range(m):
+                i = int(math.floor((st[0, b] - x_lo[level]) * inv_dx[level]))
+                j = int(math.floor((st[1, b] - y_lo[level]) * inv_dy[level]))
+                if i == pbins:
+                    i = pbins - 1
+                if j == qbins:
+                    j = qbins - 1
+                if 0 <= i < pbins and 0 <= j < qbins:
+                    h_mass[chunk, level, i, j] += mass[p0 + b]
+                    if with_phi and mass[p0 + b] > 0.0:
+                        h_count[chunk, level, i, j] += 1.0
+                        h_phi[chunk, level, i, j] += math.exp(logphi_top[p0 + b] + st[6, b]
+                                                              - phi_ref[level])
+
     m = p1 - p0
-    st = np.empty((6, m))
-    kk = np.empty((4, 6, m))
-    tmp = np.empty((6, m))
+    st = np.empty((7, m))
+    kk = np.empty((4, 7, m))
+    tmp = np.empty((7, m))
     ok = np.ones(m, dtype=np.bool_)
     descending = np.ones(m, dtype=np.bool_)
     wbuf = np.empty((3, m))
@@ -131,12 +191,19 @@ def _block(p0, p1, x0, y0, vx0, vy0, vh0, cd, wind_cos, wind_sin, wind_scale, dh
     constant_levels = nx == 1 and ny == 1
     for b in range(m):
         p = p0 + b
-        st[0, b], st[1, b], st[2, b], st[3, b], st[4, b], st[5, b] = \
-            x0[p], y0[p], vx0[p], vy0[p], vh0[p], 0.0
+        st[0, b] = x0[p]
+        st[1, b] = y0[p]
+        st[2, b] = vx0[p]
+        st[3, b] = vy0[p]
+        st[4, b] = vh0[p]
+        st[5, b] = 0.0
+        st[6, b] = 0.0
         if record:
             path[p, 0, 0] = x0[p]
             path[p, 0, 1] = y0[p]
             path[p, 0, 2] = 0.0
+    if mode != MODE_NONE and n_slices > 0:
+        visit(0, st, m)
     hs = -dh
     q = 0.5 * hs
     g = hs / 6.0
@@ -178,15 +245,16 @@ def _block(p0, p1, x0, y0, vx0, vy0, vh0, cd, wind_cos, wind_sin, wind_scale, dh
                 kk[stage, 3, b] = -c * ry * inv
                 kk[stage, 4, b] = (-c * rh - gl) * inv
                 kk[stage, 5, b] = inv
+                kk[stage, 6, b] = 4.0 * c * inv
             if stage < 3:
                 f = q if stage < 2 else hs
-                for c in range(6):
+                for cc in range(7):
                     for b in range(m):
-                        tmp[c, b] = st[c, b] + f * kk[stage, c, b]
-        for c in range(6):
+                        tmp[cc, b] = st[cc, b] + f * kk[stage, cc, b]
+        for cc in range(7):
             for b in range(m):
-                st[c, b] += g * (kk[0, c, b] + 2.0 * kk[1, c, b] + 2.0 * kk[2, c, b]
-                                 + kk[3, c, b])
+                st[cc, b] += g * (kk[0, cc, b] + 2.0 * kk[1, cc, b] + 2.0 * kk[2, cc, b]
+                                  + kk[3, cc, b])
         for b in range(m):
             if not st[4, b] < -0.1:
                 descending[b] = False
@@ -195,6 +263,8 @@ def _block(p0, p1, x0, y0, vx0, vy0, vh0, cd, wind_cos, wind_sin, wind_scale, dh
                 path[p0 + b, k + 1, 0] = st[0, b]
                 path[p0 + b, k + 1, 1] = st[1, b]
                 path[p0 + b, k + 1, 2] = st[5, b]
+        if mode != MODE_NONE and (k + 1) % stride == 0 and (k + 1) // stride < n_slices:
+            visit((k + 1) // stride, st, m)
     for b in range(m):
         p = p0 + b
         out[p, 0] = st[0, b]
@@ -206,3 +276,12 @@ def _block(p0, p1, x0, y0, vx0, vy0, vh0, cd, wind_cos, wind_sin, wind_scale, dh
         out[p, 6] = OK if ok[b] else LEFT_WIND_DOMAIN
         if ok[b] and not descending[b]:
             out[p, 6] = NOT_DESCENDING
+        out[p, 7] = st[6, b]
+
+
+def no_slices():
+    """The ``slices`` argument for a plain integration."""
+    z1 = np.zeros(1)
+    z3 = np.zeros((1, 1, 4))
+    z4 = np.zeros((1, 1, 1, 1))
+    return (MODE_NONE, 1, 0, z1, z1, z1, z1, z1, z1, z1, z3, z4, z4, z4)

@@ -1,0 +1,11 @@
+"""The offline mission planner (thesis Chapter 3): desired impact distribution -> ground joint
+PDF -> samples -> boundary-value problems -> Stochastic Liouville back-propagation -> x-y marginal
+slices for every altitude between z_t,min and z_t,max."""
+
+from .bvp import BVPResult, solve_fast
+from .joint import GroundSamples, discretize
+from .pipeline import PlannerSettings, PlanResult, plan
+from .slices import Slices, compute_slices, open_slices
+
+__all__ = ["BVPResult", "solve_fast", "GroundSamples", "discretize", "Slices", "compute_slices",
+           "open_slices", "PlannerSettings", "PlanResult", "plan"]

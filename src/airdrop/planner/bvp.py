@@ -1,0 +1,142 @@
+"""Boundary-value problem of Eq. (30): the start point at z_t,max that lands on a target.
+
+For each sample find ``(x0, y0)`` at the start altitude such that the main-canopy descent (start
+velocity = local perturbed wind, vertical speed Eq. 31) with the sample's parameters lands on the
+sample's desired impact point.
+
+:func:`solve_fast` is the batched solver of this package: the first shot starts at the target and
+is corrected with the identity Jacobian (exact for winds that do not vary horizontally, where the
+trajectory only translates); later corrections are Newton steps with a Jacobian from batched
+forward differences (two extra descents per unconverged sample), all through the numba kernel of
+:mod:`airdrop.core.descent`.  ``iterations`` counts shots, as the thesis's tables do; the
+Jacobian's descents are counted in ``evaluations``.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..descent import descend_main
+from ..errors import InputError, positive
+from ..uncertainty import Parameters
+
+
+@dataclass
+class BVPResult:
+    """Per-sample BVP solution.
+
+    Attributes
+    ----------
+    start_xy : ndarray (N, 2)
+        Start positions at the top altitude [m].
+    converged : ndarray of bool (N,)
+    iterations : ndarray of int (N,)
+        Shots fired for the sample.
+    miss_m : ndarray (N,)
+        Distance from the last shot's impact to the target [m].
+    liouville_integral : ndarray (N,)
+        SLE integral of the final trajectory (see :class:`airdrop.descent.MainDescent`).
+    left_wind : ndarray of bool (N,)
+        Samples whose descent left the wind data.
+    evaluations : int
+        Trajectory integrations in total (shots plus Jacobian).
+    seconds : float
+    solver : str
+    """
+
+    start_xy: np.ndarray
+    converged: np.ndarray
+    iterations: np.ndarray
+    miss_m: np.ndarray
+    liouville_integral: np.ndarray
+    left_wind: np.ndarray
+    evaluations: int
+    seconds: float
+    solver: str
+
+    def summary(self) -> dict:
+        n = self.converged.size
+        return {"runs": n, "not_converged": int((~self.converged).sum()),
+                "mean_iterations": float(self.iterations.mean()) if n else 0.0,
+                "mean_miss_m": float(np.mean(self.miss_m[self.converged])) if
+                self.converged.any() else float("nan"),
+                "seconds_per_solve": self.seconds / max(n, 1)}
+
+
+def solve_fast(targets_xy, parameters: Parameters, wind, top_altitude_m: float, vehicle=None, *,
+               step_m: float = 4.0, atmosphere=None, tol_m: float = 1e-3,
+               max_iterations: int = 20, fd_step_m: float = 1.0) -> BVPResult:
+    """Solve the BVPs of all samples at once (see the module docstring).
+
+    Parameters
+    ----------
+    targets_xy : array_like (N, 2)
+        Desired impact points [m].
+    parameters : Parameters
+        Per-sample C_d and wind perturbation.
+    wind : WindField
+    top_altitude_m : float
+        z_t,max [m].
+    tol_m : float
+        Converged when the impact is within this distance of the target [m].
+    """
+    t0 = time.perf_counter()
+    tgt = np.asarray(targets_xy, float)
+    n = tgt.shape[0]
+    if len(parameters) != n:
+        raise InputError("parameters", len(parameters), f"must match the {n} targets")
+    positive("tol_m", tol_m)
+    translation_invariant = wind.x_m.size == 1 and wind.y_m.size == 1
+    kw = dict(vehicle=vehicle, step_m=step_m, atmosphere=atmosphere, on_outside="flag")
+    s = tgt.copy()
+    iters = np.zeros(n, dtype=np.int64)
+    conv = np.zeros(n, dtype=bool)
+    miss = np.full(n, np.inf)
+    trace = np.full(n, np.nan)
+    left = np.zeros(n, dtype=bool)
+    active = np.arange(n)
+    evals = 0
+    for it in range(1, max_iterations + 1):
+        if active.size == 0:
+            break
+        par = parameters.take(active)
+        d = descend_main(s[active, 0], s[active, 1], top_altitude_m, wind, parameters=par, **kw)
+        evals += active.size
+        iters[active] += 1
+        out = d.status == 2
+        left[active[out]] = True
+        err = d.impact_xy - tgt[active]
+        miss[active] = np.hypot(err[:, 0], err[:, 1])
+        trace[active] = d.liouville_integral
+        done = (miss[active] < tol_m) & ~out
+        conv[active[done]] = True
+        keep = ~done & ~out
+        active, err = active[keep], err[keep]
+        if active.size == 0 or it == max_iterations:
+            break
+        if it == 1 or translation_invariant:
+            step = err
+        else:
+            par = parameters.take(active)
+            base = d.impact_xy[keep]
+            dx = descend_main(s[active, 0] + fd_step_m, s[active, 1], top_altitude_m, wind,
+                              parameters=par, **kw)
+            dy = descend_main(s[active, 0], s[active, 1] + fd_step_m, top_altitude_m, wind,
+                              parameters=par, **kw)
+            evals += 2 * active.size
+            j11 = (dx.impact_xy[:, 0] - base[:, 0]) / fd_step_m
+            j21 = (dx.impact_xy[:, 1] - base[:, 1]) / fd_step_m
+            j12 = (dy.impact_xy[:, 0] - base[:, 0]) / fd_step_m
+            j22 = (dy.impact_xy[:, 1] - base[:, 1]) / fd_step_m
+            det = j11 * j22 - j12 * j21
+            bad = ~(np.abs(det) > 1e-6)
+            det = np.where(bad, 1.0, det)
+            step = np.column_stack([(j22 * err[:, 0] - j12 * err[:, 1]) / det,
+                                    (-j21 * err[:, 0] + j11 * err[:, 1]) / det])
+            step[bad] = err[bad]
+        s[active] -= step
+    return BVPResult(s, conv, iters, miss, trace, left, int(evals),
+                     time.perf_counter() - t0, "fast")

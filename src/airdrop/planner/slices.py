@@ -1,0 +1,223 @@
+"""x-y marginal "slices" of the back-propagated joint PDF (thesis Chapter 3, Fig. 3.7).
+
+At altitudes ``z_t,max, z_t,max - dr, ..., >= z_t,min`` the positions of all converged BVP
+trajectories are binned on ``p x q`` bins spanning that altitude's samples.  Two estimators:
+
+``"mass"`` (default)
+    Each sample carries its probability mass along its trajectory (the Liouville flow conserves
+    it); a bin's density is the mass in it divided by its area.  This is the marginal of the
+    transported distribution, whatever the joint-PDF values.
+``"thesis"``
+    The thesis's estimator: the mean of the joint-PDF values (Eq. 34) of the samples in a bin,
+    normalized by bin area and the total over all bins.  The SLE values of different samples
+    differ by many orders of magnitude at altitude: the main canopy contracts velocity space at a
+    rate ``4 c |V|`` that grows with C_d, so ``log phi`` falls by about 13 per standard deviation of
+    C_d over 1,000 m.  A bin's mean is then set by its lowest-C_d sample, not by how much
+    probability is there, and the slice follows the C_d sampling rather than the marginal.
+
+Both are computed by the numba kernel in two passes (bounding boxes, then histograms), in fixed
+chunks, so results do not depend on the thread count.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .._version import __version__
+from ..core import descent as kernel
+from ..descent import descend_main
+from ..errors import InputError, positive
+from ..io import write_dataset
+from .bvp import BVPResult
+from .joint import GroundSamples
+
+ESTIMATORS = ("mass", "thesis")
+
+
+@dataclass
+class Slices:
+    """Marginal densities phi_xy on per-altitude bin grids.
+
+    Attributes
+    ----------
+    altitude_m : ndarray (L,)
+        Slice altitudes, from z_t,max down.
+    x_edges_m : ndarray (L, p + 1), y_edges_m : ndarray (L, q + 1)
+        Bin edges per altitude [m].
+    density : ndarray (L, p, q)
+        phi_xy [m-2]; each slice integrates to the probability carried by converged samples.
+    attrs : dict
+        Scenario, estimator, purpose, N, ... (written to the netCDF file).
+    """
+
+    altitude_m: np.ndarray
+    x_edges_m: np.ndarray
+    y_edges_m: np.ndarray
+    density: np.ndarray
+    attrs: dict = field(default_factory=dict)
+
+    @property
+    def x_centers_m(self):
+        return 0.5 * (self.x_edges_m[:, 1:] + self.x_edges_m[:, :-1])
+
+    @property
+    def y_centers_m(self):
+        return 0.5 * (self.y_edges_m[:, 1:] + self.y_edges_m[:, :-1])
+
+    def level(self, altitude_m: float) -> int:
+        """Index of the slice nearest ``altitude_m``."""
+        return int(np.argmin(np.abs(self.altitude_m - altitude_m)))
+
+    def to_dataset(self):
+        import xarray as xr
+
+        ds = xr.Dataset(
+            {"density": (("altitude_m", "i", "j"), self.density,
+                         {"units": "m-2", "long_name": "x-y marginal density phi_xy"}),
+             "x_edges_m": (("altitude_m", "i_edge"), self.x_edges_m, {"units": "m"}),
+             "y_edges_m": (("altitude_m", "j_edge"), self.y_edges_m, {"units": "m"}),
+             "x_m": (("altitude_m", "i"), self.x_centers_m, {"units": "m",
+                                                             "long_name": "bin centre north"}),
+             "y_m": (("altitude_m", "j"), self.y_centers_m, {"units": "m",
+                                                             "long_name": "bin centre east"})},
+            coords={"altitude_m": self.altitude_m},
+            attrs={**{k: _attr(v) for k, v in self.attrs.items()},
+                   "airdrop_version": __version__,
+                   "frame": "x north, y east, altitude above ground positive up"})
+        return ds
+
+    def save(self, path):
+        """Write the slices to netCDF atomically."""
+        return write_dataset(self.to_dataset(), path)
+
+    def sample_positions(self, altitude_m: float, n: int, rng) -> np.ndarray:
+        """Draw ``n`` points from the slice nearest ``altitude_m`` (rejection-free: pick a bin by
+        its probability, then a uniform point in it)."""
+        lv = self.level(altitude_m)
+        d = self.density[lv]
+        xe, ye = self.x_edges_m[lv], self.y_edges_m[lv]
+        area = np.outer(np.diff(xe), np.diff(ye))
+        p = (d * area).ravel()
+        p = p / p.sum()
+        k = rng.choice(p.size, size=n, p=p)
+        i, j = np.unravel_index(k, d.shape)
+        x = xe[i] + rng.random(n) * (xe[i + 1] - xe[i])
+        y = ye[j] + rng.random(n) * (ye[j + 1] - ye[j])
+        return np.column_stack([x, y])
+
+
+def _attr(v):
+    return v if isinstance(v, (str, int, float, np.integer, np.floating)) else str(v)
+
+
+def open_slices(path) -> Slices:
+    """Read slices written by :meth:`Slices.save`."""
+    import xarray as xr
+
+    with xr.open_dataset(path) as ds:
+        ds = ds.load()
+    return Slices(ds.altitude_m.values, ds.x_edges_m.values, ds.y_edges_m.values,
+                  ds.density.values, dict(ds.attrs))
+
+
+def compute_slices(samples: GroundSamples, bvp: BVPResult, wind, top_altitude_m: float,
+                   bottom_altitude_m: float, *, vehicle=None, atmosphere=None,
+                   resolution_m: float = 4.0, bins=(60, 60), estimator: str = "mass",
+                   step_m: float = 4.0, smooth_bins: float = 0.0) -> Slices:
+    """Back-propagate the ground joint PDF along the BVP trajectories and bin it into slices.
+
+    Parameters
+    ----------
+    samples, bvp
+        The discretized ground PDF and its BVP solutions (non-converged samples are excluded).
+    top_altitude_m, bottom_altitude_m : float
+        z_t,max and z_t,min [m]; ``top_altitude_m`` must be a multiple of ``resolution_m``.
+    resolution_m : float
+        Altitude between slices, Delta r [m].
+    bins : (int, int)
+        p x q bins per slice.
+    estimator : {"mass", "thesis"}
+    smooth_bins : float
+        Optional Gaussian smoothing of each slice (standard deviation in bins); 0 for none.
+    """
+    if estimator not in ESTIMATORS:
+        raise InputError("planner.estimator", estimator, "must be 'mass' or 'thesis'")
+    dr = positive("planner.resolution_m", resolution_m)
+    z_top = positive("planner.z_max_m", top_altitude_m)
+    if not 0 <= bottom_altitude_m < z_top:
+        raise InputError("planner.z_min_m", bottom_altitude_m,
+                         f"must be >= 0 and < z_max_m ({z_top:g})")
+    ratio = z_top / dr
+    if abs(ratio - round(ratio)) > 1e-9:
+        raise InputError("planner.resolution_m", resolution_m,
+                         f"z_max_m ({z_top:g}) must be a whole number of slice resolutions")
+    p, q = (int(b) for b in bins)
+    if p < 1 or q < 1:
+        raise InputError("planner.bins", bins, "must be two positive integers")
+    sub = int(math.ceil(dr / positive("planner.step_m", step_m) - 1e-9))
+    dh = dr / sub
+    n_slices = int(math.floor((z_top - bottom_altitude_m) / dr + 1e-9)) + 1
+    altitudes = z_top - dr * np.arange(n_slices)
+
+    mass = np.where(bvp.converged, samples.mass, 0.0)
+    logphi_top = np.where(bvp.converged, samples.log_density - bvp.liouville_integral, -np.inf)
+    # Reference log-density per level (only to keep exp() in range): the SLE integral grows
+    # roughly linearly with the altitude fallen.
+    frac = (z_top - altitudes) / z_top
+    good = np.isfinite(logphi_top)
+    if not good.any():
+        raise InputError("planner", "no converged sample", "every BVP failed; nothing to bin")
+    phi_ref = np.array([np.max(logphi_top[good] + bvp.liouville_integral[good] * f)
+                        for f in frac])
+    kw = dict(vehicle=vehicle, step_m=dh, atmosphere=atmosphere)
+    xs, ys = bvp.start_xy[:, 0], bvp.start_xy[:, 1]
+
+    def arrays(mode, x_lo, inv_dx, y_lo, inv_dy, bounds, hm, hp, hc):
+        return (mode, sub, n_slices, mass, np.where(good, logphi_top, 0.0), phi_ref, x_lo,
+                inv_dx, y_lo, inv_dy, bounds, hm, hp, hc)
+
+    z1 = np.zeros(n_slices)
+    bounds = np.empty((kernel.NCHUNK, n_slices, 4))
+    bounds[..., 0::2] = np.inf
+    bounds[..., 1::2] = -np.inf
+    dummy = np.zeros((1, 1, 1, 1))
+    descend_main(xs, ys, z_top, wind, parameters=samples.parameters,
+                 slices=arrays(kernel.MODE_BOUNDS, z1, z1, z1, z1, bounds, dummy, dummy, dummy),
+                 **kw)
+    lo_x, hi_x = bounds[..., 0].min(axis=0), bounds[..., 1].max(axis=0)
+    lo_y, hi_y = bounds[..., 2].min(axis=0), bounds[..., 3].max(axis=0)
+    pad_x = np.maximum(1e-6 * (hi_x - lo_x), 1e-3)
+    pad_y = np.maximum(1e-6 * (hi_y - lo_y), 1e-3)
+    lo_x, hi_x, lo_y, hi_y = lo_x - pad_x, hi_x + pad_x, lo_y - pad_y, hi_y + pad_y
+    hm = np.zeros((kernel.NCHUNK, n_slices, p, q))
+    hp = np.zeros_like(hm) if estimator == "thesis" else dummy
+    hc = np.zeros_like(hm) if estimator == "thesis" else dummy
+    descend_main(xs, ys, z_top, wind, parameters=samples.parameters,
+                 slices=arrays(kernel.MODE_BIN, lo_x, p / (hi_x - lo_x), lo_y, q / (hi_y - lo_y),
+                               bounds, hm, hp, hc), **kw)
+    x_edges = lo_x[:, None] + (hi_x - lo_x)[:, None] * np.linspace(0, 1, p + 1)[None]
+    y_edges = lo_y[:, None] + (hi_y - lo_y)[:, None] * np.linspace(0, 1, q + 1)[None]
+    area = ((hi_x - lo_x) / p * (hi_y - lo_y) / q)[:, None, None]
+    total_mass = float(mass.sum())
+    if estimator == "mass":
+        dens = hm.sum(axis=0) / area
+    else:
+        s, c = hp.sum(axis=0), hc.sum(axis=0)
+        mean = np.divide(s, c, out=np.zeros_like(s), where=c > 0)
+        norm = (mean * area).sum(axis=(1, 2), keepdims=True)
+        dens = total_mass * mean / np.where(norm > 0, norm, 1.0)
+    if smooth_bins > 0:
+        from scipy.ndimage import gaussian_filter
+
+        dens = np.stack([gaussian_filter(d, smooth_bins, mode="constant") for d in dens])
+        norm = (dens * area).sum(axis=(1, 2), keepdims=True)
+        dens = total_mass * dens / np.where(norm > 0, norm, 1.0)
+    attrs = {"estimator": estimator, "samples": len(samples),
+             "converged": int(bvp.converged.sum()), "sampling": samples.method,
+             "z_max_m": z_top, "z_min_m": float(bottom_altitude_m), "resolution_m": dr,
+             "bins": f"{p}x{q}", "probability_in_slices": total_mass,
+             "smooth_bins": float(smooth_bins)}
+    return Slices(altitudes, x_edges, y_edges, dens, attrs)
