@@ -8,7 +8,9 @@ sample's desired impact point.
 is corrected with the identity Jacobian (exact for winds that do not vary horizontally, where the
 trajectory only translates); later corrections are Newton steps with a Jacobian from batched
 forward differences (two extra descents per unconverged sample), all through the numba kernel of
-:mod:`airdrop.core.descent`.  ``iterations`` counts shots, as the thesis's tables do; the
+:mod:`airdrop.core.descent`.  The Newton step is safeguarded: capped at a few times the miss,
+and halved (from the last accepted point) whenever a shot misses by more than that point did or
+leaves the wind data.  ``iterations`` counts shots, as the thesis's tables do; the
 Jacobian's descents are counted in ``evaluations``.
 """
 
@@ -66,6 +68,24 @@ class BVPResult:
                 "seconds_per_solve": self.seconds / max(n, 1)}
 
 
+def self_jacobian_step(s, idx, err, base, parameters, wind, top, h, kw):
+    """Newton step ``J^-1 err`` with a forward-difference Jacobian at ``s[idx]``."""
+    par = parameters.take(idx)
+    dx = descend_main(s[idx, 0] + h, s[idx, 1], top, wind, parameters=par, **kw)
+    dy = descend_main(s[idx, 0], s[idx, 1] + h, top, wind, parameters=par, **kw)
+    j11 = (dx.impact_xy[:, 0] - base[:, 0]) / h
+    j21 = (dx.impact_xy[:, 1] - base[:, 1]) / h
+    j12 = (dy.impact_xy[:, 0] - base[:, 0]) / h
+    j22 = (dy.impact_xy[:, 1] - base[:, 1]) / h
+    det = j11 * j22 - j12 * j21
+    bad = ~(np.abs(det) > 1e-6) | (dx.status == 2) | (dy.status == 2)
+    det = np.where(bad, 1.0, det)
+    step = np.column_stack([(j22 * err[:, 0] - j12 * err[:, 1]) / det,
+                            (-j21 * err[:, 0] + j11 * err[:, 1]) / det])
+    step[bad] = err[bad]
+    return step
+
+
 def solve_fast(targets_xy, parameters: Parameters, wind, top_altitude_m: float, vehicle=None, *,
                step_m: float = 4.0, atmosphere=None, tol_m: float = 1e-3,
                max_iterations: int = 20, fd_step_m: float = 1.0) -> BVPResult:
@@ -97,6 +117,11 @@ def solve_fast(targets_xy, parameters: Parameters, wind, top_altitude_m: float, 
     miss = np.full(n, np.inf)
     trace = np.full(n, np.nan)
     left = np.zeros(n, dtype=bool)
+    # safeguard: the last accepted point, its miss and the step taken from it; a shot that
+    # misses by more than the last accepted one (or leaves the wind) halves that step
+    s_ok = s.copy()
+    miss_ok = np.full(n, np.inf)
+    step_ok = np.zeros((n, 2))
     active = np.arange(n)
     evals = 0
     for it in range(1, max_iterations + 1):
@@ -107,36 +132,49 @@ def solve_fast(targets_xy, parameters: Parameters, wind, top_altitude_m: float, 
         evals += active.size
         iters[active] += 1
         out = d.status == 2
-        left[active[out]] = True
         err = d.impact_xy - tgt[active]
-        miss[active] = np.hypot(err[:, 0], err[:, 1])
-        trace[active] = d.liouville_integral
-        done = (miss[active] < tol_m) & ~out
-        conv[active[done]] = True
-        keep = ~done & ~out
-        active, err = active[keep], err[keep]
-        if active.size == 0 or it == max_iterations:
-            break
-        if it == 1 or translation_invariant:
-            step = err
+        m_new = np.where(out, np.inf, np.hypot(err[:, 0], err[:, 1]))
+        worse = (m_new >= miss_ok[active]) & np.isfinite(miss_ok[active])
+        if it == 1:
+            left[active[out]] = True  # the target itself starts outside the wind: a real error
+            keep0 = ~out
+            active, err, m_new, worse, d_keep = active[keep0], err[keep0], m_new[keep0], \
+                worse[keep0], keep0
         else:
-            par = parameters.take(active)
-            base = d.impact_xy[keep]
-            dx = descend_main(s[active, 0] + fd_step_m, s[active, 1], top_altitude_m, wind,
-                              parameters=par, **kw)
-            dy = descend_main(s[active, 0], s[active, 1] + fd_step_m, top_altitude_m, wind,
-                              parameters=par, **kw)
-            evals += 2 * active.size
-            j11 = (dx.impact_xy[:, 0] - base[:, 0]) / fd_step_m
-            j21 = (dx.impact_xy[:, 1] - base[:, 1]) / fd_step_m
-            j12 = (dy.impact_xy[:, 0] - base[:, 0]) / fd_step_m
-            j22 = (dy.impact_xy[:, 1] - base[:, 1]) / fd_step_m
-            det = j11 * j22 - j12 * j21
-            bad = ~(np.abs(det) > 1e-6)
-            det = np.where(bad, 1.0, det)
-            step = np.column_stack([(j22 * err[:, 0] - j12 * err[:, 1]) / det,
-                                    (-j21 * err[:, 0] + j11 * err[:, 1]) / det])
-            step[bad] = err[bad]
-        s[active] -= step
+            d_keep = np.ones(active.size, dtype=bool)
+        good = ~worse
+        ia = active[good]
+        miss[ia] = m_new[good]
+        trace[ia] = d.liouville_integral[d_keep][good]
+        done = good & (m_new < tol_m)
+        conv[active[done]] = True
+        # backtrack the worse ones: halve the step from the last accepted point
+        ib = active[worse]
+        step_ok[ib] *= 0.5
+        s[ib] = s_ok[ib] - step_ok[ib]
+        # new Newton steps from the improved ones
+        improve = good & ~done
+        active_new = active[improve]
+        err_new = err[improve]
+        if it == max_iterations:
+            break
+        if active_new.size:
+            s_ok[active_new] = s[active_new]
+            miss_ok[active_new] = m_new[improve]
+            if it == 1 or translation_invariant:
+                step = err_new
+            else:
+                step = self_jacobian_step(s, active_new, err_new, d.impact_xy[d_keep][improve],
+                                          parameters, wind, top_altitude_m, fd_step_m, kw)
+                evals += 2 * active_new.size
+            # a Newton step much longer than the miss signals a poor Jacobian: cap it
+            norm = np.hypot(step[:, 0], step[:, 1])
+            cap = 4.0 * m_new[improve] + 10.0
+            step *= np.minimum(1.0, cap / np.maximum(norm, 1e-300))[:, None]
+            step_ok[active_new] = step
+            s[active_new] = s_ok[active_new] - step
+        active = np.concatenate([active_new, ib])
+        active.sort()
+    miss[~np.isfinite(miss)] = np.inf
     return BVPResult(s, conv, iters, miss, trace, left, int(evals),
                      time.perf_counter() - t0, "fast")
