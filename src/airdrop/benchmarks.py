@@ -9,6 +9,13 @@ Figures (higher is better):
     Main-canopy descents from 1,000 m per second with 4 m altitude steps in a 3D grid wind.
 ``main_descents_profile_per_s``
     The same in the wind profile.
+``planner_2m_grid3d_s``, ``planner_2m_peak_mb``
+    The whole planner (N = 2,000,000, 3D grid wind, z_t 240-1,000 m, 120 x 120 bins,
+    4 m slices): wall time and peak resident memory of a fresh process (``--quick``: N = 200,000,
+    keys ``planner_200k_grid3d_s`` and ``planner_200k_peak_mb``).
+``bvp_per_s``, ``bvp_scipy_baseline_per_s``
+    BVPs solved per second by the batched solver (the planner run's BVP stage) and by a
+    per-sample ``solve_ivp`` shooting solver on a few samples of the same problem.
 
 Each figure is the best of a few repetitions after a warm-up call (numba compile excluded).
 """
@@ -85,7 +92,8 @@ def run(quick: bool = False) -> dict:
                    repeat)
     import numba
 
-    return {
+    planner = _planner_figures(quick)
+    return {**planner,
         "drops_per_s": n_drops / t_drops,
         "main_descents_per_s": n_desc / t_grid,
         "main_descents_profile_per_s": n_desc / t_prof,
@@ -96,3 +104,52 @@ def run(quick: bool = False) -> dict:
             "python": platform.python_version(), "numba": numba.__version__,
         },
     }
+
+
+_PLANNER_SCRIPT = r"""
+import json, resource, sys, time
+import numpy as np
+from airdrop.benchmarks import _grid_wind
+from airdrop.distributions import Gaussian, ImpactDistribution
+from airdrop.planner import PlannerSettings, plan
+n = int(sys.argv[1])
+wind = _grid_wind(None)
+dist = ImpactDistribution([Gaussian((0.0, 0.0), ((1e5, 0.0), (0.0, 1e5)))])
+small = PlannerSettings(samples=2000, bins=(120, 120))
+plan(dist, wind, settings=small)  # compile
+t = time.perf_counter()
+r = plan(dist, wind, settings=PlannerSettings(samples=n, bins=(120, 120)))
+wall = time.perf_counter() - t
+peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+print(json.dumps({"wall_s": wall, "peak_mb": peak, "bvp_s": r.seconds["bvp"],
+                  "not_converged": int((~r.bvp.converged).sum()),
+                  "mean_iterations": float(r.bvp.iterations.mean())}))
+"""
+
+
+def _planner_figures(quick: bool) -> dict:
+    import json
+    import subprocess
+    import sys
+
+    from .distributions import Gaussian, ImpactDistribution
+    from .planner import discretize
+    from .planner.baseline import solve_scipy
+    from .uncertainty import Uncertainty
+
+    n = 200_000 if quick else 2_000_000
+    out = subprocess.run([sys.executable, "-c", _PLANNER_SCRIPT, str(n)], capture_output=True,
+                         text=True, check=True)
+    fig = json.loads(out.stdout.strip().splitlines()[-1])
+    tag = "200k" if quick else "2m"
+    wind = _grid_wind(None)
+    dist = ImpactDistribution([Gaussian((0.0, 0.0), ((1e5, 0.0), (0.0, 1e5)))])
+    s = discretize(dist, Uncertainty(), 3 if quick else 10, method="random", seed=4)
+    t = time.perf_counter()
+    solve_scipy(s.impact_xy, s.parameters, wind, 1000.0)
+    base = len(s) / (time.perf_counter() - t)
+    return {f"planner_{tag}_grid3d_s": fig["wall_s"], f"planner_{tag}_peak_mb": fig["peak_mb"],
+            "bvp_per_s": n / fig["bvp_s"], "bvp_scipy_baseline_per_s": base,
+            "bvp_speedup": n / fig["bvp_s"] / base,
+            "planner_not_converged": fig["not_converged"],
+            "planner_mean_bvp_shots": fig["mean_iterations"]}

@@ -51,6 +51,10 @@ class MainDescent:
     liouville_integral: np.ndarray
 
 
+#: Largest wind-plane stack (one plane per half-level) built for a 3D grid [bytes].
+PLANES_MAX_BYTES = 512 * 2 ** 20
+
+
 def altitude_levels(start_altitude_m: float, step_m: float) -> np.ndarray:
     """Levels from ``start_altitude_m`` down to exactly 0 with steps of at most ``step_m``."""
     h0 = positive("start_altitude_m", start_altitude_m)
@@ -108,6 +112,16 @@ def descend_main(x_m, y_m, start_altitude_m: float, wind: WindField,
     drag_coef = np.ascontiguousarray(rho * vehicle.main.area_m2 / (2.0 * mt))
     grav = np.ascontiguousarray(vehicle.mass_kg * G0 / mt)
     lvl_k, lvl_f = _levels_on_axis(wind, half)
+    grid = wind.kernel_grid()
+    if wind.x_m.size > 1 and wind.y_m.size > 1 and \
+            half.size * wind.x_m.size * wind.y_m.size * 24 <= PLANES_MAX_BYTES:
+        # interpolate the 3D field in altitude once per half-level: bilinear in the kernel
+        w = wind.velocity_ms
+        k1 = np.minimum(lvl_k + 1, w.shape[2] - 1)
+        planes = ((1.0 - lvl_f)[None, None, :, None] * w[:, :, lvl_k]
+                  + lvl_f[None, None, :, None] * w[:, :, k1])
+        grid = grid[:3] + (np.ascontiguousarray(planes),) + grid[4:]
+        lvl_k, lvl_f = np.arange(half.size, dtype=np.int64), np.zeros(0)
 
     cd = parameters.main_drag_coefficient
     cosd = np.cos(parameters.wind_direction_offset_rad)
@@ -130,7 +144,7 @@ def descend_main(x_m, y_m, start_altitude_m: float, wind: WindField,
     out = np.empty((n, 8))
     path = np.empty((n, levels.size, 3)) if record_path else np.empty((1, 1, 3))
     kernel.descend_main(x, y, vx, vy, vh, cd, cosd, sind, scale, float(dh), drag_coef, grav,
-                        lvl_k, lvl_f, wind.kernel_grid(), out, path, record_path,
+                        lvl_k, lvl_f, grid, out, path, record_path,
                         kernel.no_slices() if slices is None else slices)
     status = out[:, 6].astype(int)
     status[~inside] = kernel.LEFT_WIND_DOMAIN

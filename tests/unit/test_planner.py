@@ -66,7 +66,7 @@ def test_fast_bvp_3d_wind_converges():
     b = solve_fast(s.impact_xy, s.parameters, smooth_grid_wind(), 1000.0)
     assert (~b.converged).mean() < 0.001
     assert b.miss_m[b.converged].mean() < 0.01
-    assert b.iterations.mean() < 5
+    assert b.iterations.mean() < 8  # Broyden steps: ~6 shots and no Jacobian descents
 
 
 def _rhs_main(vehicle, wind_fn, cd):
@@ -189,9 +189,9 @@ def test_wind_grid_not_covering_names_the_sample():
 
 
 def test_nonconverged_samples_are_counted_and_excluded():
-    # three shots (one identity step, one Newton step) leave most samples of a horizontally
-    # varying wind a few cm off at 1 mm tolerance
-    r = _small_plan(wind=smooth_grid_wind(), max_iterations=3, tol_m=0.001)
+    # five shots (an identity step, then Broyden steps) leave about half the samples of a
+    # horizontally varying wind more than 1 mm off
+    r = _small_plan(wind=smooth_grid_wind(), max_iterations=5, tol_m=0.001)
     bad = int((~r.bvp.converged).sum())
     assert 0 < bad < len(r.samples)
     assert r.warnings and f"{bad} of {len(r.samples)} BVPs did not converge" in r.warnings[0]

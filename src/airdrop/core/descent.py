@@ -64,7 +64,10 @@ def descend_main(x0, y0, vx0, vy0, vh0, cd, wind_cos, wind_sin, wind_scale, dh, 
     drag_coef, grav : ndarray, shape (2 n + 1,)
         Per half-level ``rho S / (2 (m + m_a))`` [m-1] and ``m g / (m + m_a)`` [m s-2].
     lvl_k, lvl_f : ndarray, shape (2 n + 1,)
-        Wind-grid altitude cell index and fraction per half-level.
+        Wind-grid altitude cell index and fraction per half-level.  An empty ``lvl_f`` means the
+        wind grid's third axis already holds one horizontal plane per half-level (``lvl_k`` is
+        then ``0 .. 2n``): the interpolation in altitude was done once by the caller and each
+        evaluation is bilinear (needs an x and a y axis of length > 1).
     wind : tuple
         Wind grid, see :mod:`airdrop.core.wind_interp`.
     out : ndarray, shape (N, 8)
@@ -145,6 +148,22 @@ def _block(p0, p1, chunk, x0, y0, vx0, vy0, vh0, cd, wind_cos, wind_sin, wind_sc
               + c11 * (gh * w[i1, j1, k, 2] + fh * w[i1, j1, k1, 2]))
         return wn, we, wu, okx and oky
 
+    def wind_plane(x, y, k):
+        # bilinear on a wind plane already interpolated to this half-level (w[:, :, k])
+        i, fx, okx = cell(ax, nx, ux_uniform, ox, ix, x)
+        j, fy, oky = cell(ay, ny, uy_uniform, oy, iy, y)
+        c00 = (1.0 - fx) * (1.0 - fy)
+        c01 = (1.0 - fx) * fy
+        c10 = fx * (1.0 - fy)
+        c11 = fx * fy
+        wn = (c00 * w[i, j, k, 0] + c01 * w[i, j + 1, k, 0] + c10 * w[i + 1, j, k, 0]
+              + c11 * w[i + 1, j + 1, k, 0])
+        we = (c00 * w[i, j, k, 1] + c01 * w[i, j + 1, k, 1] + c10 * w[i + 1, j, k, 1]
+              + c11 * w[i + 1, j + 1, k, 1])
+        wu = (c00 * w[i, j, k, 2] + c01 * w[i, j + 1, k, 2] + c10 * w[i + 1, j, k, 2]
+              + c11 * w[i + 1, j + 1, k, 2])
+        return wn, we, wu, okx and oky
+
     def visit(level, st, m):
         if mode == MODE_BOUNDS:
             for b in range(m):
@@ -189,6 +208,8 @@ def _block(p0, p1, chunk, x0, y0, vx0, vy0, vh0, cd, wind_cos, wind_sin, wind_sc
     sn = wind_sin[p0:p1]
     sc = wind_scale[p0:p1]
     constant_levels = nx == 1 and ny == 1
+    # planes: the caller passed w[:, :, half_level] already interpolated in altitude
+    planes = nx > 1 and ny > 1 and lvl_f.shape[0] == 0
     for b in range(m):
         p = p0 + b
         st[0, b] = x0[p]
@@ -213,8 +234,16 @@ def _block(p0, p1, chunk, x0, y0, vx0, vy0, vh0, cd, wind_cos, wind_sin, wind_sc
             src = st if stage == 0 else tmp
             lv = lev if stage == 0 else (lev + 1 if stage < 3 else lev + 2)
             kz = lvl_k[lv]
-            fz = lvl_f[lv]
-            if not constant_levels:
+            fz = lvl_f[lv] if not planes else 0.0
+            if planes:
+                for b in range(m):
+                    wn, we, wu, good = wind_plane(src[0, b], src[1, b], kz)
+                    wbuf[0, b] = wn
+                    wbuf[1, b] = we
+                    wbuf[2, b] = wu
+                    if not good:
+                        ok[b] = False
+            elif not constant_levels:
                 for b in range(m):
                     wn, we, wu, good = wind_lane(src[0, b], src[1, b], kz, fz)
                     wbuf[0, b] = wn

@@ -6,9 +6,10 @@ sample's desired impact point.
 
 :func:`solve_fast` is the batched solver of this package: the first shot starts at the target and
 is corrected with the identity Jacobian (exact for winds that do not vary horizontally, where the
-trajectory only translates); later corrections are Newton steps with a Jacobian from batched
-forward differences (two extra descents per unconverged sample), all through the numba kernel of
-:mod:`airdrop.core.descent`.  The Newton step is safeguarded: capped at a few times the miss,
+trajectory only translates); later corrections are quasi-Newton steps with a per-sample Broyden
+Jacobian (no extra descents), and after ``FD_AFTER`` shots Newton steps with a Jacobian from
+batched forward differences (two extra descents per unconverged sample), all through the numba
+kernel of :mod:`airdrop.core.descent`.  The Newton step is safeguarded: capped at a few times the miss,
 and halved (from the last accepted point) whenever a shot misses by more than that point did or
 leaves the wind data.  ``iterations`` counts shots, as the thesis's tables do; the
 Jacobian's descents are counted in ``evaluations``.
@@ -68,6 +69,21 @@ class BVPResult:
                 "seconds_per_solve": self.seconds / max(n, 1)}
 
 
+#: Shot after which the Broyden Jacobian gives way to forward differences.
+FD_AFTER = 8
+
+
+def _solve2(j, f):
+    """Solve the 2x2 systems ``j x = f`` (falls back to ``x = f`` where ``j`` is singular)."""
+    det = j[:, 0, 0] * j[:, 1, 1] - j[:, 0, 1] * j[:, 1, 0]
+    bad = ~(np.abs(det) > 1e-6)
+    det = np.where(bad, 1.0, det)
+    x = np.column_stack([(j[:, 1, 1] * f[:, 0] - j[:, 0, 1] * f[:, 1]) / det,
+                         (-j[:, 1, 0] * f[:, 0] + j[:, 0, 0] * f[:, 1]) / det])
+    x[bad] = f[bad]
+    return x
+
+
 def self_jacobian_step(s, idx, err, base, parameters, wind, top, h, kw):
     """Newton step ``J^-1 err`` with a forward-difference Jacobian at ``s[idx]``."""
     par = parameters.take(idx)
@@ -122,6 +138,8 @@ def solve_fast(targets_xy, parameters: Parameters, wind, top_altitude_m: float, 
     s_ok = s.copy()
     miss_ok = np.full(n, np.inf)
     step_ok = np.zeros((n, 2))
+    err_ok = np.zeros((n, 2))
+    jac = np.broadcast_to(np.eye(2), (n, 2, 2)).copy()  # Broyden estimate per sample
     active = np.arange(n)
     evals = 0
     for it in range(1, max_iterations + 1):
@@ -159,10 +177,20 @@ def solve_fast(targets_xy, parameters: Parameters, wind, top_altitude_m: float, 
         if it == max_iterations:
             break
         if active_new.size:
+            if it > 1 and not translation_invariant:
+                # Broyden's update from the secant between the last two accepted shots
+                ds = s[active_new] - s_ok[active_new]
+                df = err_new - err_ok[active_new]
+                jd = np.einsum("nij,nj->ni", jac[active_new], ds)
+                den = np.maximum((ds * ds).sum(axis=1), 1e-300)
+                jac[active_new] += (df - jd)[:, :, None] * ds[:, None, :] / den[:, None, None]
             s_ok[active_new] = s[active_new]
             miss_ok[active_new] = m_new[improve]
+            err_ok[active_new] = err_new
             if it == 1 or translation_invariant:
                 step = err_new
+            elif it < FD_AFTER:
+                step = _solve2(jac[active_new], err_new)
             else:
                 step = self_jacobian_step(s, active_new, err_new, d.impact_xy[d_keep][improve],
                                           parameters, wind, top_altitude_m, fd_step_m, kw)

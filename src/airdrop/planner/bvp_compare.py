@@ -79,29 +79,31 @@ THESIS_TABLE_3_4 = {
 }
 
 
-def analytic_field(half_width_m: float = 6000.0, spacing_m: float = 200.0,
+def analytic_field(half_width_m: float = 8000.0, spacing_m: float = 200.0,
                    top_m: float = 1100.0, dz_m: float = 50.0) -> GridWind:
     """A smooth, strongly varying analytic 3D wind on a regular grid (x north, y east).
 
     With ``theta`` the direction the wind blows towards (from north, clockwise) and ``V`` its
     speed::
 
-        theta = -pi/4 + (pi/2) h / 1000 m + 0.6 sin(2 pi x / 6 km) cos(2 pi y / 6 km)
-        V     = 10 + 5 sin(2 pi (x + y) / 5 km + 2 pi h / 1.5 km)             [5, 15] m/s
+        theta = -pi/4 + (pi/2) h / 1000 m + 1.0 sin(2 pi x / 4 km) cos(2 pi y / 4 km)
+        V     = 10 + 5 sin(2 pi (x + y) / 4 km + 2 pi h / 1.5 km)             [5, 15] m/s
         w_up  = 0.4 sin(2 pi x / 4 km) sin(2 pi y / 4 km) sin(pi h / 1.1 km)  [-0.4, 0.4] m/s
 
-    i.e. the wind veers by 90 degrees from the ground to 1,000 m, meanders by +-0.6 rad over a few
-    kilometres and its speed varies by a factor 3 along a horizontal wave that tilts with altitude
-    (horizontal shear up to ~0.009 s-1, so the start point -> impact map is far from a
-    translation).  The grid spans +-``half_width_m`` around the origin, enough for every
-    comparison trajectory (targets within ~1.3 km, drifts ~2 km).
+    i.e. the wind veers by 90 degrees from the ground to 1,000 m, meanders by +-1 rad over 4 km
+    and its speed varies by a factor 3 along a horizontal wave that tilts with altitude
+    (horizontal shear up to ~0.016 s-1 against a ~135 s descent, so the start point -> impact
+    map is far from a translation).  The grid (200 m x 200 m x 50 m) spans +-``half_width_m``
+    around the origin, enough for every comparison trajectory (targets within ~1.3 km of the
+    origin, drifts up to ~2 km).  The meander amplitude and the wavelengths were picked among a
+    few candidates as "strong but mostly solvable"; the comparison's outcome depends on them.
     """
     x = np.arange(-half_width_m, half_width_m + 0.5 * spacing_m, spacing_m)
     h = np.arange(0.0, top_m + 0.5 * dz_m, dz_m)
     X, Y, H = np.meshgrid(x, x, h, indexing="ij")
     theta = (-np.pi / 4 + (np.pi / 2) * H / 1000.0
-             + 0.6 * np.sin(2 * np.pi * X / 6000.0) * np.cos(2 * np.pi * Y / 6000.0))
-    speed = 10.0 + 5.0 * np.sin(2 * np.pi * (X + Y) / 5000.0 + 2 * np.pi * H / 1500.0)
+             + 1.0 * np.sin(2 * np.pi * X / 4000.0) * np.cos(2 * np.pi * Y / 4000.0))
+    speed = 10.0 + 5.0 * np.sin(2 * np.pi * (X + Y) / 4000.0 + 2 * np.pi * H / 1500.0)
     up = (0.4 * np.sin(2 * np.pi * X / 4000.0) * np.sin(2 * np.pi * Y / 4000.0)
           * np.sin(np.pi * H / 1100.0))
     return GridWind(x, x, h, speed * np.cos(theta), speed * np.sin(theta), up)
@@ -160,16 +162,14 @@ def compare(n: int = 500, seed: int = 2020, quick: bool = False) -> dict:
 def _fmt(key, v):
     if v is None:
         return "-"
-    if key in ("runs",):
-        return f"{int(v)}"
-    if key == "not_converged":
+    if key in ("runs", "not_converged"):
         return f"{int(v)}"
     if key == "seconds_per_solve":
-        return f"{v:.2g} s" if v >= 0.01 else f"{v * 1e3:.2g} ms"
+        return f"{v:.2f} s" if v >= 0.01 else f"{v * 1e3:.2g} ms"
     if key == "mean_miss_m":
         return f"{v:.2f} m" if v >= 0.01 or v == 0 else f"{v:.1e} m"
     if key == "iterations_per_s":
-        return f"{v:.4g}"
+        return f"{v:,.0f}" if v >= 1000 else f"{v:.2f}"
     return f"{v:.2f}"
 
 
