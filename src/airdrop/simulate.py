@@ -221,6 +221,11 @@ def simulate(release: Release, policy: TransitionPolicy, wind: WindField,
     if never.any():
         warnings.append(f"{int(never.sum())} drop(s) landed under the drogue: the main was "
                         "never deployed")
+    slow = np.isfinite(t_open) & (t_open > 60.0)
+    if slow.any():
+        warnings.append(f"{int(slow.sum())} drop(s) deployed the main at a snatch speed so low "
+                        f"that it takes {np.nanmax(t_open[slow]):.0f} s to open (Eq. 14); "
+                        "deploy after the package has gathered speed")
     if np.any(status == kernel.TIME_LIMIT):
         warnings.append(f"{int(np.sum(status == kernel.TIME_LIMIT))} drop(s) had not landed "
                         f"after {max_time_s:g} s")

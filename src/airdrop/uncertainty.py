@@ -149,7 +149,13 @@ class Uncertainty:
         """
         if int(n) < 1:
             raise InputError("runs", n, "must be >= 1")
-        ss = seed if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(seed)
+        if isinstance(seed, np.random.SeedSequence):
+            # spawn from a copy: spawning advances the caller's sequence, and the same seed
+            # object must give the same draws every time
+            ss = np.random.SeedSequence(seed.entropy, spawn_key=seed.spawn_key,
+                                        pool_size=seed.pool_size)
+        else:
+            ss = np.random.SeedSequence(seed)
         streams = [np.random.default_rng(s) for s in ss.spawn(3)]
         values = [getattr(self, k).sample(int(n), rng) for k, rng in
                   zip(Parameters.names(), streams)]

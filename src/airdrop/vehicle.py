@@ -64,8 +64,7 @@ class InflationModel:
         reproduces the thesis's inflation distance: deployed at 1,000 m from drogue descent
         (~41 m/s, no wind), the Appendix B package is within 1 % of its Eq. (31) rate 129 m
         lower, against the thesis's ``z_inf = 130 m`` (Chapter 3).  It gives an opening time
-        ``t0 = 12.1 D0 / V_S`` (2.7 s), a fill constant within the range reported for solid
-        canopies.
+        ``t0 = 6.05 D0 / V_S`` (2.7 s at 41 m/s).
     eta : float
         Line-stretch ratio ``eta`` of Eq. (13)/(15) [-], in (0, 1).  Default 0.1: the canopy mouth
         at line stretch spans a tenth of the inflated radius.

@@ -25,10 +25,14 @@ def opening_time(r0, porosity, snatch_speed):
 
 @nb.njit(cache=True)
 def radius_and_rate(tau, r0, eta, t0, power):
-    """Canopy radius [m] and its rate [m s-1] at ``tau`` seconds after line stretch."""
-    if tau >= t0:
-        return r0, 0.0
-    if tau < 0.0:
+    """Canopy radius [m] and its rate [m s-1] at ``tau`` (0 <= tau <= t0) seconds after line
+    stretch; after ``t0`` the canopy is the fully inflated main phase, where R = R0."""
+    # Only called during inflation (tau <= t0).  The last RK4 stage of the sub-step that ends
+    # inflation sits at tau = t0 (up to rounding), where the law's left limit applies: R = R0
+    # with the rate still 3 R0 (1 - eta) / t0, not 0.  Clamp rather than switch the rate off.
+    if tau > t0:
+        tau = t0
+    elif tau < 0.0:
         tau = 0.0
     s = tau / t0
     base = eta + (1.0 - eta) * s * s * s

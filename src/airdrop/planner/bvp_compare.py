@@ -131,12 +131,14 @@ SOLVERS = {"ssm": lambda *a: solve_ssm(*a),
            "fast": lambda *a: solve_fast(*a)}
 
 
-def compare(n: int = 500, seed: int = 2020, quick: bool = False) -> dict:
+def compare(n: int = 500, seed: int = 2020, quick: bool = False, *,
+            winds: dict | None = None) -> dict:
     """Rerun the comparison; ``{wind: {solver: BVPResult.summary()}}``.
 
     ``quick`` uses at most 60 samples (for smoke tests).  Solvers per wind: ``ssm``, ``mssm``,
     ``fast``, and for ``field3d`` also ``mssm_nobounds``.  Each summary also holds
-    ``iterations_per_s`` (mean iterations / seconds per solve) and ``evaluations_per_solve``.
+    ``iterations_per_s`` (mean iterations / seconds per solve), ``evaluations_per_solve`` and
+    ``left_wind``.  ``winds`` replaces :func:`comparison_winds` (same names).
     """
     if quick:
         n = min(int(n), 60)
@@ -144,7 +146,7 @@ def compare(n: int = 500, seed: int = 2020, quick: bool = False) -> dict:
     tgt, par = samples.impact_xy, samples.parameters
     warm = np.arange(min(4, n))
     results = {}
-    for wname, wind in comparison_winds().items():
+    for wname, wind in (comparison_winds() if winds is None else winds).items():
         names = ["ssm", "mssm", "fast"] + (["mssm_nobounds"] if wname == "field3d" else [])
         results[wname] = {}
         for sname in names:
