@@ -10,6 +10,15 @@ import numpy as np  # noqa: E402
 
 from .io import atomic_path  # noqa: E402
 
+def _save(fig, target, dpi=120):
+    """Lay out, write the PNG atomically and close the figure."""
+    fig.tight_layout()
+    with atomic_path(target) as tmp:
+        fig.savefig(tmp, dpi=dpi, format="png")
+    plt.close(fig)
+    return target
+
+
 PHASE_STYLE = {0: ("drogue", "tab:blue"), 1: ("main inflating", "tab:orange"),
                2: ("main", "tab:green")}
 
@@ -37,11 +46,7 @@ def plot_trajectory(history, target, run: int = 0, title: str | None = None):
     a2.set_aspect("equal", adjustable="datalim")
     a2.legend()
     fig.suptitle(title or "HALO drop")
-    fig.tight_layout()
-    with atomic_path(target) as tmp:
-        fig.savefig(tmp, dpi=120, format="png")
-    plt.close(fig)
-    return target
+    return _save(fig, target)
 
 
 def plot_dispersion(impacts, target, title: str | None = None):
@@ -63,11 +68,7 @@ def plot_dispersion(impacts, target, title: str | None = None):
     ax.set_aspect("equal", adjustable="datalim")
     ax.legend(loc="upper right", fontsize=8)
     ax.set_title(title or "impact dispersion")
-    fig.tight_layout()
-    with atomic_path(target) as tmp:
-        fig.savefig(tmp, dpi=120, format="png")
-    plt.close(fig)
-    return target
+    return _save(fig, target)
 
 
 def plot_slices(slices, target, altitudes_m=None, title: str | None = None):
@@ -87,8 +88,4 @@ def plot_slices(slices, target, altitudes_m=None, title: str | None = None):
         ax.set_ylabel("north [m]")
         ax.set_aspect("equal", adjustable="datalim")
     fig.suptitle(title or f"marginal slices ({slices.attrs.get('estimator', '?')} estimator)")
-    fig.tight_layout()
-    with atomic_path(target) as tmp:
-        fig.savefig(tmp, dpi=110, format="png")
-    plt.close(fig)
-    return target
+    return _save(fig, target)
