@@ -44,7 +44,7 @@ class _Every10Hz:
     def __init__(self, altitude_m):
         self.altitude_m = altitude_m
 
-    def transition_altitude(self, time_s, state):
+    def transition_altitude(self, time_s, state, index=None):
         return np.full(len(state), self.altitude_m)
 
 

@@ -25,10 +25,13 @@ class TransitionPolicy(Protocol):
 
     static: bool
 
-    def transition_altitude(self, time_s: float, state: np.ndarray) -> np.ndarray:
-        """Deployment altitudes [m] for drops with measured ``state`` (N, 6) at ``time_s``.
+    def transition_altitude(self, time_s: float, state: np.ndarray,
+                            index: np.ndarray) -> np.ndarray:
+        """Deployment altitudes [m] for drops with measured ``state`` (M, 6) at ``time_s``.
 
-        ``state`` columns are ``x, y, h, vx, vy, vh`` (frame of :mod:`airdrop.frame`).
+        ``state`` columns are ``x, y, h, vx, vy, vh`` (frame of :mod:`airdrop.frame`); ``index``
+        (M,) gives each row's drop number in the batch (stable over the descent), so a policy
+        can keep per-drop memory.
         """
 
 
@@ -42,5 +45,5 @@ class FixedAltitude:
     def __post_init__(self):
         in_range("transition.altitude_m", self.altitude_m, 0.0, 1e5)
 
-    def transition_altitude(self, time_s, state):
+    def transition_altitude(self, time_s, state, index=None):
         return np.full(len(state), float(self.altitude_m))

@@ -194,7 +194,8 @@ def simulate(release: Release, policy: TransitionPolicy, wind: WindField,
 
     z_dep = np.full(n, -np.inf)
     if policy.static:
-        z_dep[:] = _checked_altitudes(policy.transition_altitude(0.0, state.copy()), n, h)
+        z_dep[:] = _checked_altitudes(policy.transition_altitude(0.0, state.copy(),
+                                                                 np.arange(n)), n, h)
         advance(z_dep, 0, kmax)
     else:
         k = 0
@@ -202,7 +203,8 @@ def simulate(release: Release, policy: TransitionPolicy, wind: WindField,
             deciding = (phase == kernel.DROGUE) & (status == kernel.RUNNING)
             if not deciding.any():
                 break
-            z = policy.transition_altitude(k * dt, state[deciding].copy())
+            idx = np.flatnonzero(deciding)
+            z = policy.transition_altitude(k * dt, state[idx], idx)
             z = np.asarray(z, float)
             if z.shape != (int(deciding.sum()),):
                 raise InputError("policy.transition_altitude", z,

@@ -51,8 +51,10 @@ class _PolicyEveryUpdate:
         self.altitude_m = altitude_m
         self.calls = 0
 
-    def transition_altitude(self, time_s, state):
+    def transition_altitude(self, time_s, state, index):
         self.calls += 1
+        # the simulator names each row's drop: only drops still under the drogue are asked
+        assert index.shape == (len(state),) and np.all(np.diff(index) > 0)
         return np.full(len(state), self.altitude_m)
 
 
