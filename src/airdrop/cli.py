@@ -180,6 +180,28 @@ def plot_slices_cmd(
     console.print(f"figure written to {out}")
 
 
+@app.command("bvp-compare")
+def bvp_compare(
+    samples: int = typer.Option(500, min=1, help="samples per wind (thesis: 500)"),
+    seed: int = typer.Option(2020, min=0, help="seed of the joint-PDF draws"),
+    quick: bool = typer.Option(False, help="fewer samples and one timing repeat"),
+    out: Optional[Path] = typer.Option(None, help="also write the tables (.md) or figures (.json)"),
+):
+    """Rerun the thesis's BVP study (Tables 3.1-3.4): SSM, MSSM and the fast solver."""
+    from . import io
+    from .planner.bvp_compare import compare, format_tables
+
+    if out is not None and out.suffix not in (".md", ".json"):
+        raise InputError("--out", str(out), "must end in .md or .json")
+    with console.status("solving the BVPs ..."):
+        results = compare(n=samples, seed=seed, quick=quick)
+    text = format_tables(results)
+    typer.echo(text)
+    if out is not None:
+        io.write_text(out, text if out.suffix == ".md" else json.dumps(results, indent=2) + "\n")
+        console.print(f"written to {out}")
+
+
 @app.command()
 def schema():
     """Print the JSON Schema of scenario files."""

@@ -115,12 +115,7 @@ def descend_main(x_m, y_m, start_altitude_m: float, wind: WindField,
     grid = wind.kernel_grid()
     if wind.x_m.size > 1 and wind.y_m.size > 1 and \
             half.size * wind.x_m.size * wind.y_m.size * 24 <= PLANES_MAX_BYTES:
-        # interpolate the 3D field in altitude once per half-level: bilinear in the kernel
-        w = wind.velocity_ms
-        k1 = np.minimum(lvl_k + 1, w.shape[2] - 1)
-        planes = ((1.0 - lvl_f)[None, None, :, None] * w[:, :, lvl_k]
-                  + lvl_f[None, None, :, None] * w[:, :, k1])
-        grid = grid[:3] + (np.ascontiguousarray(planes),) + grid[4:]
+        grid = grid[:3] + (_wind_planes(wind, half, lvl_k, lvl_f),) + grid[4:]
         lvl_k, lvl_f = np.arange(half.size, dtype=np.int64), np.zeros(0)
 
     cd = parameters.main_drag_coefficient
@@ -155,6 +150,22 @@ def descend_main(x_m, y_m, start_altitude_m: float, wind: WindField,
                          "or set wind.out_of_bounds = 'clamp'")
     return MainDescent(out[:, :2].copy(), out[:, 2].copy(), out[:, 3:6].copy(), levels,
                        path if record_path else None, status, out[:, 7].copy())
+
+
+def _wind_planes(wind: WindField, half, lvl_k, lvl_f):
+    """The 3D field interpolated in altitude to each half-level, (nx, ny, 2n+1, 3), cached on
+    the wind object for the last few level sets (the planner descends the same levels often)."""
+    key = (float(half[0]), float(half[-1]), half.size)
+    cache = wind.__dict__.setdefault("_planes_cache", {})
+    if key not in cache:
+        w = wind.velocity_ms
+        k1 = np.minimum(lvl_k + 1, w.shape[2] - 1)
+        planes = ((1.0 - lvl_f)[None, None, :, None] * w[:, :, lvl_k]
+                  + lvl_f[None, None, :, None] * w[:, :, k1])
+        if len(cache) >= 2:
+            cache.pop(next(iter(cache)))
+        cache[key] = np.ascontiguousarray(planes)
+    return cache[key]
 
 
 def _levels_on_axis(wind: WindField, h: np.ndarray):

@@ -101,3 +101,47 @@ def test_main_in_process_exits_2(tmp_path, capsys):
         main(["simulate", str(p)])
     assert e.value.code == 2
     assert "release.altitude_m" in capsys.readouterr().err
+
+
+def test_plan_and_plot_slices(tmp_path):
+    sc = tmp_path / "p.toml"
+    sc.write_text(SCENARIO + """
+[planner]
+samples = 4000
+z_max_m = 800.0
+bins = [30, 30]
+[planner.distribution]
+components = [{ kind = "gaussian", mean_m = [0.0, 1300.0] }]
+exclusions = [{ rectangle_m = [-100.0, 100.0, 1300.0, 1500.0] }]
+""")
+    out, png = tmp_path / "s.nc", tmp_path / "s.png"
+    r = run_cli("plan", sc, "-o", out)
+    assert r.returncode == 0, r.stderr
+    assert "not converged" in r.stdout and out.stat().st_size > 0
+    r = run_cli("plot-slices", out, "-o", png, "--altitude", "800", "--altitude", "300")
+    assert r.returncode == 0, r.stderr
+    assert png.read_bytes()[:4] == b"\x89PNG"
+
+
+@pytest.mark.parametrize("extra, field", [
+    ("[planner]\nz_min_m = 1000\n", "planner.z_min_m"),
+    ("[planner]\nsamples = 0\n", "planner.samples"),
+    ("[planner]\nresolution_m = 0\n", "planner.resolution_m"),
+    ("[planner.distribution]\nexclusions = [{ rectangle_m = [-1e5, 1e5, -1e5, 1e5] }]\n",
+     "zero everywhere"),
+])
+def test_plan_bad_input_exit_2(tmp_path, extra, field):
+    sc = tmp_path / "p.toml"
+    sc.write_text(extra)
+    r = run_cli("plan", sc, "-o", tmp_path / "s.nc")
+    assert r.returncode == 2, r.stderr
+    assert field in r.stderr and "Traceback" not in r.stderr
+    assert not (tmp_path / "s.nc").exists()
+
+
+def test_bvp_compare_quick_prints_the_thesis_tables(tmp_path):
+    r = run_cli("bvp-compare", "--quick", "--out", tmp_path / "t.md")
+    assert r.returncode == 0, r.stderr
+    for table in ("Table 3.1", "Table 3.2", "Table 3.3", "Table 3.4"):
+        assert table in r.stdout
+    assert (tmp_path / "t.md").read_text().count("| Number Not Converged |") == 4

@@ -66,7 +66,7 @@ def test_fast_bvp_3d_wind_converges():
     b = solve_fast(s.impact_xy, s.parameters, smooth_grid_wind(), 1000.0)
     assert (~b.converged).mean() < 0.001
     assert b.miss_m[b.converged].mean() < 0.01
-    assert b.iterations.mean() < 8  # Broyden steps: ~6 shots and no Jacobian descents
+    assert b.iterations.mean() < 5  # measured 2.9 shots (4.9 descents with the Jacobian's)
 
 
 def _rhs_main(vehicle, wind_fn, cd):
@@ -189,9 +189,9 @@ def test_wind_grid_not_covering_names_the_sample():
 
 
 def test_nonconverged_samples_are_counted_and_excluded():
-    # five shots (an identity step, then Broyden steps) leave about half the samples of a
-    # horizontally varying wind more than 1 mm off
-    r = _small_plan(wind=smooth_grid_wind(), max_iterations=5, tol_m=0.001)
+    # two shots (the guess, one Newton step) leave most samples of a horizontally varying wind
+    # more than 1 mm off
+    r = _small_plan(wind=smooth_grid_wind(), max_iterations=2, tol_m=0.001)
     bad = int((~r.bvp.converged).sum())
     assert 0 < bad < len(r.samples)
     assert r.warnings and f"{bad} of {len(r.samples)} BVPs did not converge" in r.warnings[0]
@@ -204,5 +204,19 @@ def test_nonconverged_samples_are_counted_and_excluded():
 
 
 def test_no_converged_sample_is_an_error():
+    # one shot from the quasi-steady guess misses by metres: nothing converges at 1 nm
     with pytest.raises(InputError, match="every BVP failed"):
-        _small_plan(wind=smooth_grid_wind(), max_iterations=1)
+        _small_plan(wind=smooth_grid_wind(), max_iterations=1, tol_m=1e-9)
+
+
+def test_fast_bvp_strong_3d_field_beats_the_thesis_mssm():
+    """The strongly varying field of the BVP comparison (wind turning 90 deg over 1,000 m,
+    meandering +-1 rad over 4 km, 5-15 m/s): thesis Table 3.3 MSSM fails 2.0 % with a 0.42 m
+    mean miss; the issue asks < 0.1 % and < 0.01 m of the fast solver (measured: 0 of 6,000)."""
+    from airdrop.planner.bvp_compare import analytic_field
+
+    dist = ImpactDistribution([Gaussian((0.0, 0.0), ((1e5, 0.0), (0.0, 1e5)))])
+    s = discretize(dist, airdrop.Uncertainty(), 2000, method="random", seed=2020)
+    b = solve_fast(s.impact_xy, s.parameters, analytic_field(), 1000.0)
+    assert (~b.converged).mean() < 0.001
+    assert b.miss_m[b.converged].mean() < 0.01

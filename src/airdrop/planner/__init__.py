@@ -2,10 +2,11 @@
 PDF -> samples -> boundary-value problems -> Stochastic Liouville back-propagation -> x-y marginal
 slices for every altitude between z_t,min and z_t,max."""
 
-from .bvp import BVPResult, solve_fast
+from .bvp import BVPResult, quasi_steady_guess, solve_fast
+from .bvp_thesis import solve_mssm, solve_ssm
 from .joint import GroundSamples, discretize
 from .pipeline import PlannerSettings, PlanResult, plan
 from .slices import Slices, compute_slices, open_slices
 
-__all__ = ["BVPResult", "solve_fast", "GroundSamples", "discretize", "Slices", "compute_slices",
+__all__ = ["BVPResult", "solve_fast", "solve_ssm", "solve_mssm", "quasi_steady_guess", "GroundSamples", "discretize", "Slices", "compute_slices",
            "open_slices", "PlannerSettings", "PlanResult", "plan"]

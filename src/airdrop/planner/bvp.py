@@ -4,14 +4,16 @@ For each sample find ``(x0, y0)`` at the start altitude such that the main-canop
 velocity = local perturbed wind, vertical speed Eq. 31) with the sample's parameters lands on the
 sample's desired impact point.
 
-:func:`solve_fast` is the batched solver of this package: the first shot starts at the target and
-is corrected with the identity Jacobian (exact for winds that do not vary horizontally, where the
-trajectory only translates); later corrections are quasi-Newton steps with a per-sample Broyden
-Jacobian (no extra descents), and after ``FD_AFTER`` shots Newton steps with a Jacobian from
-batched forward differences (two extra descents per unconverged sample), all through the numba
-kernel of :mod:`airdrop.core.descent`.  The Newton step is safeguarded: capped at a few times the miss,
-and halved (from the last accepted point) whenever a shot misses by more than that point did or
-leaves the wind data.  ``iterations`` counts shots, as the thesis's tables do; the
+:func:`solve_fast` is the batched solver of this package.  In a translation-invariant wind the
+first shot starts at the target and
+is corrected with the identity Jacobian, which is exact for winds that do not vary horizontally
+(the trajectory only translates: 2 shots).  Elsewhere the first shot starts from
+:func:`quasi_steady_guess`, the first correction is a Newton step with a forward-difference
+Jacobian (two extra descents), and later ones are quasi-Newton steps with that Jacobian updated
+by Broyden's rule (no extra descents).  Safeguards: a step is capped at a few times the miss; a
+quasi-Newton step that makes the miss worse is replaced by a fresh forward-difference Newton step
+from the last accepted point, and a fresh Newton step that does is halved.  All descents run
+batched through the numba kernel of :mod:`airdrop.core.descent`.  ``iterations`` counts shots, as the thesis's tables do; the
 Jacobian's descents are counted in ``evaluations``.
 """
 
@@ -22,9 +24,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..atmosphere import ThesisAtmosphere
+from ..core.wind_interp import wind_at_points
 from ..descent import descend_main
 from ..errors import InputError, positive
 from ..uncertainty import Parameters
+from ..vehicle import Vehicle, steady_descent_rate
 
 
 @dataclass
@@ -69,8 +74,38 @@ class BVPResult:
                 "seconds_per_solve": self.seconds / max(n, 1)}
 
 
-#: Shot after which the Broyden Jacobian gives way to forward differences.
-FD_AFTER = 8
+def quasi_steady_guess(targets_xy, parameters: Parameters, wind, top_altitude_m: float,
+                       vehicle=None, *, atmosphere=None, step_m: float = 50.0,
+                       local_rate: bool = True) -> np.ndarray:
+    """Start points from stepping each target back up through its perturbed wind, (N, 2).
+
+    The target rises to ``top_altitude_m`` in ``step_m`` steps, each moving it upwind by the
+    horizontal wind (at the current point, mid-step altitude, edge values outside the data) times
+    the step's time at the Eq. (31) descent rate: the local rate (``local_rate``), or the rate at
+    the top altitude as the thesis's listing computes it before ``CalculateGuess``.
+    """
+    vehicle = vehicle or Vehicle()
+    atmosphere = atmosphere or ThesisAtmosphere()
+    tgt = np.asarray(targets_xy, float)
+    h0 = positive("top_altitude_m", top_altitude_m)
+    n_up = max(1, int(np.ceil(h0 / positive("guess_step_m", step_m) - 1e-9)))
+    dh = h0 / n_up
+    cd = parameters.main_drag_coefficient
+    grid = wind.kernel_grid()[:7] + (True,)  # clamp: a guess only needs a plausible wind
+    cs = np.cos(parameters.wind_direction_offset_rad)
+    sn = np.sin(parameters.wind_direction_offset_rad)
+    sc = parameters.wind_magnitude_scale
+    x = np.array(tgt[:, 0], dtype=float, order="C")
+    y = np.array(tgt[:, 1], dtype=float, order="C")
+    for k in range(n_up):
+        h_mid = (k + 0.5) * dh
+        rate = steady_descent_rate(vehicle.main, vehicle.mass_kg, h_mid if local_rate else h0,
+                                   atmosphere, cd)
+        w, _ = wind_at_points(grid, x, y, np.full(x.size, h_mid))
+        dt = dh / np.asarray(rate, float)
+        x = np.ascontiguousarray(x - sc * (cs * w[:, 0] - sn * w[:, 1]) * dt)
+        y = np.ascontiguousarray(y - sc * (sn * w[:, 0] + cs * w[:, 1]) * dt)
+    return np.column_stack([x, y])
 
 
 def _solve2(j, f):
@@ -84,22 +119,17 @@ def _solve2(j, f):
     return x
 
 
-def self_jacobian_step(s, idx, err, base, parameters, wind, top, h, kw):
-    """Newton step ``J^-1 err`` with a forward-difference Jacobian at ``s[idx]``."""
+def _fd_jacobian(s, idx, base, parameters, wind, top, h, kw):
+    """Forward-difference Jacobian d(impact)/d(start) at ``s[idx]`` (base impacts given)."""
     par = parameters.take(idx)
     dx = descend_main(s[idx, 0] + h, s[idx, 1], top, wind, parameters=par, **kw)
     dy = descend_main(s[idx, 0], s[idx, 1] + h, top, wind, parameters=par, **kw)
-    j11 = (dx.impact_xy[:, 0] - base[:, 0]) / h
-    j21 = (dx.impact_xy[:, 1] - base[:, 1]) / h
-    j12 = (dy.impact_xy[:, 0] - base[:, 0]) / h
-    j22 = (dy.impact_xy[:, 1] - base[:, 1]) / h
-    det = j11 * j22 - j12 * j21
-    bad = ~(np.abs(det) > 1e-6) | (dx.status == 2) | (dy.status == 2)
-    det = np.where(bad, 1.0, det)
-    step = np.column_stack([(j22 * err[:, 0] - j12 * err[:, 1]) / det,
-                            (-j21 * err[:, 0] + j11 * err[:, 1]) / det])
-    step[bad] = err[bad]
-    return step
+    j = np.empty((idx.size, 2, 2))
+    j[:, :, 0] = (dx.impact_xy - base) / h
+    j[:, :, 1] = (dy.impact_xy - base) / h
+    bad = (dx.status == 2) | (dy.status == 2)
+    j[bad] = np.eye(2)
+    return j
 
 
 def solve_fast(targets_xy, parameters: Parameters, wind, top_altitude_m: float, vehicle=None, *,
@@ -127,82 +157,93 @@ def solve_fast(targets_xy, parameters: Parameters, wind, top_altitude_m: float, 
     positive("tol_m", tol_m)
     translation_invariant = wind.x_m.size == 1 and wind.y_m.size == 1
     kw = dict(vehicle=vehicle, step_m=step_m, atmosphere=atmosphere, on_outside="flag")
-    s = tgt.copy()
+    s = tgt.copy() if translation_invariant else quasi_steady_guess(
+        tgt, parameters, wind, top_altitude_m, vehicle, atmosphere=atmosphere)
     iters = np.zeros(n, dtype=np.int64)
     conv = np.zeros(n, dtype=bool)
     miss = np.full(n, np.inf)
     trace = np.full(n, np.nan)
     left = np.zeros(n, dtype=bool)
-    # safeguard: the last accepted point, its miss and the step taken from it; a shot that
-    # misses by more than the last accepted one (or leaves the wind) halves that step
+    # Safeguards, per sample: the last accepted point (s_ok: its miss, error and impact), the
+    # Jacobian estimate there, and whether that estimate is a fresh forward difference.
     s_ok = s.copy()
     miss_ok = np.full(n, np.inf)
-    step_ok = np.zeros((n, 2))
     err_ok = np.zeros((n, 2))
-    jac = np.broadcast_to(np.eye(2), (n, 2, 2)).copy()  # Broyden estimate per sample
+    imp_ok = np.zeros((n, 2))
+    step_ok = np.zeros((n, 2))
+    jac = np.broadcast_to(np.eye(2), (n, 2, 2)).copy()
+    fresh = np.zeros(n, dtype=bool)
     active = np.arange(n)
     evals = 0
+
+    def fd_newton(idx):
+        """Forward-difference Jacobian at s_ok[idx] and the Newton step from there."""
+        nonlocal evals
+        j = _fd_jacobian(s_ok, idx, imp_ok[idx], parameters, wind, top_altitude_m, fd_step_m, kw)
+        evals += 2 * idx.size
+        jac[idx] = j
+        fresh[idx] = True
+        return _solve2(j, err_ok[idx])
+
     for it in range(1, max_iterations + 1):
         if active.size == 0:
             break
-        par = parameters.take(active)
-        d = descend_main(s[active, 0], s[active, 1], top_altitude_m, wind, parameters=par, **kw)
+        d = descend_main(s[active, 0], s[active, 1], top_altitude_m, wind,
+                         parameters=parameters.take(active), **kw)
         evals += active.size
         iters[active] += 1
         out = d.status == 2
+        if it == 1:
+            left[active[out]] = True  # the start itself leaves the wind data: a real error
         err = d.impact_xy - tgt[active]
         m_new = np.where(out, np.inf, np.hypot(err[:, 0], err[:, 1]))
-        worse = (m_new >= miss_ok[active]) & np.isfinite(miss_ok[active])
+        better = m_new < miss_ok[active]
         if it == 1:
-            left[active[out]] = True  # the target itself starts outside the wind: a real error
-            keep0 = ~out
-            active, err, m_new, worse, d_keep = active[keep0], err[keep0], m_new[keep0], \
-                worse[keep0], keep0
-        else:
-            d_keep = np.ones(active.size, dtype=bool)
-        good = ~worse
-        ia = active[good]
-        miss[ia] = m_new[good]
-        trace[ia] = d.liouville_integral[d_keep][good]
-        done = good & (m_new < tol_m)
-        conv[active[done]] = True
-        # backtrack the worse ones: halve the step from the last accepted point
-        ib = active[worse]
-        step_ok[ib] *= 0.5
-        s[ib] = s_ok[ib] - step_ok[ib]
-        # new Newton steps from the improved ones
-        improve = good & ~done
-        active_new = active[improve]
-        err_new = err[improve]
+            better &= ~out
+        acc = active[better]
+        if not translation_invariant and it > 1:
+            # Broyden's update of the Jacobian from the secant to the accepted shot
+            ds = s[acc] - s_ok[acc]
+            df = err[better] - err_ok[acc]
+            jd = np.einsum("nij,nj->ni", jac[acc], ds)
+            den = np.maximum((ds * ds).sum(axis=1), 1e-300)
+            jac[acc] += (df - jd)[:, :, None] * ds[:, None, :] / den[:, None, None]
+            fresh[acc] = False
+        s_ok[acc] = s[acc]
+        miss_ok[acc] = miss[acc] = m_new[better]
+        err_ok[acc] = err[better]
+        imp_ok[acc] = d.impact_xy[better]
+        trace[acc] = d.liouville_integral[better]
+        conv[acc[m_new[better] < tol_m]] = True
         if it == max_iterations:
             break
-        if active_new.size:
-            if it > 1 and not translation_invariant:
-                # Broyden's update from the secant between the last two accepted shots
-                ds = s[active_new] - s_ok[active_new]
-                df = err_new - err_ok[active_new]
-                jd = np.einsum("nij,nj->ni", jac[active_new], ds)
-                den = np.maximum((ds * ds).sum(axis=1), 1e-300)
-                jac[active_new] += (df - jd)[:, :, None] * ds[:, None, :] / den[:, None, None]
-            s_ok[active_new] = s[active_new]
-            miss_ok[active_new] = m_new[improve]
-            err_ok[active_new] = err_new
-            if it == 1 or translation_invariant:
-                step = err_new
-            elif it < FD_AFTER:
-                step = _solve2(jac[active_new], err_new)
-            else:
-                step = self_jacobian_step(s, active_new, err_new, d.impact_xy[d_keep][improve],
-                                          parameters, wind, top_altitude_m, fd_step_m, kw)
-                evals += 2 * active_new.size
-            # a Newton step much longer than the miss signals a poor Jacobian: cap it
-            norm = np.hypot(step[:, 0], step[:, 1])
-            cap = 4.0 * m_new[improve] + 10.0
-            step *= np.minimum(1.0, cap / np.maximum(norm, 1e-300))[:, None]
-            step_ok[active_new] = step
-            s[active_new] = s_ok[active_new] - step
-        active = np.concatenate([active_new, ib])
-        active.sort()
-    miss[~np.isfinite(miss)] = np.inf
+        go = acc[~conv[acc]]                      # accepted, not yet converged: next step
+        worse = active[~better & (it > 1)]        # rejected: retreat towards s_ok
+        if translation_invariant:
+            step = err_ok[go]
+        elif it == 1:
+            step = fd_newton(go)
+        else:
+            step = _solve2(jac[go], err_ok[go])
+        # a quasi-Newton step that made things worse is replaced by a fresh Newton step; a
+        # fresh Newton step that did is halved (a descent direction for the squared miss)
+        redo = worse[~fresh[worse]] if worse.size else worse
+        halve = worse[fresh[worse]] if worse.size else worse
+        if redo.size:
+            step_redo = fd_newton(redo)
+        else:
+            step_redo = np.zeros((0, 2))
+        idx = np.concatenate([go, redo])
+        steps = np.concatenate([step, step_redo])
+        # a step much longer than the miss signals a poor Jacobian: cap it
+        norm = np.hypot(steps[:, 0], steps[:, 1])
+        cap = 4.0 * miss_ok[idx] + 10.0
+        steps *= np.minimum(1.0, cap / np.maximum(norm, 1e-300))[:, None]
+        step_ok[idx] = steps
+        step_ok[halve] *= 0.5
+        s[idx] = s_ok[idx] - step_ok[idx]
+        s[halve] = s_ok[halve] - step_ok[halve]
+        active = np.sort(np.concatenate([idx, halve]))
+    s = np.where(np.isfinite(miss_ok)[:, None], s_ok, s)
     return BVPResult(s, conv, iters, miss, trace, left, int(evals),
                      time.perf_counter() - t0, "fast")

@@ -132,16 +132,19 @@ SOLVERS = {"ssm": lambda *a: solve_ssm(*a),
 
 
 def compare(n: int = 500, seed: int = 2020, quick: bool = False, *,
-            winds: dict | None = None) -> dict:
+            winds: dict | None = None, repeats: int = 3) -> dict:
     """Rerun the comparison; ``{wind: {solver: BVPResult.summary()}}``.
 
     ``quick`` uses at most 60 samples (for smoke tests).  Solvers per wind: ``ssm``, ``mssm``,
     ``fast``, and for ``field3d`` also ``mssm_nobounds``.  Each summary also holds
     ``iterations_per_s`` (mean iterations / seconds per solve), ``evaluations_per_solve`` and
-    ``left_wind``.  ``winds`` replaces :func:`comparison_winds` (same names).
+    ``left_wind``.  ``winds`` replaces :func:`comparison_winds` (same names).  Each solve is
+    repeated ``repeats`` times (``quick``: once) and timed by the fastest run, the results being
+    identical (the solvers are deterministic).
     """
     if quick:
         n = min(int(n), 60)
+        repeats = 1
     samples = comparison_samples(n, seed)
     tgt, par = samples.impact_xy, samples.parameters
     warm = np.arange(min(4, n))
@@ -151,7 +154,10 @@ def compare(n: int = 500, seed: int = 2020, quick: bool = False, *,
         results[wname] = {}
         for sname in names:
             SOLVERS[sname](tgt[warm], par.take(warm), wind, TOP_ALTITUDE_M)  # compile, untimed
-            r = SOLVERS[sname](tgt, par, wind, TOP_ALTITUDE_M)
+            runs = [SOLVERS[sname](tgt, par, wind, TOP_ALTITUDE_M)
+                    for _ in range(max(1, int(repeats)))]
+            r = runs[0]
+            r.seconds = min(x.seconds for x in runs)
             summ = r.summary()
             summ["iterations_per_s"] = (summ["mean_iterations"] / summ["seconds_per_solve"]
                                         if summ["seconds_per_solve"] > 0 else float("nan"))

@@ -72,7 +72,7 @@ from ..descent import _levels_on_axis, altitude_levels, descend_main
 from ..errors import InputError, positive
 from ..uncertainty import Parameters
 from ..vehicle import Vehicle, steady_descent_rate
-from .bvp import BVPResult
+from .bvp import BVPResult, quasi_steady_guess
 
 #: MSSM bound half-width at z_t,max and at the ground [m] (thesis text, Fig. 3.6).
 BOUND_TOP_M = 10_000.0
@@ -147,33 +147,10 @@ def _lane(a, dtype=float):
 def coarse_guess(targets_xy, parameters: Parameters, wind, top_altitude_m: float,
                  vehicle: Vehicle | None = None, *, atmosphere=None,
                  step_m: float = 50.0) -> np.ndarray:
-    """The thesis's "good" initial guess (see the module docstring), shape (N, 2).
-
-    The target is stepped up to ``top_altitude_m`` in ``step_m`` altitude steps, each moving it
-    upwind by the sample's perturbed horizontal wind (at the current point and the step's middle
-    altitude, edge values outside the wind data) times ``step_m / vterm``, ``vterm`` the Eq. (31)
-    rate at ``top_altitude_m`` with the sample's C_d.
-    """
-    vehicle = vehicle or Vehicle()
-    atmosphere = atmosphere or ThesisAtmosphere()
-    tgt = np.asarray(targets_xy, float)
-    h0 = positive("top_altitude_m", top_altitude_m)
-    n_up = max(1, int(np.ceil(h0 / positive("guess_step_m", step_m) - 1e-9)))
-    dh = h0 / n_up
-    vterm = np.asarray(steady_descent_rate(vehicle.main, vehicle.mass_kg, h0, atmosphere,
-                                           parameters.main_drag_coefficient), float)
-    grid = wind.kernel_grid()[:7] + (True,)  # clamp: the guess only needs a plausible wind
-    cs = np.cos(parameters.wind_direction_offset_rad)
-    sn = np.sin(parameters.wind_direction_offset_rad)
-    sc = parameters.wind_magnitude_scale
-    x = _lane(tgt[:, 0])
-    y = _lane(tgt[:, 1])
-    for k in range(n_up):
-        w, _ = wind_at_points(grid, x, y, np.full(x.size, (k + 0.5) * dh))
-        dt = dh / vterm
-        x = _lane(x - sc * (cs * w[:, 0] - sn * w[:, 1]) * dt)
-        y = _lane(y - sc * (sn * w[:, 0] + cs * w[:, 1]) * dt)
-    return np.column_stack([x, y])
+    """The thesis's "good" initial guess (see the module docstring), shape (N, 2): the target
+    stepped up through the sample's perturbed wind at the Eq. (31) rate of the top altitude."""
+    return quasi_steady_guess(targets_xy, parameters, wind, top_altitude_m, vehicle,
+                              atmosphere=atmosphere, step_m=step_m, local_rate=False)
 
 
 def _prepare(targets_xy, parameters, wind, top_altitude_m, vehicle, atmosphere, tol_m,

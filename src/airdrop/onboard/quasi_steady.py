@@ -1,0 +1,202 @@
+"""Quasi-steady drogue trajectory prediction (the onboard predictor).
+
+Under the drogue the package falls at the Eq. (31) rate ``v_d(h) = sqrt(2 m g / (rho C_d S))``
+relative to the air and drifts with the wind, so from the measured position at ``h0`` its
+position at altitude ``z < h0`` is
+
+    x(z) = x0 + integral_z^h0 w(h) / (v_d(h) - w_up(h)) dh                    (quasi-steady)
+
+The integral is tabulated once (:class:`DriftTable`, cumulative trapezoid on a fine altitude
+grid), so a prediction for any number of drops and altitudes costs two table look-ups each; the
+solution time is deterministic, as the thesis asks of its analytical propagator (Chapter 3).
+
+With ``lag_correction`` three first-order corrections to the quasi-steady drift are added
+(the package is a first-order lag of the wind, time constant
+``tau = v_d (m + m_a) / (m g)``, about 4 s):
+
+* wind shear: the horizontal velocity lags the wind, so the package is displaced by
+  ``integral tau dw`` along the path (``-tau Delta w`` for a wind step ``Delta w``);
+* density: the descent speed trails the falling ``v_d(h)`` by ``(tau / 2) v_d dv_d/dh``, so the
+  package spends slightly less time per metre than ``1 / v_d`` (about 0.4 %);
+* a measured horizontal velocity off the local wind relaxes to it: ``+tau (v - w) (1 - e^-t/tau)``;
+* a measured descent speed off ``v_d`` (e.g. just after release) changes the time to reach an
+  altitude: the exact constant-density solution of ``dv/dt = g (1 - v^2 / v_d^2)`` gives the
+  excess time, spent drifting with the wind at ``h0``.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from .physics import G0, DrogueParams, air_density
+from .wind import WindColumn
+
+#: Slowest ground descent speed used in the drift integral [m s-1] (guards strong updrafts).
+MIN_DESCENT_MS = 0.5
+
+
+class Track(NamedTuple):
+    """Predicted drogue positions: ``x_m``, ``y_m`` at ``altitude_m`` (same shapes)."""
+
+    altitude_m: np.ndarray
+    x_m: np.ndarray
+    y_m: np.ndarray
+
+
+class DriftTable:
+    """Cumulative quasi-steady drift integrals on a uniform altitude grid ``0..top_m``.
+
+    Parameters
+    ----------
+    wind : WindColumn
+    drogue : DrogueParams
+    top_m : float
+        Highest altitude the table covers [m]; queries above are clamped.
+    dz_m : float
+        Grid step [m].
+    ground_elevation_m : float
+        For the density, Eq. (21).
+    """
+
+    def __init__(self, wind: WindColumn, drogue: DrogueParams, top_m: float,
+                 dz_m: float = 1.0, ground_elevation_m: float = 0.0):
+        if not (np.isfinite(top_m) and top_m > 0 and np.isfinite(dz_m) and dz_m > 0):
+            raise ValueError("drift table: top_m and dz_m must be finite and > 0")
+        n = int(np.ceil(top_m / dz_m)) + 1
+        h = dz_m * np.arange(n)
+        wn, we, wu = wind.at(h)
+        vd = drogue.descent_rate(h, ground_elevation_m)
+        tau = drogue.time_constant_s(h, ground_elevation_m)
+        vz = np.maximum(vd - wu, MIN_DESCENT_MS)
+        self.dz_m = float(dz_m)
+        self.top_m = float(h[-1])
+        self.h = h
+        self.wind = (wn, we, wu)
+        self.vd, self.tau = vd, tau
+        m_a = drogue.apparent_mass_kg(air_density(h, ground_elevation_m))
+        self.g_eff = G0 * drogue.mass_kg / (drogue.mass_kg + m_a)
+        self.time = _cumtrapz(1.0 / vz, dz_m)
+        self.drift = (_cumtrapz(wn / vz, dz_m), _cumtrapz(we / vz, dz_m))
+        tau_mid = 0.5 * (tau[1:] + tau[:-1])
+        # horizontal lag: integral of tau dw along the path; vertical lag: the descent speed
+        # trails the falling v_d(h) by (tau / 2) v_d dv_d/dh, which shortens the time per metre
+        slow = -0.5 * tau * np.gradient(vd, dz_m)
+        self.lag = tuple(np.concatenate([[0.0], np.cumsum(tau_mid * np.diff(w))])
+                         + _cumtrapz(w * slow / vz, dz_m) for w in (wn, we))
+
+    def _at(self, table, h):
+        return np.interp(h, self.h, table)
+
+    def displacement(self, h0, z, velocity=None, lag_correction: bool = True):
+        """Horizontal displacement ``(dx, dy)`` [m] from altitude ``h0`` down to ``z``.
+
+        ``h0`` has shape (N,) (or scalar), ``z`` (N, M) (or broadcastable); ``velocity`` (N, 3)
+        is the measured velocity (north, east, up), needed only for the lag correction.
+        """
+        h0 = np.asarray(h0, float)
+        z = np.minimum(np.asarray(z, float), h0[..., None] if h0.ndim else h0)
+        h0c = h0[..., None] if h0.ndim else h0
+        dx = self._at(self.drift[0], h0c) - self._at(self.drift[0], z)
+        dy = self._at(self.drift[1], h0c) - self._at(self.drift[1], z)
+        if not lag_correction:
+            return dx, dy
+        dx = dx + self._at(self.lag[0], h0c) - self._at(self.lag[0], z)
+        dy = dy + self._at(self.lag[1], h0c) - self._at(self.lag[1], z)
+        if velocity is None:
+            return dx, dy
+        v = np.asarray(velocity, float)
+        vn, ve, vh = (v[..., i][..., None] if h0.ndim else v[..., i] for i in range(3))
+        wn0, we0, wu0 = (self._at(w, h0c) for w in self.wind)
+        vd0, tau0, g0 = (self._at(a, h0c) for a in (self.vd, self.tau, self.g_eff))
+        fallen = np.maximum(h0c - z, 0.0)
+        t_qs = fallen / vd0
+        relax = tau0 * (1.0 - np.exp(-t_qs / tau0))
+        dx = dx + (vn - wn0) * relax
+        dy = dy + (ve - we0) * relax
+        extra = _excess_fall_time(np.clip((wu0 - vh) / vd0, 0.0, 3.0), vd0, g0, fallen)
+        return dx + wn0 * extra, dy + we0 * extra
+
+
+def _cumtrapz(f, dz):
+    return np.concatenate([[0.0], np.cumsum(0.5 * dz * (f[1:] + f[:-1]))])
+
+
+def _excess_fall_time(u, v, g, fallen):
+    """Time to fall ``fallen`` [m] from descent speed ``u v`` minus ``fallen / v`` [s], for
+    ``dv/dt = g (1 - v^2 / v_t^2)`` (constant density); ``u`` is the speed over terminal."""
+    u, v, g, fallen = np.broadcast_arrays(u, v, g, fallen)
+    s = g * fallen / (v * v)                       # fallen in units of v^2 / g
+    below = u < 1.0 - 1e-6
+    above = u > 1.0 + 1e-6
+    out = np.zeros(u.shape)
+    # u < 1: h = (v^2/g) ln(cosh(g t / v + a) / cosh a), a = atanh u
+    a = np.arctanh(np.where(below, u, 0.0))
+    # acosh(cosh(a) e^s) = ln(cosh(a) e^s + sqrt(cosh^2(a) e^(2s) - 1)), evaluated in logs
+    ln_c = np.log(np.cosh(a)) + s
+    t_b = ln_c + np.log1p(np.sqrt(np.maximum(1.0 - np.exp(-2.0 * ln_c), 0.0))) - a
+    # u > 1: h = (v^2/g) ln(sinh(g t / v + b) / sinh b), b = atanh(1/u)
+    b = np.arctanh(np.where(above, 1.0 / np.where(above, u, 2.0), 0.5))
+    ln_s = np.log(np.sinh(b)) + s
+    t_a = ln_s + np.log1p(np.sqrt(1.0 + np.exp(-2.0 * ln_s))) - b
+    out = np.where(below, t_b - s, out)
+    out = np.where(above, t_a - s, out)
+    return out * v / g
+
+
+def predict_quasi_steady(state, wind: WindColumn, drogue: DrogueParams | None = None,
+                         z_min_m: float = 0.0, dz_m: float = 4.0, *, altitudes_m=None,
+                         lag_correction: bool = True, ground_elevation_m: float = 0.0,
+                         table: DriftTable | None = None) -> Track:
+    """Predict the drogue descent from measured ``state`` down to ``z_min_m``.
+
+    Parameters
+    ----------
+    state : array (6,) or (N, 6)
+        Measured ``x, y, h, vx, vy, vh`` [m, m s-1].
+    wind : WindColumn
+    drogue : DrogueParams, optional
+        Appendix B drogue by default.
+    z_min_m, dz_m : float
+        Without ``altitudes_m``: predict at ``h, h - dz, ..., z_min`` (one state) or, for a
+        batch, on the common grid ``z_min, z_min + dz, ... < max h`` (NaN above a drop's ``h``).
+    altitudes_m : array, optional
+        Altitudes to predict at, (M,) or (N, M); values above a drop's ``h`` are NaN.
+    lag_correction : bool
+        Add the first-order lag corrections (module docstring); False is the plain quasi-steady
+        drift.
+    table : DriftTable, optional
+        A prebuilt table (the optimizer keeps one); built here otherwise.
+
+    Returns
+    -------
+    Track
+        ``altitude_m, x_m, y_m`` of shape (M,) for one state, (N, M) for a batch.
+    """
+    drogue = drogue or DrogueParams()
+    s = np.asarray(state, float)
+    single = s.ndim == 1
+    s = np.atleast_2d(s)
+    h0 = s[:, 2]
+    if altitudes_m is None:
+        if single:
+            z = np.append(np.arange(h0[0], z_min_m, -dz_m), z_min_m)
+            z = z[z >= z_min_m][None, :]
+        else:
+            grid = np.arange(z_min_m, np.max(h0), dz_m)
+            z = np.broadcast_to(grid[None, :], (len(s), grid.size))
+    else:
+        z = np.broadcast_to(np.asarray(altitudes_m, float), (len(s),) +
+                            np.shape(altitudes_m)[-1:])
+    if table is None:
+        table = DriftTable(wind, drogue, float(np.max(h0)) + 2.0, min(dz_m, 1.0),
+                           ground_elevation_m)
+    dx, dy = table.displacement(h0, z, s[:, 3:], lag_correction)
+    above = z > h0[:, None]
+    x = np.where(above, np.nan, s[:, :1] + dx)
+    y = np.where(above, np.nan, s[:, 1:2] + dy)
+    z = np.array(z, float)
+    if single:
+        return Track(z[0], x[0], y[0])
+    return Track(z, x, y)

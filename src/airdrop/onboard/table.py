@@ -1,0 +1,181 @@
+"""The planner's x-y marginal slices as plain numpy arrays, and phi_xy at any (x, y, z).
+
+The planner (:mod:`airdrop.planner.slices`) bins each altitude's density on its own uniform
+``p x q`` grid.  :meth:`SliceTable.density_along` evaluates a slice bilinearly between bin centres
+(holding the edge bins' values out to the grid's edges, zero beyond), and interpolates linearly in
+altitude between the two slices that bracket ``z`` (thesis Fig. 3.8); altitudes outside the
+slices' range give zero.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+
+import numpy as np
+
+PURPOSES = ("inverse_cost", "distribution")
+_TOL_M = 1e-6
+
+
+def _frozen(a):
+    a = np.ascontiguousarray(a, dtype=float)
+    a.setflags(write=False)
+    return a
+
+
+def _uniform_edges(name, edges):
+    if edges.ndim != 2 or edges.shape[1] < 2:
+        raise ValueError(f"slices.{name}: must have shape (L, n + 1) with n >= 1")
+    d = np.diff(edges, axis=1)
+    if not np.all(d > 0):
+        raise ValueError(f"slices.{name}: edges must be strictly increasing in each slice")
+    if not np.allclose(d, d[:, :1], rtol=1e-6, atol=0.0):
+        raise ValueError(f"slices.{name}: bins must be uniform in each slice (as the planner "
+                         "writes them)")
+    return edges[:, 0].copy(), (edges[:, -1] - edges[:, 0]) / d.shape[1], edges[:, -1].copy()
+
+
+class SliceTable:
+    """Slices ``phi_xy^i`` [m-2] on per-altitude uniform grids.
+
+    Parameters
+    ----------
+    altitude_m : array (L,)
+        Slice altitudes [m], strictly monotonic (the planner writes them from z_t,max down).
+    x_edges_m : array (L, p + 1), y_edges_m : array (L, q + 1)
+        Uniform bin edges per slice, north and east [m].
+    density : array (L, p, q)
+        Finite, non-negative densities.
+    purpose : {"inverse_cost", "distribution"}
+        How the onboard optimizer uses the map: arg max (Eq. 35) or sampling (Eq. 36).
+    """
+
+    def __init__(self, altitude_m, x_edges_m, y_edges_m, density, purpose="inverse_cost"):
+        alt = np.asarray(altitude_m, float).reshape(-1)
+        xe = np.asarray(x_edges_m, float)
+        ye = np.asarray(y_edges_m, float)
+        d = np.asarray(density, float)
+        n = alt.size
+        if n == 0:
+            raise ValueError("slices.altitude_m: needs at least one slice")
+        for name, a in (("altitude_m", alt), ("x_edges_m", xe), ("y_edges_m", ye),
+                        ("density", d)):
+            if not np.all(np.isfinite(a)):
+                raise ValueError(f"slices.{name}: must be finite")
+        if d.ndim != 3 or d.shape[0] != n or xe.shape != (n, d.shape[1] + 1) or \
+                ye.shape != (n, d.shape[2] + 1):
+            raise ValueError(f"slices: shapes altitude {alt.shape}, x_edges {xe.shape}, y_edges "
+                             f"{ye.shape}, density {d.shape} do not agree: expected (L,), "
+                             "(L, p + 1), (L, q + 1), (L, p, q)")
+        if np.any(d < 0):
+            raise ValueError("slices.density: must be >= 0")
+        if n > 1:
+            step = np.diff(alt)
+            if not (np.all(step > 0) or np.all(step < 0)):
+                raise ValueError("slices.altitude_m: must be strictly monotonic")
+        purpose = str(purpose)
+        if purpose not in PURPOSES:
+            raise ValueError(f"slices.purpose = {purpose!r}: must be one of {PURPOSES}")
+        self.altitude_m, self.x_edges_m, self.y_edges_m, self.density = (
+            _frozen(alt), _frozen(xe), _frozen(ye), _frozen(d))
+        self.purpose = purpose
+        self._x0, self._dx, self._x1 = _uniform_edges("x_edges_m", xe)
+        self._y0, self._dy, self._y1 = _uniform_edges("y_edges_m", ye)
+        self._p, self._q = d.shape[1], d.shape[2]
+        order = np.argsort(alt)
+        self._asc = alt[order]
+        self._order = order
+        self._flat = self.density.reshape(-1)
+
+    # -- construction / storage ----------------------------------------------------------------
+    @classmethod
+    def from_slices(cls, slices) -> "SliceTable":
+        """From the planner's :class:`~airdrop.planner.Slices` (duck-typed: ``altitude_m``,
+        ``x_edges_m``, ``y_edges_m``, ``density`` and ``attrs["purpose"]``)."""
+        attrs = getattr(slices, "attrs", None) or {}
+        return cls(np.asarray(slices.altitude_m), np.asarray(slices.x_edges_m),
+                   np.asarray(slices.y_edges_m), np.asarray(slices.density),
+                   attrs.get("purpose", "inverse_cost"))
+
+    @classmethod
+    def from_npz(cls, path) -> "SliceTable":
+        """Read a table written by :meth:`to_npz` (no pickles are loaded)."""
+        with np.load(path, allow_pickle=False) as f:
+            purpose = str(f["purpose"][()]) if "purpose" in f.files else "inverse_cost"
+            return cls(f["altitude_m"], f["x_edges_m"], f["y_edges_m"], f["density"], purpose)
+
+    def to_npz(self, path) -> str:
+        """Write ``altitude_m, x_edges_m, y_edges_m, density, purpose`` to ``path`` (.npz),
+        atomically (temporary file, then rename)."""
+        path = os.fspath(path)
+        folder = os.path.dirname(os.path.abspath(path))
+        fd, tmp = tempfile.mkstemp(prefix=".slices-", suffix=".npz", dir=folder)
+        try:
+            with os.fdopen(fd, "wb") as fh:
+                np.savez(fh, altitude_m=self.altitude_m, x_edges_m=self.x_edges_m,
+                         y_edges_m=self.y_edges_m, density=self.density,
+                         purpose=np.array(self.purpose))
+            os.replace(tmp, path)
+        except BaseException:
+            if os.path.exists(tmp):
+                os.unlink(tmp)
+            raise
+        return path
+
+    # -- queries ---------------------------------------------------------------------------------
+    @property
+    def z_range_m(self):
+        """``(lowest, highest)`` slice altitude [m]."""
+        return float(self._asc[0]), float(self._asc[-1])
+
+    def __len__(self):
+        return self.altitude_m.size
+
+    def __repr__(self):
+        lo, hi = self.z_range_m
+        return (f"SliceTable({len(self)} slices, {lo:g}..{hi:g} m, {self._p}x{self._q} bins, "
+                f"purpose={self.purpose!r})")
+
+    def density_along(self, x, y, z):
+        """phi_xy [m-2] at points ``(x, y)`` on the slice surface at altitude ``z``.
+
+        Arrays broadcast; the result has their broadcast shape.  Bilinear between bin centres in
+        each slice, linear in altitude between the two bracketing slices; 0 outside a slice's
+        extent, outside the slices' altitude range and at non-finite points.
+        """
+        x, y, z = np.broadcast_arrays(np.asarray(x, float), np.asarray(y, float),
+                                      np.asarray(z, float))
+        ok = np.isfinite(x) & np.isfinite(y) & np.isfinite(z)
+        a = self._asc
+        ok &= (z >= a[0] - _TOL_M) & (z <= a[-1] + _TOL_M)
+        x = np.where(ok, x, 0.0)
+        y = np.where(ok, y, 0.0)
+        z = np.where(ok, z, a[0])
+        if a.size == 1:
+            lo = np.zeros(z.shape, dtype=np.intp)
+            return np.where(ok, self._bilinear(self._order[lo], x, y), 0.0)
+        k = np.clip(np.searchsorted(a, z, side="right") - 1, 0, a.size - 2)
+        t = np.clip((z - a[k]) / (a[k + 1] - a[k]), 0.0, 1.0)
+        v = (1.0 - t) * self._bilinear(self._order[k], x, y) \
+            + t * self._bilinear(self._order[k + 1], x, y)
+        return np.where(ok, v, 0.0)
+
+    def _bilinear(self, s, x, y):
+        """Bilinear value of slice(s) ``s`` (int array) at finite points ``x, y``."""
+        p, q = self._p, self._q
+        x0, dx, y0, dy = self._x0[s], self._dx[s], self._y0[s], self._dy[s]
+        inside = (x >= x0) & (x <= self._x1[s]) & (y >= y0) & (y <= self._y1[s])
+        u = np.clip((x - x0) / dx - 0.5, 0.0, p - 1.0)
+        v = np.clip((y - y0) / dy - 0.5, 0.0, q - 1.0)
+        i0 = np.minimum(u.astype(np.intp), max(p - 2, 0))
+        j0 = np.minimum(v.astype(np.intp), max(q - 2, 0))
+        i1 = np.minimum(i0 + 1, p - 1)
+        j1 = np.minimum(j0 + 1, q - 1)
+        fu = u - i0
+        fv = v - j0
+        base = s * (p * q)
+        f = self._flat
+        val = ((1.0 - fu) * ((1.0 - fv) * f[base + i0 * q + j0] + fv * f[base + i0 * q + j1])
+               + fu * ((1.0 - fv) * f[base + i1 * q + j0] + fv * f[base + i1 * q + j1]))
+        return np.where(inside, val, 0.0)
