@@ -153,15 +153,16 @@ def descend_main(x_m, y_m, start_altitude_m: float, wind: WindField,
 
 
 def _wind_planes(wind: WindField, half, lvl_k, lvl_f):
-    """The 3D field interpolated in altitude to each half-level, (nx, ny, 2n+1, 3), cached on
-    the wind object for the last few level sets (the planner descends the same levels often)."""
+    """The 3D field interpolated in altitude to each half-level, level-major (2n+1, nx, ny, 3),
+    cached on the wind object for the last few level sets (the planner descends the same levels
+    often)."""
     key = (float(half[0]), float(half[-1]), half.size)
     cache = wind.__dict__.setdefault("_planes_cache", {})
     if key not in cache:
         w = wind.velocity_ms
         k1 = np.minimum(lvl_k + 1, w.shape[2] - 1)
-        planes = ((1.0 - lvl_f)[None, None, :, None] * w[:, :, lvl_k]
-                  + lvl_f[None, None, :, None] * w[:, :, k1])
+        planes = ((1.0 - lvl_f)[:, None, None, None] * w[:, :, lvl_k].transpose(2, 0, 1, 3)
+                  + lvl_f[:, None, None, None] * w[:, :, k1].transpose(2, 0, 1, 3))
         if len(cache) >= 2:
             cache.pop(next(iter(cache)))
         cache[key] = np.ascontiguousarray(planes)

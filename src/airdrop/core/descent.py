@@ -65,8 +65,8 @@ def descend_main(x0, y0, vx0, vy0, vh0, cd, wind_cos, wind_sin, wind_scale, dh, 
         Per half-level ``rho S / (2 (m + m_a))`` [m-1] and ``m g / (m + m_a)`` [m s-2].
     lvl_k, lvl_f : ndarray, shape (2 n + 1,)
         Wind-grid altitude cell index and fraction per half-level.  An empty ``lvl_f`` means the
-        wind grid's third axis already holds one horizontal plane per half-level (``lvl_k`` is
-        then ``0 .. 2n``): the interpolation in altitude was done once by the caller and each
+        wind values are one horizontal plane per half-level, ``w[k, i, j, c]`` (``lvl_k`` is then
+        ``0 .. 2n``): the interpolation in altitude was done once by the caller and each
         evaluation is bilinear (needs an x and a y axis of length > 1).
     wind : tuple
         Wind grid, see :mod:`airdrop.core.wind_interp`.
@@ -149,19 +149,20 @@ def _block(p0, p1, chunk, x0, y0, vx0, vy0, vh0, cd, wind_cos, wind_sin, wind_sc
         return wn, we, wu, okx and oky
 
     def wind_plane(x, y, k):
-        # bilinear on a wind plane already interpolated to this half-level (w[:, :, k])
+        # bilinear on the wind plane of half-level k, already interpolated in altitude; the
+        # planes are level-major (w[k, i, j, c]) so a block's lanes share one plane in cache
         i, fx, okx = cell(ax, nx, ux_uniform, ox, ix, x)
         j, fy, oky = cell(ay, ny, uy_uniform, oy, iy, y)
         c00 = (1.0 - fx) * (1.0 - fy)
         c01 = (1.0 - fx) * fy
         c10 = fx * (1.0 - fy)
         c11 = fx * fy
-        wn = (c00 * w[i, j, k, 0] + c01 * w[i, j + 1, k, 0] + c10 * w[i + 1, j, k, 0]
-              + c11 * w[i + 1, j + 1, k, 0])
-        we = (c00 * w[i, j, k, 1] + c01 * w[i, j + 1, k, 1] + c10 * w[i + 1, j, k, 1]
-              + c11 * w[i + 1, j + 1, k, 1])
-        wu = (c00 * w[i, j, k, 2] + c01 * w[i, j + 1, k, 2] + c10 * w[i + 1, j, k, 2]
-              + c11 * w[i + 1, j + 1, k, 2])
+        wn = (c00 * w[k, i, j, 0] + c01 * w[k, i, j + 1, 0] + c10 * w[k, i + 1, j, 0]
+              + c11 * w[k, i + 1, j + 1, 0])
+        we = (c00 * w[k, i, j, 1] + c01 * w[k, i, j + 1, 1] + c10 * w[k, i + 1, j, 1]
+              + c11 * w[k, i + 1, j + 1, 1])
+        wu = (c00 * w[k, i, j, 2] + c01 * w[k, i, j + 1, 2] + c10 * w[k, i + 1, j, 2]
+              + c11 * w[k, i + 1, j + 1, 2])
         return wn, we, wu, okx and oky
 
     def visit(level, st, m):

@@ -85,6 +85,12 @@ class DriftTable:
         slow = -0.5 * tau * np.gradient(vd, dz_m)
         self.lag = tuple(np.concatenate([[0.0], np.cumsum(tau_mid * np.diff(w))])
                          + _cumtrapz(w * slow / vz, dz_m) for w in (wn, we))
+        # memory of the lag: F(z) = integral exp(-(t - s) / tau) dw(s) along the path from h0,
+        # = G(z) - exp(-(Lambda(h0) - Lambda(z))) G(h0) with G filtered from the table top down
+        # and Lambda the cumulative altitude over the relaxation length v_d tau
+        decay = np.exp(-dz_m / (0.5 * (vd[1:] * tau[1:] + vd[:-1] * tau[:-1])))
+        self.depth = np.concatenate([[0.0], np.cumsum(-np.log(decay))])
+        self.memory = tuple(_filter_down(w[:-1] - w[1:], decay) for w in (wn, we))
 
     def _at(self, table, h):
         return np.interp(h, self.h, table)
@@ -104,6 +110,10 @@ class DriftTable:
             return dx, dy
         dx = dx + self._at(self.lag[0], h0c) - self._at(self.lag[0], z)
         dy = dy + self._at(self.lag[1], h0c) - self._at(self.lag[1], z)
+        fade = np.exp(self._at(self.depth, z) - self._at(self.depth, h0c))
+        tau_z = self._at(self.tau, z)
+        dx = dx + tau_z * (self._at(self.memory[0], z) - fade * self._at(self.memory[0], h0c))
+        dy = dy + tau_z * (self._at(self.memory[1], z) - fade * self._at(self.memory[1], h0c))
         if velocity is None:
             return dx, dy
         v = np.asarray(velocity, float)
@@ -117,6 +127,16 @@ class DriftTable:
         dy = dy + (ve - we0) * relax
         extra = _excess_fall_time(np.clip((wu0 - vh) / vd0, 0.0, 3.0), vd0, g0, fallen)
         return dx + wn0 * extra, dy + we0 * extra
+
+
+def _filter_down(dw, decay):
+    """``G[i] = decay[i] G[i + 1] + dw[i]`` from the top (``G[-1] = 0``), length ``dw + 1``."""
+    g = np.zeros(dw.size + 1)
+    acc = 0.0
+    for i in range(dw.size - 1, -1, -1):
+        acc = acc * decay[i] + dw[i]
+        g[i] = acc
+    return g
 
 
 def _cumtrapz(f, dz):

@@ -1,0 +1,153 @@
+"""Configuration of the onboard optimizer: one frozen object, validated once before flight."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from .physics import DrogueParams
+from .table import SliceTable
+from .wind import WindColumn
+
+SELECTIONS = ("argmax", "sample")
+PREDICTORS = ("quasi_steady", "numerical")
+#: The rule each slice purpose calls for: Eq. (35) for an inverse cost map, Eq. (36) for a
+#: desired impact distribution.
+SELECTION_FOR_PURPOSE = {"inverse_cost": "argmax", "distribution": "sample"}
+_TOL_M = 1e-6
+
+
+def _num(name, value, lo=-math.inf, hi=math.inf, lo_open=False):
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"onboard.{name} = {value!r}: must be a number") from None
+    if not math.isfinite(v) or v < lo or v > hi or (lo_open and v == lo):
+        raise ValueError(f"onboard.{name} = {value!r}: must be finite and in "
+                         f"{'(' if lo_open else '['}{lo:g}, {hi:g}]")
+    return v
+
+
+@dataclass(frozen=True, eq=False)
+class OnboardConfig:
+    """Everything the flight computer needs, numpy arrays and floats only.
+
+    Parameters
+    ----------
+    table : SliceTable
+        The planner's slices.
+    wind : WindColumn
+        Wind forecast for the drop (altitude only), used to predict the drogue descent.
+    drogue : DrogueParams
+        Package and drogue (Appendix B by default).
+    z_min_m, z_max_m : float, optional
+        z_t,min and z_t,max [m]; default to the table's altitude range and must lie inside it.
+    z_inf_m : float
+        Inflation distance z_inf [m] (thesis: 130 m): the main is deployed at z_t* + z_inf so the
+        package is in steady main descent by z_t*.
+    inflation_time_s : float
+        Time [s] the package takes to fall z_inf after deployment; during it the package keeps
+        drifting with the wind, so phi_d(z) is read at the drogue position predicted at
+        z + z_inf plus ``wind x inflation_time_s``.  5.8 s is what :mod:`airdrop.simulate` gives
+        the Appendix B package for z_inf = 130 m (deployments at 370-1130 m: 5.7-6.0 s).
+        0 reads the slice exactly at the predicted deployment point.
+    selection : {"argmax", "sample"}, optional
+        Eq. (35) or Eq. (36); defaults from ``table.purpose``.
+    default_altitude_m : float, optional
+        Transition altitude when nothing better is known (bad sensors before any decision, a
+        predicted path that meets no density); defaults to 625 m (the thesis's fixed baseline)
+        clipped to [z_min, z_max].
+    candidate_step_m : float
+        Spacing of candidate transition altitudes [m] (the current altitude minus z_inf is
+        always one more candidate).
+    hysteresis : float
+        Arg-max rule: a held decision is replaced only by a candidate whose phi_d exceeds the
+        held decision's (re-evaluated with the new prediction) by this relative margin.
+    predictor : {"quasi_steady", "numerical"}
+    lag_correction : bool
+        First-order lag corrections in the quasi-steady predictor.
+    seed : int
+        Seed of the sampling rule's random stream.
+    update_interval_s : float
+        Expected time between updates [s], used by the sampling rule until two updates have
+        been seen.
+    ground_elevation_m : float
+        Ground elevation above sea level [m] (density, Eq. 21).
+    min_altitude_m, max_altitude_m, max_speed_ms, max_distance_m : float
+        Plausibility limits of sensor data; values outside them count as invalid.
+    drift_step_m : float
+        Altitude step of the precomputed drift table [m].
+    """
+
+    table: SliceTable
+    wind: WindColumn
+    drogue: DrogueParams = field(default_factory=DrogueParams)
+    z_min_m: float | None = None
+    z_max_m: float | None = None
+    z_inf_m: float = 130.0
+    inflation_time_s: float = 5.8
+    selection: str | None = None
+    default_altitude_m: float | None = None
+    candidate_step_m: float = 4.0
+    hysteresis: float = 0.0
+    predictor: str = "quasi_steady"
+    lag_correction: bool = True
+    seed: int = 0
+    update_interval_s: float = 0.1
+    ground_elevation_m: float = 0.0
+    min_altitude_m: float = -100.0
+    max_altitude_m: float = 12000.0
+    max_speed_ms: float = 200.0
+    max_distance_m: float = 1.0e6
+    drift_step_m: float = 1.0
+
+    def __post_init__(self):
+        if not isinstance(self.table, SliceTable):
+            raise ValueError("onboard.table: must be a SliceTable (SliceTable.from_slices(...))")
+        if not isinstance(self.wind, WindColumn):
+            raise ValueError("onboard.wind: must be a WindColumn")
+        if not isinstance(self.drogue, DrogueParams):
+            raise ValueError("onboard.drogue: must be DrogueParams")
+        lo, hi = self.table.z_range_m
+        s = object.__setattr__
+        z_min = _num("z_min_m", lo if self.z_min_m is None else self.z_min_m, 0.0)
+        z_max = _num("z_max_m", hi if self.z_max_m is None else self.z_max_m, 0.0)
+        if not z_min < z_max:
+            raise ValueError(f"onboard.z_min_m = {z_min:g}: must be below z_max_m = {z_max:g}")
+        if z_min < lo - _TOL_M or z_max > hi + _TOL_M:
+            raise ValueError(f"onboard: [z_min_m, z_max_m] = [{z_min:g}, {z_max:g}] must lie "
+                             f"inside the slices' altitudes [{lo:g}, {hi:g}]")
+        s(self, "z_min_m", z_min)
+        s(self, "z_max_m", z_max)
+        s(self, "z_inf_m", _num("z_inf_m", self.z_inf_m, 0.0, 5000.0))
+        s(self, "inflation_time_s", _num("inflation_time_s", self.inflation_time_s, 0.0, 600.0))
+        sel = SELECTION_FOR_PURPOSE[self.table.purpose] if self.selection is None \
+            else str(self.selection)
+        if sel not in SELECTIONS:
+            raise ValueError(f"onboard.selection = {sel!r}: must be one of {SELECTIONS}")
+        s(self, "selection", sel)
+        default = min(max(625.0, z_min), z_max) if self.default_altitude_m is None \
+            else self.default_altitude_m
+        s(self, "default_altitude_m", _num("default_altitude_m", default, z_min, z_max))
+        s(self, "candidate_step_m", _num("candidate_step_m", self.candidate_step_m, 0.0,
+                                         z_max - z_min, lo_open=True))
+        s(self, "hysteresis", _num("hysteresis", self.hysteresis, 0.0, 10.0))
+        if self.predictor not in PREDICTORS:
+            raise ValueError(f"onboard.predictor = {self.predictor!r}: must be one of "
+                             f"{PREDICTORS}")
+        s(self, "lag_correction", bool(self.lag_correction))
+        s(self, "seed", int(self.seed))
+        s(self, "update_interval_s", _num("update_interval_s", self.update_interval_s, 0.0,
+                                          60.0, lo_open=True))
+        s(self, "ground_elevation_m", _num("ground_elevation_m", self.ground_elevation_m,
+                                           -500.0, 9000.0))
+        s(self, "min_altitude_m", _num("min_altitude_m", self.min_altitude_m))
+        s(self, "max_altitude_m", _num("max_altitude_m", self.max_altitude_m,
+                                       z_max + self.z_inf_m, 40000.0))
+        if not self.min_altitude_m < z_min:
+            raise ValueError("onboard.min_altitude_m: must be below z_min_m")
+        s(self, "max_speed_ms", _num("max_speed_ms", self.max_speed_ms, 0.0, lo_open=True))
+        s(self, "max_distance_m", _num("max_distance_m", self.max_distance_m, 0.0,
+                                       lo_open=True))
+        s(self, "drift_step_m", _num("drift_step_m", self.drift_step_m, 0.0, 100.0,
+                                     lo_open=True))
