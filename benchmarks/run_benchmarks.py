@@ -18,8 +18,14 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="smaller batches")
     ap.add_argument("--out", type=Path, default=Path(__file__).with_name("results.json"))
+    ap.add_argument("--skip-planner", action="store_true",
+                    help="keep the planner figures already in --out, rerun the rest")
     args = ap.parse_args()
-    figures = run(quick=args.quick)
+    figures = run(quick=args.quick, planner=not args.skip_planner)
+    if args.skip_planner and args.out.is_file():
+        old = json.loads(args.out.read_text())
+        figures = {**{k: v for k, v in old.items() if k.startswith(("planner", "bvp"))},
+                   **figures}
     write_text(args.out, json.dumps(figures, indent=2) + "\n")
     print(json.dumps(figures, indent=2))
 

@@ -69,8 +69,9 @@ def _grid_wind(rng):
     return GridWind(x, y, h, north, east, up)
 
 
-def run(quick: bool = False) -> dict:
-    """Run the benchmarks and return a dict of named figures and context."""
+def run(quick: bool = False, planner: bool = True) -> dict:
+    """Run the benchmarks and return a dict of named figures and context (``planner=False``
+    skips the planner figures, which take minutes at full size)."""
     rng = np.random.default_rng(0)
     repeat = 2 if quick else 3
     profile = WindProfile.read_csv(resolve_path("bundled:p3_dropsonde_20200117.csv", None))
@@ -92,7 +93,7 @@ def run(quick: bool = False) -> dict:
                    repeat)
     import numba
 
-    planner = _planner_figures(quick)
+    planner = _planner_figures(quick) if planner else {}
     return {**planner,
         "drops_per_s": n_drops / t_drops,
         "main_descents_per_s": n_desc / t_grid,
