@@ -63,6 +63,13 @@ class OnboardConfig:
     hysteresis : float
         Arg-max rule: a held decision is replaced only by a candidate whose phi_d exceeds the
         held decision's (re-evaluated with the new prediction) by this relative margin.
+    smoothing_m : float
+        Standard deviation [m of altitude] of a Gaussian kernel average of phi_d(z) before the
+        selection; 0 selects on the raw phi_d as the thesis does.  The planner's slices are noisy
+        (Fig. 5.4: 5-15 % between neighbouring bins at N = 200,000) and the arg max of a broad
+        peak follows the noise; 20 m (a few slice steps, less than one 50 m bin along the
+        path) removes most of it.  Candidates above the window are evaluated along the
+        backward-extended drogue path for the average, so it stays centred at the window's top.
     predictor : {"quasi_steady", "numerical"}
     lag_correction : bool
         First-order lag corrections in the quasi-steady predictor.
@@ -90,6 +97,7 @@ class OnboardConfig:
     default_altitude_m: float | None = None
     candidate_step_m: float = 4.0
     hysteresis: float = 0.0
+    smoothing_m: float = 20.0
     predictor: str = "quasi_steady"
     lag_correction: bool = True
     seed: int = 0
@@ -132,6 +140,7 @@ class OnboardConfig:
         s(self, "candidate_step_m", _num("candidate_step_m", self.candidate_step_m, 0.0,
                                          z_max - z_min, lo_open=True))
         s(self, "hysteresis", _num("hysteresis", self.hysteresis, 0.0, 10.0))
+        s(self, "smoothing_m", _num("smoothing_m", self.smoothing_m, 0.0, z_max - z_min))
         if self.predictor not in PREDICTORS:
             raise ValueError(f"onboard.predictor = {self.predictor!r}: must be one of "
                              f"{PREDICTORS}")

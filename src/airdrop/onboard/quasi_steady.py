@@ -77,7 +77,6 @@ class DriftTable:
         self.vd, self.tau = vd, tau
         m_a = drogue.apparent_mass_kg(air_density(h, ground_elevation_m))
         self.g_eff = G0 * drogue.mass_kg / (drogue.mass_kg + m_a)
-        self.time = _cumtrapz(1.0 / vz, dz_m)
         self.drift = (_cumtrapz(wn / vz, dz_m), _cumtrapz(we / vz, dz_m))
         tau_mid = 0.5 * (tau[1:] + tau[:-1])
         # horizontal lag: integral of tau dw along the path; vertical lag: the descent speed
@@ -92,37 +91,60 @@ class DriftTable:
         self.depth = np.concatenate([[0.0], np.cumsum(-np.log(decay))])
         self.memory = tuple(_filter_down(w[:-1] - w[1:], decay) for w in (wn, we))
 
+    def _locate(self, h):
+        """Grid cell and fraction of altitudes ``h`` (clamped to the table)."""
+        u = np.clip(np.asarray(h, float) / self.dz_m, 0.0, self.h.size - 1.0)
+        i = np.minimum(np.nan_to_num(u).astype(np.intp), self.h.size - 2)
+        return i, u - i                                  # NaN altitudes give NaN
+
+    @staticmethod
+    def _take(table, at):
+        i, f = at
+        lo = table[i]
+        return lo + f * (table[i + 1] - lo)
+
     def _at(self, table, h):
-        return np.interp(h, self.h, table)
+        return self._take(table, self._locate(h))
 
     def displacement(self, h0, z, velocity=None, lag_correction: bool = True):
         """Horizontal displacement ``(dx, dy)`` [m] from altitude ``h0`` down to ``z``.
+
+        For ``z > h0`` the plain quasi-steady path is extended backwards (lag terms held at
+        their ``h0`` values); the optimizer's phi_d smoothing uses that to stay centred at the top
+        of its window.
 
         ``h0`` has shape (N,) (or scalar), ``z`` (N, M) (or broadcastable); ``velocity`` (N, 3)
         is the measured velocity (north, east, up), needed only for the lag correction.
         """
         h0 = np.asarray(h0, float)
-        z = np.minimum(np.asarray(z, float), h0[..., None] if h0.ndim else h0)
         h0c = h0[..., None] if h0.ndim else h0
-        dx = self._at(self.drift[0], h0c) - self._at(self.drift[0], z)
-        dy = self._at(self.drift[1], h0c) - self._at(self.drift[1], z)
+        z_in = np.asarray(z, float)
+        z = np.minimum(z_in, h0c)
+        at0, atz = self._locate(h0c), self._locate(z)
+        take = self._take
+        dx = take(self.drift[0], at0) - take(self.drift[0], atz)
+        dy = take(self.drift[1], at0) - take(self.drift[1], atz)
+        if np.any(z_in > z):
+            # above h0: the quasi-steady path extended backwards (where the package came from)
+            back = self._locate(z_in)
+            dx = dx + take(self.drift[0], atz) - take(self.drift[0], back)
+            dy = dy + take(self.drift[1], atz) - take(self.drift[1], back)
         if not lag_correction:
             return dx, dy
-        dx = dx + self._at(self.lag[0], h0c) - self._at(self.lag[0], z)
-        dy = dy + self._at(self.lag[1], h0c) - self._at(self.lag[1], z)
-        fade = np.exp(self._at(self.depth, z) - self._at(self.depth, h0c))
-        tau_z = self._at(self.tau, z)
-        dx = dx + tau_z * (self._at(self.memory[0], z) - fade * self._at(self.memory[0], h0c))
-        dy = dy + tau_z * (self._at(self.memory[1], z) - fade * self._at(self.memory[1], h0c))
+        dx = dx + take(self.lag[0], at0) - take(self.lag[0], atz)
+        dy = dy + take(self.lag[1], at0) - take(self.lag[1], atz)
+        fade = np.exp(take(self.depth, atz) - take(self.depth, at0))
+        tau_z = take(self.tau, atz)
+        dx = dx + tau_z * (take(self.memory[0], atz) - fade * take(self.memory[0], at0))
+        dy = dy + tau_z * (take(self.memory[1], atz) - fade * take(self.memory[1], at0))
         if velocity is None:
             return dx, dy
         v = np.asarray(velocity, float)
         vn, ve, vh = (v[..., i][..., None] if h0.ndim else v[..., i] for i in range(3))
-        wn0, we0, wu0 = (self._at(w, h0c) for w in self.wind)
-        vd0, tau0, g0 = (self._at(a, h0c) for a in (self.vd, self.tau, self.g_eff))
+        wn0, we0, wu0 = (take(w, at0) for w in self.wind)
+        vd0, tau0, g0 = (take(a, at0) for a in (self.vd, self.tau, self.g_eff))
         fallen = np.maximum(h0c - z, 0.0)
-        t_qs = fallen / vd0
-        relax = tau0 * (1.0 - np.exp(-t_qs / tau0))
+        relax = tau0 * (1.0 - np.exp(-fallen / (vd0 * tau0)))
         dx = dx + (vn - wn0) * relax
         dy = dy + (ve - we0) * relax
         extra = _excess_fall_time(np.clip((wu0 - vh) / vd0, 0.0, 3.0), vd0, g0, fallen)
@@ -145,24 +167,24 @@ def _cumtrapz(f, dz):
 
 def _excess_fall_time(u, v, g, fallen):
     """Time to fall ``fallen`` [m] from descent speed ``u v`` minus ``fallen / v`` [s], for
-    ``dv/dt = g (1 - v^2 / v_t^2)`` (constant density); ``u`` is the speed over terminal."""
-    u, v, g, fallen = np.broadcast_arrays(u, v, g, fallen)
-    s = g * fallen / (v * v)                       # fallen in units of v^2 / g
-    below = u < 1.0 - 1e-6
-    above = u > 1.0 + 1e-6
-    out = np.zeros(u.shape)
-    # u < 1: h = (v^2/g) ln(cosh(g t / v + a) / cosh a), a = atanh u
-    a = np.arctanh(np.where(below, u, 0.0))
-    # acosh(cosh(a) e^s) = ln(cosh(a) e^s + sqrt(cosh^2(a) e^(2s) - 1)), evaluated in logs
-    ln_c = np.log(np.cosh(a)) + s
-    t_b = ln_c + np.log1p(np.sqrt(np.maximum(1.0 - np.exp(-2.0 * ln_c), 0.0))) - a
-    # u > 1: h = (v^2/g) ln(sinh(g t / v + b) / sinh b), b = atanh(1/u)
-    b = np.arctanh(np.where(above, 1.0 / np.where(above, u, 2.0), 0.5))
-    ln_s = np.log(np.sinh(b)) + s
-    t_a = ln_s + np.log1p(np.sqrt(1.0 + np.exp(-2.0 * ln_s))) - b
-    out = np.where(below, t_b - s, out)
-    out = np.where(above, t_a - s, out)
-    return out * v / g
+    ``dv/dt = g (1 - v^2 / v_t^2)`` (constant density); ``u`` is the speed over terminal.
+
+    With ``s = g fallen / v^2``: for ``u < 1``, ``fallen = (v^2 / g) ln(cosh(g t / v + a) /
+    cosh a)``, ``a = atanh u``; for ``u > 1`` the same with sinh and ``a = atanh(1 / u)``.
+    Solved for ``t`` and written in logs: ``g (t - fallen / v) / v = ln(c(a)) - a +
+    log1p(sqrt(1 -+ exp(-2 (ln c(a) + s))))``, ``c = cosh`` or ``sinh``.
+    """
+    u = np.asarray(u, float)
+    below = u < 1.0
+    uu = np.where(below, np.minimum(u, 1.0 - 1e-9), 1.0 / np.maximum(u, 1.0 + 1e-9))
+    a = np.arctanh(uu)
+    ln_c = np.where(below, np.log(np.cosh(a)), np.log(np.sinh(np.maximum(a, 1e-300))))
+    sign = np.where(below, -1.0, 1.0)
+    if np.ndim(fallen) > np.ndim(u):
+        a, ln_c, sign = a[..., None], ln_c[..., None], sign[..., None]
+    s = g * fallen / (v * v)
+    tail = np.log1p(np.sqrt(np.maximum(1.0 + sign * np.exp(-2.0 * (ln_c + s)), 0.0)))
+    return (ln_c - a + tail) * v / g
 
 
 def predict_quasi_steady(state, wind: WindColumn, drogue: DrogueParams | None = None,
@@ -204,14 +226,14 @@ def predict_quasi_steady(state, wind: WindColumn, drogue: DrogueParams | None = 
             z = np.append(np.arange(h0[0], z_min_m, -dz_m), z_min_m)
             z = z[z >= z_min_m][None, :]
         else:
-            grid = np.arange(z_min_m, np.max(h0), dz_m)
+            grid = np.arange(z_min_m, np.max(h0[np.isfinite(h0)], initial=z_min_m), dz_m)
             z = np.broadcast_to(grid[None, :], (len(s), grid.size))
     else:
         z = np.broadcast_to(np.asarray(altitudes_m, float), (len(s),) +
                             np.shape(altitudes_m)[-1:])
     if table is None:
-        table = DriftTable(wind, drogue, float(np.max(h0)) + 2.0, min(dz_m, 1.0),
-                           ground_elevation_m)
+        top = float(np.max(h0[np.isfinite(h0)], initial=1.0))
+        table = DriftTable(wind, drogue, top + 2.0, min(dz_m, 1.0), ground_elevation_m)
     dx, dy = table.displacement(h0, z, s[:, 3:], lag_correction)
     above = z > h0[:, None]
     x = np.where(above, np.nan, s[:, :1] + dx)

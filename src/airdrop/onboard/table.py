@@ -83,6 +83,9 @@ class SliceTable:
         self._x0, self._dx, self._x1 = _uniform_edges("x_edges_m", xe)
         self._y0, self._dy, self._y1 = _uniform_edges("y_edges_m", ye)
         self._p, self._q = d.shape[1], d.shape[2]
+        # fractional bin-centre coordinate u = x / dx - x0 / dx - 1/2 per slice
+        self._ax, self._bx = 1.0 / self._dx, -self._x0 / self._dx - 0.5
+        self._ay, self._by = 1.0 / self._dy, -self._y0 / self._dy - 0.5
         order = np.argsort(alt)
         self._asc = alt[order]
         self._order = order
@@ -164,18 +167,18 @@ class SliceTable:
     def _bilinear(self, s, x, y):
         """Bilinear value of slice(s) ``s`` (int array) at finite points ``x, y``."""
         p, q = self._p, self._q
-        x0, dx, y0, dy = self._x0[s], self._dx[s], self._y0[s], self._dy[s]
-        inside = (x >= x0) & (x <= self._x1[s]) & (y >= y0) & (y <= self._y1[s])
-        u = np.clip((x - x0) / dx - 0.5, 0.0, p - 1.0)
-        v = np.clip((y - y0) / dy - 0.5, 0.0, q - 1.0)
+        u = x * self._ax[s] + self._bx[s]
+        v = y * self._ay[s] + self._by[s]
+        inside = (u >= -0.5) & (u <= p - 0.5) & (v >= -0.5) & (v <= q - 0.5)
+        u = np.clip(u, 0.0, p - 1.0)
+        v = np.clip(v, 0.0, q - 1.0)
         i0 = np.minimum(u.astype(np.intp), max(p - 2, 0))
         j0 = np.minimum(v.astype(np.intp), max(q - 2, 0))
-        i1 = np.minimum(i0 + 1, p - 1)
-        j1 = np.minimum(j0 + 1, q - 1)
-        fu = u - i0
-        fv = v - j0
-        base = s * (p * q)
+        u = u - i0
+        v = v - j0
+        di, dj = (q if p > 1 else 0), (1 if q > 1 else 0)
+        b = s * (p * q) + i0 * q + j0
         f = self._flat
-        val = ((1.0 - fu) * ((1.0 - fv) * f[base + i0 * q + j0] + fv * f[base + i0 * q + j1])
-               + fu * ((1.0 - fv) * f[base + i1 * q + j0] + fv * f[base + i1 * q + j1]))
-        return np.where(inside, val, 0.0)
+        f00, f01, f10, f11 = f[b], f[b + dj], f[b + di], f[b + (di + dj)]
+        val = f00 + u * (f10 - f00) + v * (f01 - f00) + (u * v) * (f00 - f01 - f10 + f11)
+        return val * inside
