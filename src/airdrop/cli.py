@@ -117,6 +117,8 @@ def demo(
 def plan(
     scenario: Path = typer.Argument(..., help="scenario TOML file with a [planner] section"),
     out: Path = typer.Option(..., "-o", "--out", help="slices file to write (.nc)"),
+    onboard: Optional[Path] = typer.Option(
+        None, help="also write the slices as the onboard module's numpy-only table (.npz)"),
     samples: Optional[int] = typer.Option(None, min=1, help="override planner.samples"),
     seed: Optional[int] = typer.Option(None, min=0, help="override simulation.seed"),
 ):
@@ -127,6 +129,8 @@ def plan(
 
     if out.suffix != ".nc":
         raise InputError("--out", str(out), "must end in .nc")
+    if onboard is not None and onboard.suffix != ".npz":
+        raise InputError("--onboard", str(onboard), "must end in .npz")
     sc = load_scenario(scenario)
     if samples is not None:
         sc = sc.model_copy(update={"planner": sc.planner.model_copy(update={"samples": samples})})
@@ -138,6 +142,10 @@ def plan(
         result = sc.plan(scenario.resolve().parent,
                          progress=lambda stage: bar.update(task, description=stage))
     result.slices.save(out)
+    if onboard is not None:
+        from .onboard import SliceTable
+
+        SliceTable.from_slices(result.slices).to_npz(onboard)
     b = result.bvp.summary()
     table = Table(title=f"{sc.name}: plan")
     table.add_column("quantity")
@@ -154,7 +162,7 @@ def plan(
     console.print(table)
     for w in result.warnings:
         err_console.print(f"warning: {w}")
-    console.print(f"slices written to {out}")
+    console.print(f"slices written to {out}" + (f" and {onboard}" if onboard else ""))
 
 
 @app.command("plot-slices")

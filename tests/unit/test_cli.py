@@ -4,6 +4,7 @@ import json
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 from airdrop.cli import main
@@ -114,10 +115,14 @@ bins = [30, 30]
 components = [{ kind = "gaussian", mean_m = [0.0, 1300.0] }]
 exclusions = [{ rectangle_m = [-100.0, 100.0, 1300.0, 1500.0] }]
 """)
-    out, png = tmp_path / "s.nc", tmp_path / "s.png"
-    r = run_cli("plan", sc, "-o", out)
+    out, png, npz = tmp_path / "s.nc", tmp_path / "s.png", tmp_path / "s.npz"
+    r = run_cli("plan", sc, "-o", out, "--onboard", npz)
     assert r.returncode == 0, r.stderr
     assert "not converged" in r.stdout and out.stat().st_size > 0
+    from airdrop.onboard import SliceTable
+    from airdrop.planner import open_slices
+
+    np.testing.assert_array_equal(SliceTable.from_npz(npz).density, open_slices(out).density)
     r = run_cli("plot-slices", out, "-o", png, "--altitude", "800", "--altitude", "300")
     assert r.returncode == 0, r.stderr
     assert png.read_bytes()[:4] == b"\x89PNG"
