@@ -1,0 +1,7 @@
+"""Closed-loop Monte Carlo: campaigns of drops and the metrics that judge them (Chapter 5)."""
+
+from .metrics import (bootstrap_ci, cep, distance_to_polylines, fraction_in, hits_in,
+                      impact_metrics)
+
+__all__ = ["bootstrap_ci", "cep", "distance_to_polylines", "fraction_in", "hits_in",
+           "impact_metrics"]

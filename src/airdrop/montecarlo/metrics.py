@@ -1,0 +1,128 @@
+"""Impact metrics of thesis Chapter 5.
+
+* target-centred circular error probable: the radius about the *target* (not the impacts' mean)
+  that holds 50 % / 90 % of the impacts (Fig. 5.5, Table 5.1);
+* hits inside exclusion regions (Table 5.1) and fractions of impacts per region (Cases 9-10);
+* distance from each impact to the nearest road (Table 5.2), roads given as polylines;
+* percentile bootstrap confidence intervals, seeded, for any of them.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import InputError, finite_array
+
+
+def _xy(impacts_xy) -> np.ndarray:
+    a = finite_array("impacts_xy", impacts_xy, ndim=2)
+    if a.shape[1] != 2:
+        raise InputError("impacts_xy", a, "must be (N, 2) north, east [m]")
+    return a
+
+
+def cep(impacts_xy, target_xy, q: float = 50.0) -> float:
+    """Target-centred CEP [m]: the ``q`` % quantile of the distances to ``target_xy``."""
+    a = _xy(impacts_xy)
+    r = np.hypot(a[:, 0] - target_xy[0], a[:, 1] - target_xy[1])
+    return float(np.percentile(r, q))
+
+
+def hits_in(impacts_xy, region) -> int:
+    """Number of impacts inside ``region`` (an :class:`airdrop.distributions.Region`)."""
+    a = _xy(impacts_xy)
+    return int(np.count_nonzero(region.contains(a[:, 0], a[:, 1])))
+
+
+def fraction_in(impacts_xy, region) -> float:
+    """Fraction of impacts inside ``region``."""
+    a = _xy(impacts_xy)
+    return hits_in(a, region) / a.shape[0]
+
+
+def distance_to_polylines(impacts_xy, polylines) -> np.ndarray:
+    """Distance [m] from each impact to the nearest point of any polyline (roads), (N,).
+
+    ``polylines`` is a list of (M_k, 2) vertex arrays; distances are to the segments, exactly.
+    """
+    a = _xy(impacts_xy)
+    segs = []
+    for k, line in enumerate(polylines):
+        v = finite_array(f"roads[{k}]", line, ndim=2)
+        if v.shape[0] < 2 or v.shape[1] != 2:
+            raise InputError(f"roads[{k}]", v, "must be at least 2 [x, y] vertices")
+        segs.append(np.column_stack([v[:-1], v[1:]]))
+    if not segs:
+        raise InputError("roads", [], "needs at least one polyline")
+    s = np.vstack(segs)  # (S, 4): x0, y0, x1, y1
+    best = np.full(a.shape[0], np.inf)
+    for chunk in np.array_split(np.arange(s.shape[0]), max(1, s.shape[0] // 512)):
+        p0 = s[chunk, :2][None]                      # (1, C, 2)
+        d = (s[chunk, 2:] - s[chunk, :2])[None]      # (1, C, 2)
+        rel = a[:, None, :] - p0                     # (N, C, 2)
+        len2 = (d * d).sum(axis=2)
+        t = np.clip((rel * d).sum(axis=2) / np.where(len2 > 0, len2, 1.0), 0.0, 1.0)
+        foot = rel - t[..., None] * d
+        best = np.minimum(best, np.sqrt((foot * foot).sum(axis=2)).min(axis=1))
+    return best
+
+
+def bootstrap_ci(values, statistic, *, n_boot: int = 2000, level: float = 0.95,
+                 seed: int = 0):
+    """Percentile bootstrap interval of ``statistic(values[idx])``, resampling rows.
+
+    Returns ``(low, high)``; reproducible from ``seed``.
+    """
+    v = np.asarray(values)
+    if v.shape[0] < 2:
+        raise InputError("values", v.shape[0], "needs at least 2 rows to bootstrap")
+    rng = np.random.default_rng(np.random.SeedSequence(seed))
+    stats = np.array([statistic(v[rng.integers(0, v.shape[0], v.shape[0])])
+                      for _ in range(int(n_boot))])
+    a = (1.0 - level) / 2.0
+    return float(np.quantile(stats, a)), float(np.quantile(stats, 1.0 - a))
+
+
+def impact_metrics(impacts_xy, target_xy, *, exclusions=(), regions=None, roads=None,
+                   ci: bool = True, seed: int = 0) -> dict:
+    """The Chapter 5 metrics of one campaign as a flat dict.
+
+    Parameters
+    ----------
+    impacts_xy : (N, 2)
+    target_xy : (2,)
+        Centre of the target-centred CEPs.
+    exclusions : sequence of Region
+        ``exclusion_hits`` counts impacts inside any of them.
+    regions : dict name -> Region, optional
+        ``fraction_<name>`` for each, and ``fraction_outside`` (outside all).
+    roads : list of polylines, optional
+        ``road_mean_m``, ``road_median_m``, ``road_max_m``.
+    ci : bool
+        Add 95 % bootstrap intervals ``cep50_ci_m`` and ``cep90_ci_m``.
+    """
+    a = _xy(impacts_xy)
+    t = np.asarray(target_xy, float)
+    out = {"runs": int(a.shape[0]), "cep50_m": cep(a, t, 50), "cep90_m": cep(a, t, 90),
+           "mean_error_north_m": float(a[:, 0].mean() - t[0]),
+           "mean_error_east_m": float(a[:, 1].mean() - t[1])}
+    if ci:
+        out["cep50_ci_m"] = bootstrap_ci(a, lambda s: cep(s, t, 50), seed=seed)
+        out["cep90_ci_m"] = bootstrap_ci(a, lambda s: cep(s, t, 90), seed=seed)
+    if exclusions:
+        inside = np.zeros(a.shape[0], dtype=bool)
+        for r in exclusions:
+            inside |= r.contains(a[:, 0], a[:, 1])
+        out["exclusion_hits"] = int(inside.sum())
+    if regions:
+        anywhere = np.zeros(a.shape[0], dtype=bool)
+        for name, r in regions.items():
+            m = r.contains(a[:, 0], a[:, 1])
+            anywhere |= m
+            out[f"fraction_{name}"] = float(m.mean())
+        out["fraction_outside"] = float((~anywhere).mean())
+    if roads is not None:
+        d = distance_to_polylines(a, roads)
+        out.update(road_mean_m=float(d.mean()), road_median_m=float(np.median(d)),
+                   road_max_m=float(d.max()))
+    return out
