@@ -1,7 +1,8 @@
 """Closed-loop Monte Carlo: campaigns of drops and the metrics that judge them (Chapter 5)."""
 
+from .campaign import CampaignResult, CampaignSpec, run_campaign
 from .metrics import (bootstrap_ci, cep, distance_to_polylines, fraction_in, hits_in,
                       impact_metrics)
 
-__all__ = ["bootstrap_ci", "cep", "distance_to_polylines", "fraction_in", "hits_in",
+__all__ = ["CampaignResult", "CampaignSpec", "run_campaign", "bootstrap_ci", "cep", "distance_to_polylines", "fraction_in", "hits_in",
            "impact_metrics"]

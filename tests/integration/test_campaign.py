@@ -1,0 +1,65 @@
+"""Closed-loop campaigns: identical draws across policies, reproducibility, and the Fig. 5.5
+setup in small (the full study is the reproduction issue's)."""
+
+import numpy as np
+import pytest
+
+import airdrop
+from airdrop.distributions import Gaussian, ImpactDistribution
+from airdrop.montecarlo import CampaignSpec, run_campaign
+from airdrop.onboard import OnboardConfig, OnboardPolicy, SliceTable, WindColumn
+from airdrop.planner import PlannerSettings, plan
+
+TARGET = (0.0, 1300.0)
+WIND = airdrop.ConstantWind([0.0, 7.0, 0.0])
+
+
+@pytest.fixture(scope="module")
+def onboard_policy():
+    dist = ImpactDistribution([Gaussian(TARGET, ((1e5, 0.0), (0.0, 1e5)))])
+    slices = plan(dist, WIND, settings=PlannerSettings(samples=200_000)).slices
+    return OnboardPolicy(OnboardConfig(SliceTable.from_slices(slices),
+                                       WindColumn.from_wind_field(WIND)))
+
+
+def spec(**kw):
+    # Fig. 5.5: release y uniform so the fixed 625 m transition misses by ~80 m; C_d and wind
+    # magnitude perturbed.  Centre: the fixed policy's nominal impact is 1,016 m downwind.
+    base = dict(runs=60, seed=5, release_xy_m=(0.0, TARGET[1] - 1016.0),
+                release_half_width_m=(0.0, 170.0),
+                perturb=("main_drag_coefficient", "wind_magnitude_scale"))
+    return CampaignSpec(**{**base, **kw})
+
+
+def test_policies_fly_identical_draws_and_optimized_wins(onboard_policy):
+    r = run_campaign({"fixed": airdrop.FixedAltitude(625.0), "optimized": onboard_policy},
+                     WIND, spec(), target_xy=TARGET)
+    a, b = r.impacts["fixed"], r.impacts["optimized"]
+    for var in ("release_x_m", "release_y_m", "main_drag_coefficient", "wind_magnitude_scale",
+                "wind_direction_offset_rad"):
+        np.testing.assert_array_equal(a[var].values, b[var].values)
+    assert np.all(a.wind_direction_offset_rad.values == 0.0)  # not perturbed in Fig. 5.5
+    fixed, opt = r.metrics["fixed"], r.metrics["optimized"]
+    assert 50.0 < fixed["cep50_m"] < 110.0
+    # thesis Fig. 5.5: 81 m -> 19 m; with 60 runs require a clear win: half the fixed CEP, and
+    # the optimized interval's upper end below the fixed estimate
+    assert opt["cep50_m"] < 0.5 * fixed["cep50_m"]
+    assert opt["cep50_ci_m"][1] < fixed["cep50_m"]
+
+
+def test_same_seed_same_impacts():
+    p = {"fixed": airdrop.FixedAltitude(625.0)}
+    a = run_campaign(p, WIND, spec(runs=20), target_xy=TARGET, ci=False)
+    b = run_campaign(p, WIND, spec(runs=20), target_xy=TARGET, ci=False)
+    np.testing.assert_array_equal(a.impacts["fixed"].impact_y_m.values,
+                                  b.impacts["fixed"].impact_y_m.values)
+    c = run_campaign(p, WIND, spec(runs=20, seed=6), target_xy=TARGET, ci=False)
+    assert not np.array_equal(a.impacts["fixed"].impact_y_m.values,
+                              c.impacts["fixed"].impact_y_m.values)
+
+
+def test_bad_spec():
+    with pytest.raises(airdrop.InputError, match="montecarlo.perturb"):
+        CampaignSpec(perturb=("gusts",))
+    with pytest.raises(airdrop.InputError, match="montecarlo.runs"):
+        CampaignSpec(runs=0)
