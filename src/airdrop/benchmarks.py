@@ -13,6 +13,10 @@ Figures (higher is better):
     The whole planner (N = 2,000,000, 3D grid wind, z_t 240-1,000 m, 120 x 120 bins,
     4 m slices): wall time and peak resident memory of a fresh process (``--quick``: N = 200,000,
     keys ``planner_200k_grid3d_s`` and ``planner_200k_peak_mb``).
+``onboard_update_ms``, ``montecarlo_500_s``
+    One onboard update of :class:`airdrop.onboard.OnboardOptimizer` (predict, phi_d, select;
+    median over a descent) on Fig. 5.5 slices, and a 500-run closed-loop campaign from 4,000 m
+    with 10 Hz updates (fixed 625 m and optimized policies on the same draws) [s].
 ``bvp_per_s``, ``bvp_scipy_baseline_per_s``
     BVPs solved per second by the batched solver (the planner run's BVP stage) and by a
     per-sample ``solve_ivp`` shooting solver on a few samples of the same problem.
@@ -94,7 +98,8 @@ def run(quick: bool = False, planner: bool = True) -> dict:
     import numba
 
     planner = _planner_figures(quick) if planner else {}
-    return {**planner,
+    onboard = _onboard_figures(quick)
+    return {**planner, **onboard,
         "drops_per_s": n_drops / t_drops,
         "main_descents_per_s": n_desc / t_grid,
         "main_descents_profile_per_s": n_desc / t_prof,
@@ -154,3 +159,41 @@ def _planner_figures(quick: bool) -> dict:
             "bvp_speedup": n / fig["bvp_s"] / base,
             "planner_not_converged": fig["not_converged"],
             "planner_mean_bvp_shots": fig["mean_iterations"]}
+
+
+def _onboard_figures(quick: bool) -> dict:
+    from .distributions import Gaussian, ImpactDistribution
+    from .montecarlo import CampaignSpec, run_campaign
+    from .onboard import OnboardConfig, OnboardOptimizer, OnboardPolicy, SliceTable, WindColumn
+    from .planner import PlannerSettings, plan
+    from .wind import ConstantWind
+
+    wind = ConstantWind([0.0, 7.0, 0.0])
+    dist = ImpactDistribution([Gaussian((0.0, 1300.0), ((1e5, 0.0), (0.0, 1e5)))])
+    slices = plan(dist, wind, settings=PlannerSettings(samples=200_000))
+    config = OnboardConfig(SliceTable.from_slices(slices.slices),
+                           WindColumn.from_wind_field(wind))
+    nominal = simulate(Release(0.0, 284.0, 4000.0), FixedAltitude(625.0), wind,
+                       record_history=True).history.isel(run=0)
+    ok = np.isfinite(nominal.time_s.values) & (nominal.phase.values == 0)
+    rows = np.flatnonzero(ok)[:: 10]
+    opt = OnboardOptimizer(config)
+    times = []
+    for r in rows:
+        state = [float(nominal[v].values[r]) for v in ("x_m", "y_m", "altitude_m", "vx_ms",
+                                                        "vy_ms", "vh_ms")]
+        t = time.perf_counter()
+        opt.update(float(nominal.time_s.values[r]), state[:3], state[3:])
+        times.append(time.perf_counter() - t)
+    runs = 100 if quick else 500
+    spec = CampaignSpec(runs=runs, seed=1, release_xy_m=(0.0, 284.0),
+                        release_half_width_m=(0.0, 170.0),
+                        perturb=("main_drag_coefficient", "wind_magnitude_scale"))
+    policies = {"fixed": FixedAltitude(625.0), "optimized": OnboardPolicy(config)}
+    t = time.perf_counter()
+    r = run_campaign(policies, wind, spec, target_xy=(0.0, 1300.0), ci=False)
+    wall = time.perf_counter() - t
+    return {"onboard_update_ms": 1e3 * float(np.median(times)),
+            f"montecarlo_{runs}_s": wall,
+            "montecarlo_cep50_fixed_m": r.metrics["fixed"]["cep50_m"],
+            "montecarlo_cep50_optimized_m": r.metrics["optimized"]["cep50_m"]}
