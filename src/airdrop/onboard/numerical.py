@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 
 from .physics import G0, DrogueParams, air_density
-from .quasi_steady import Track
+from .quasi_steady import Track, prediction_altitudes
 from .wind import WindColumn
 
 
@@ -62,15 +62,7 @@ def predict_numerical(state, wind: WindColumn, drogue: DrogueParams | None = Non
     s = np.atleast_2d(s).copy()
     n = len(s)
     h0 = s[:, 2]
-    if altitudes_m is None:
-        if single:
-            z = np.append(np.arange(h0[0], z_min_m, -dz_m), z_min_m)
-            z = z[z >= z_min_m][None, :]
-        else:
-            grid = np.arange(z_min_m, np.max(h0), dz_m)
-            z = np.broadcast_to(grid[None, :], (n, grid.size))
-    else:
-        z = np.broadcast_to(np.asarray(altitudes_m, float), (n,) + np.shape(altitudes_m)[-1:])
+    z = prediction_altitudes(h0, z_min_m, dz_m, single, altitudes_m)
     lowest = np.nanmin(z) if np.isfinite(z).any() else 0.0
     path = [s[:, :3].copy()]
     steps = int(np.ceil(max_time_s / dt_s))

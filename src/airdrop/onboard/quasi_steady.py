@@ -37,6 +37,23 @@ from .wind import WindColumn
 MIN_DESCENT_MS = 0.5
 
 
+def prediction_altitudes(h0, z_min_m, dz_m, single, altitudes_m=None):
+    """Altitudes at which a prediction reports positions, shape (N, M).
+
+    One state: from its altitude down to ``z_min_m`` in ``dz_m`` steps (``z_min_m`` included).
+    A batch: a common grid from ``z_min_m`` up to the highest finite start altitude.  Given
+    ``altitudes_m`` are broadcast over the batch instead.
+    """
+    n = h0.shape[0]
+    if altitudes_m is not None:
+        return np.broadcast_to(np.asarray(altitudes_m, float), (n,) + np.shape(altitudes_m)[-1:])
+    if single:
+        z = np.append(np.arange(h0[0], z_min_m, -dz_m), z_min_m)
+        return z[z >= z_min_m][None, :]
+    grid = np.arange(z_min_m, np.max(h0[np.isfinite(h0)], initial=z_min_m), dz_m)
+    return np.broadcast_to(grid[None, :], (n, grid.size))
+
+
 class Track(NamedTuple):
     """Predicted drogue positions: ``x_m``, ``y_m`` at ``altitude_m`` (same shapes)."""
 
@@ -221,16 +238,7 @@ def predict_quasi_steady(state, wind: WindColumn, drogue: DrogueParams | None = 
     single = s.ndim == 1
     s = np.atleast_2d(s)
     h0 = s[:, 2]
-    if altitudes_m is None:
-        if single:
-            z = np.append(np.arange(h0[0], z_min_m, -dz_m), z_min_m)
-            z = z[z >= z_min_m][None, :]
-        else:
-            grid = np.arange(z_min_m, np.max(h0[np.isfinite(h0)], initial=z_min_m), dz_m)
-            z = np.broadcast_to(grid[None, :], (len(s), grid.size))
-    else:
-        z = np.broadcast_to(np.asarray(altitudes_m, float), (len(s),) +
-                            np.shape(altitudes_m)[-1:])
+    z = prediction_altitudes(h0, z_min_m, dz_m, single, altitudes_m)
     if table is None:
         top = float(np.max(h0[np.isfinite(h0)], initial=1.0))
         table = DriftTable(wind, drogue, top + 2.0, min(dz_m, 1.0), ground_elevation_m)
