@@ -1,8 +1,9 @@
 """Closed-loop Monte Carlo: campaigns of drops and the metrics that judge them (Chapter 5)."""
 
 from .campaign import CampaignResult, CampaignSpec, run_campaign
+from .export import impacts_to_csv, impacts_to_geojson, local_to_lonlat
 from .metrics import (bootstrap_ci, cep, distance_to_polylines, fraction_in, hits_in,
                       impact_metrics)
 
 __all__ = ["CampaignResult", "CampaignSpec", "run_campaign", "bootstrap_ci", "cep", "distance_to_polylines", "fraction_in", "hits_in",
-           "impact_metrics"]
+           "impact_metrics", "impacts_to_csv", "impacts_to_geojson", "local_to_lonlat"]
