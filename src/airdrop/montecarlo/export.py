@@ -157,7 +157,7 @@ def local_to_lonlat(x_m, y_m, origin_lat_deg, origin_lon_deg):
     but not eastward: a straight eastward line in the plane leaves the parallel towards the
     equator by ``y^2 tan(lat) / 2N``, 8 cm at 1 km and 2 m at 5 km at 45 deg, which this
     conversion keeps.  The simulation's ground is flat; mapped this way, its distances differ
-    from those on the ellipsoid by about ``(d / R)^2 / 3`` relative (3 mm over 5 km).
+    from those on the ellipsoid by about ``(d / R)^2 / 3`` relative (1 mm over 5 km).
     """
     lat0, lon0 = _check_origin(origin_lat_deg, origin_lon_deg)
     x = np.asarray(x_m, float)
