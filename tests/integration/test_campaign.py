@@ -63,3 +63,28 @@ def test_bad_spec():
         CampaignSpec(perturb=("gusts",))
     with pytest.raises(airdrop.InputError, match="montecarlo.runs"):
         CampaignSpec(runs=0)
+
+
+def test_serial_equals_parallel_and_progress(onboard_policy):
+    # the same chunks of runs flown in this process and in two spawned workers: identical
+    # numbers, whatever the order chunks finish in
+    policies = {"fixed": airdrop.FixedAltitude(625.0), "optimized": onboard_policy}
+    seen = []
+    kw = dict(target_xy=TARGET, ci=False, chunk_runs=7)
+    a = run_campaign(policies, WIND, spec(runs=24), workers=1, **kw)
+    b = run_campaign(policies, WIND, spec(runs=24), workers=2,
+                     progress=lambda done, total: seen.append((done, total)), **kw)
+    for name in policies:
+        for var in ("impact_x_m", "impact_y_m", "transition_altitude_m", "impact_time_s"):
+            np.testing.assert_array_equal(a.impacts[name][var].values,
+                                          b.impacts[name][var].values)
+        np.testing.assert_array_equal(a.impacts[name].run.values, np.arange(24))
+        assert a.metrics[name] == b.metrics[name]
+    assert [d for d, _ in seen] == sorted(d for d, _ in seen) and seen[-1] == (48, 48)
+    assert len(seen) == 2 * 4                                 # 24 runs in chunks of 6-7, x 2
+
+
+def test_bad_workers():
+    with pytest.raises(airdrop.InputError, match="montecarlo.workers"):
+        run_campaign({"fixed": airdrop.FixedAltitude(625.0)}, WIND, spec(runs=2),
+                     target_xy=TARGET, workers=0)

@@ -1,4 +1,4 @@
-"""Line of control and CARP (airdrop.planner.carp).
+"""Line of control and CARP (airdrop.planner.release_point).
 
 References: thesis Chapter 3 ("Transition Altitude Optimization": the line of control is fixed by
 the wind at release; z_inf ~ 130 m), Fig. 5.7 (wind stick: the line only translates with the

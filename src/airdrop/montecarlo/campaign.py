@@ -3,15 +3,25 @@
 Every random draw of a campaign derives from one seed: ``SeedSequence(seed).spawn(2)`` gives the
 release points (uniform over a box about the release centre, thesis: 500 m x 500 m) and the
 uncertain parameters (Appendix B laws; parameters left out of ``perturb`` stay nominal).  Every
-policy flies the same releases with the same parameters, and the batched simulator gives the
-same numbers however many threads run it.
+policy flies the same releases with the same parameters.
+
+The runs are cut into fixed chunks (:data:`CHUNK_RUNS`), each flown by a fresh copy of the policy
+in one batched :func:`airdrop.simulate` call, serially or in worker processes (``spawn``, one
+numba thread each).  The chunks do not depend on the number of workers and the simulator gives
+the same numbers however many threads run it, so serial and parallel campaigns agree exactly.
 """
 
 from __future__ import annotations
 
+import copy
+import multiprocessing
+import os
+import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 
 import numpy as np
+import xarray as xr
 
 from ..errors import InputError, positive
 from ..simulate import Release, simulate
@@ -83,32 +93,132 @@ class CampaignResult:
     release: Release
     parameters: Parameters
     warnings: dict = field(default_factory=dict)
+    seconds: dict = field(default_factory=dict)
+
+
+#: Runs per chunk: the unit of work a worker process flies and of progress reports.  Chunks
+#: are cut the same way whatever the number of workers, so serial and parallel campaigns fly
+#: identical batches.
+CHUNK_RUNS = 128
+
+
+def _chunks(n: int, size: int) -> list[np.ndarray]:
+    k = max(1, -(-n // size))
+    return [c for c in np.array_split(np.arange(n), k) if c.size]
+
+
+def _fly(policy, wind, vehicle, atmosphere, release: Release, params: Parameters, rows,
+         sim_kw):
+    """Fly runs ``rows`` of the campaign with a fresh copy of ``policy`` (a worker's task)."""
+    if hasattr(policy, "reset"):
+        policy.reset()
+    sub = Release(release.x_m[rows], release.y_m[rows], release.altitude_m)
+    r = simulate(sub, policy, wind, vehicle, params.take(rows), atmosphere=atmosphere, **sim_kw)
+    return r.impacts, list(r.warnings) + list(getattr(policy, "warnings", []))
+
+
+def _worker_init():
+    try:
+        import numba
+
+        numba.set_num_threads(1)  # one process per core: no oversubscription
+    except Exception:  # noqa: BLE001 - only a performance setting
+        pass
+
+
+def default_workers() -> int:
+    """Worker processes used by default: the cores this process may run on."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # pragma: no cover - not Linux
+        return max(1, os.cpu_count() or 1)
 
 
 def run_campaign(policies: dict, wind, spec: CampaignSpec | None = None, *, target_xy,
                  vehicle: Vehicle | None = None, uncertainty: Uncertainty | None = None,
                  atmosphere=None, exclusions=(), regions=None, roads=None,
-                 ci: bool = True) -> CampaignResult:
+                 ci: bool = True, workers: int | None = 1, chunk_runs: int = CHUNK_RUNS,
+                 progress=None, time_step_s: float = 0.1,
+                 sensor_rate_hz: float = 10.0) -> CampaignResult:
     """Fly every policy of ``policies`` (name -> TransitionPolicy) on the same draws.
 
-    Policies with memory (``reset()``) are reset first.  Metrics per policy: see
-    :func:`airdrop.montecarlo.impact_metrics` (target-centred CEPs about ``target_xy``).
+    Parameters
+    ----------
+    policies : dict
+        Name -> policy.  Each chunk of runs is flown by a fresh copy of the policy (``reset()``
+        first if it has one), so a policy's memory never leaks between chunks or campaigns.
+    wind, vehicle, uncertainty, atmosphere
+        As for :func:`airdrop.simulate`; ``uncertainty`` gives the laws the campaign draws from
+        (Appendix B by default).
+    spec : CampaignSpec
+    target_xy : (float, float)
+        Centre of the target-centred CEPs [m].
+    exclusions, regions, roads
+        See :func:`airdrop.montecarlo.impact_metrics`.
+    ci : bool
+        Bootstrap confidence intervals of the CEPs.
+    workers : int or None
+        Worker processes; ``None`` uses every core (:func:`default_workers`), 1 flies in this
+        process.  The numbers do not depend on it: draws are made here once, and the runs are
+        cut into the same chunks of ``chunk_runs`` whatever the number of workers.
+    progress : callable, optional
+        Called as ``progress(done, total)`` (runs flown over all policies) after each chunk.
+    time_step_s, sensor_rate_hz : float
+        Passed to :func:`airdrop.simulate`.
     """
     spec = spec or CampaignSpec()
     vehicle = vehicle or Vehicle()
     uncertainty = uncertainty or Uncertainty.appendix_b(vehicle.main.drag_coefficient)
+    if int(chunk_runs) < 1:
+        raise InputError("montecarlo.chunk_runs", chunk_runs, "must be >= 1")
+    workers = default_workers() if workers is None else int(workers)
+    if workers < 1:
+        raise InputError("montecarlo.workers", workers, "must be >= 1 (or omitted: all cores)")
     release, params = spec.draw(uncertainty)
+    n = int(spec.runs)
+    chunks = _chunks(n, int(chunk_runs))
+    sim_kw = {"time_step_s": time_step_s, "sensor_rate_hz": sensor_rate_hz}
+    tasks = [(name, i) for name in policies for i in range(len(chunks))]
+    total = n * len(policies)
+    out: dict = {}
+    done = 0
+    t0 = time.perf_counter()
+
+    def args(name, i):
+        return (policies[name], wind, vehicle, atmosphere, release, params, chunks[i], sim_kw)
+
+    if workers == 1 or len(tasks) == 1:
+        for name, i in tasks:
+            p = copy.deepcopy(policies[name])
+            out[name, i] = _fly(p, *args(name, i)[1:])
+            done += chunks[i].size
+            if progress:
+                progress(done, total)
+    else:
+        ctx = multiprocessing.get_context("spawn")
+        with ProcessPoolExecutor(min(workers, len(tasks)), mp_context=ctx,
+                                 initializer=_worker_init) as pool:
+            futures = {pool.submit(_fly, *args(name, i)): (name, i) for name, i in tasks}
+            for fut in as_completed(futures):
+                key = futures[fut]
+                out[key] = fut.result()
+                done += chunks[key[1]].size
+                if progress:
+                    progress(done, total)
+    seconds = {"flight": time.perf_counter() - t0}
+
     impacts, metrics, warns = {}, {}, {}
-    for name, policy in policies.items():
-        if hasattr(policy, "reset"):
-            policy.reset()
-        r = simulate(release, policy, wind, vehicle, params, atmosphere=atmosphere)
-        impacts[name] = r.impacts
-        warns[name] = list(r.warnings) + list(getattr(policy, "warnings", []))
-        xy = np.column_stack([r.impacts.impact_x_m.values, r.impacts.impact_y_m.values])
+    for name in policies:
+        parts = [out[name, i] for i in range(len(chunks))]
+        ds = xr.concat([p[0] for p in parts], dim="run")
+        impacts[name] = ds.assign_coords(run=np.arange(n))
+        warns[name] = [f"runs {chunks[i][0]}-{chunks[i][-1]}: {w}" for i, p in enumerate(parts)
+                       for w in p[1]]
+        xy = np.column_stack([ds.impact_x_m.values, ds.impact_y_m.values])
         m = impact_metrics(xy, target_xy, exclusions=exclusions, regions=regions, roads=roads,
                            ci=ci, seed=spec.seed)
-        m["mean_time_under_main_s"] = float(np.nanmean(r.impacts.impact_time_s.values
-                                                       - r.impacts.transition_time_s.values))
+        m["mean_time_under_main_s"] = float(np.nanmean(ds.impact_time_s.values
+                                                       - ds.transition_time_s.values))
         metrics[name] = m
-    return CampaignResult(impacts, metrics, release, params, warns)
+    seconds["total"] = time.perf_counter() - t0
+    return CampaignResult(impacts, metrics, release, params, warns, seconds)
