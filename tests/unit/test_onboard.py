@@ -150,6 +150,49 @@ def test_npz_round_trip_and_from_slices(tmp_path):
     assert SliceTable.from_slices(obj).purpose == "inverse_cost"          # default purpose
 
 
+@pytest.mark.parametrize("altitudes", ["on_slices", "between", "edges"])
+def test_density_fixed_equals_density_along(altitudes):
+    """The optimizer's precomputed look-up at fixed altitudes gives density_along exactly."""
+    table, _ = gaussian_table()
+    z = {"on_slices": 240.0 + 4.0 * np.arange(191), "between": 241.3 + 3.7 * np.arange(200),
+         "edges": np.array([230.0, 240.0, 500.0, 1000.0, 1000.5, np.nan])}[altitudes]
+    rng = np.random.default_rng(1)
+    x = rng.normal(0.0, 1000.0, (7, z.size))
+    y = rng.normal(1000.0, 1000.0, (7, z.size))
+    x[0, 0], y[1, 1] = 1e9, -1e9                      # off the slices
+    fixed = table.fixed(z)
+    assert len(fixed.parts) == (2 if altitudes == "between" else 1)
+    assert (fixed.inside is None) == (altitudes != "edges")
+    np.testing.assert_array_equal(table.density_fixed(x, y, fixed), table.density_along(x, y, z))
+
+
+@pytest.mark.parametrize("lag", [True, False])
+def test_drift_table_fast_paths_match_displacement(wind_case, lag):
+    """positions_fixed (precomputed altitudes, exponentials as products along the uniform grid)
+    and positions (per-drop altitudes) agree with DriftTable.displacement, also above h0."""
+    from airdrop.onboard import DriftTable
+
+    wind = WindColumn.from_wind_field(wind_case("profile").wind)
+    table = DriftTable(wind, DrogueParams(), 6002.0, 1.0)
+    rng = np.random.default_rng(0)
+    n = 40
+    h0 = np.concatenate([rng.uniform(370.0, 4000.0, n - 3), [370.0, 800.0, 1130.0]])
+    vel = np.stack([rng.normal(0, 3, n), rng.normal(5, 3, n), -rng.uniform(0, 90, n)], 1)
+    x0, y0 = rng.uniform(-500, 500, n), rng.uniform(-500, 500, n)
+    z = 370.0 + 4.0 * np.arange(191)
+    start = table.start(h0)
+    for v in (vel, None):
+        dx, dy = table.displacement(h0, z[None, :], v, lag)
+        x, y = table.positions_fixed(x0, y0, h0, start, table.fixed(z, (2.0, -1.0)), v, lag)
+        np.testing.assert_allclose(x, x0[:, None] + dx + 2.0, rtol=0, atol=1e-9)
+        np.testing.assert_allclose(y, y0[:, None] + dy - 1.0, rtol=0, atol=1e-9)
+        ze = rng.uniform(300.0, 1200.0, (n, 2))
+        dx, dy = table.displacement(h0, ze, v, lag)
+        x, y = table.positions(x0, y0, h0, start, ze, v, lag)
+        np.testing.assert_allclose(x, x0[:, None] + dx, rtol=0, atol=1e-9)
+        np.testing.assert_allclose(y, y0[:, None] + dy, rtol=0, atol=1e-9)
+
+
 @pytest.mark.parametrize("bad", ["nonuniform", "negative", "shape", "nan", "purpose", "alt"])
 def test_table_rejects_bad_input(bad):
     table, *_ = _linear_table()

@@ -52,6 +52,11 @@ STATUS_TEXT = {
     7: "fallback: internal error; default altitude",
 }
 _TOL_M = 1e-9
+#: Grid candidates per column block of the smoothing kernel's banded matrix.
+_BLOCK = 32
+#: Largest matrix product (multiply-adds) in the smoothing: OpenBLAS uses one thread below
+#: 65536 x 4.
+_MAX_PRODUCT = 120_000
 
 
 def to_float(value) -> float:
@@ -74,7 +79,50 @@ class Engine:
         self.drift = DriftTable(c.wind, c.drogue, c.max_altitude_m + 2 * c.drift_step_m,
                                 c.drift_step_m, c.ground_elevation_m)
         self.last_error = None
+        self._prepare()
         self.reset()
+
+    def _prepare(self):
+        """What every update repeats for the grid candidates, computed once per config: their
+        deployment altitudes' drift-table look-ups and inflation drift, their slice look-ups,
+        and the smoothing kernel."""
+        c = self.cfg
+        g = self.grid
+        k = g.size
+        self._deploy_g = g + c.z_inf_m
+        if c.inflation_time_s > 0:
+            wn, we, _ = c.wind.at(g + 0.5 * c.z_inf_m)
+            self._inflate_g = (wn * c.inflation_time_s, we * c.inflation_time_s)
+        else:
+            self._inflate_g = (np.zeros(k), np.zeros(k))
+        self._fixed = self.drift.fixed(self._deploy_g, self._inflate_g)
+        self._slices = c.table.fixed(g)
+        self._kernel = None
+        if c.smoothing_m > 0:
+            sig = c.smoothing_m / c.candidate_step_m
+            r = min(int(np.ceil(3.0 * sig)), k - 1)
+            w = np.exp(-0.5 * (np.arange(r + 1) / sig) ** 2)
+            # the truncated kernel as a banded matrix, in column blocks of _BLOCK grid
+            # candidates: out[:, b0:b1] = phi[:, lo:hi] @ band[lo:hi, b0:b1]
+            blocks = []
+            for b0 in range(0, k, _BLOCK):
+                b1 = min(b0 + _BLOCK, k)
+                lo, hi = max(b0 - r, 0), min(b1 + r, k)
+                d = np.abs(np.arange(lo, hi)[:, None] - np.arange(b0, b1)[None, :])
+                blocks.append((b0, b1, lo, hi, np.where(d <= r, w[np.minimum(d, r)], 0.0)))
+            rows = max(1, _MAX_PRODUCT // max(b[4].size for b in blocks))
+            dense = None
+            if k * k <= _MAX_PRODUCT:
+                d = np.abs(np.arange(k)[:, None] - np.arange(k)[None, :])
+                dense = np.where(d <= r, w[np.minimum(d, r)], 0.0)
+            self._kernel = (blocks, rows, dense)
+            self._den = self._convolve(np.ones((1, k)))[0]
+            # weights of the "now" and held candidates when they sit on the grid or at z_max
+            self._wz = np.append(g, c.z_max_m)
+            self._wtab = None
+            if k <= 512:
+                self._wtab = np.exp(-0.5 * ((self._wz[:, None] - g[None, :]) / c.smoothing_m)
+                                    ** 2)
 
     def reset(self):
         """Forget every drop (a new descent)."""
@@ -187,109 +235,168 @@ class Engine:
         n = ids.size
         g = self.grid
         k = g.size
-        held_eff = np.where(np.isfinite(held), np.minimum(held, top), np.nan)
-        cand = np.empty((n, k + 2))
-        cand[:, :k] = g
-        cand[:, k] = top
-        cand[:, k + 1] = held_eff
-        valid = np.empty((n, k + 2), dtype=bool)
-        valid[:, :k] = g[None, :] <= top[:, None] + _TOL_M
-        valid[:, k] = True
-        valid[:, k + 1] = np.isfinite(held_eff) & (held_eff >= c.z_min_m - _TOL_M)
         smooth = c.smoothing_m > 0
-        if smooth:
-            # all grid candidates are evaluated (above the window along the backward-extended
-            # path) so the kernel average at the top of the window stays centred
-            use = valid.copy()
-            use[:, :k] = True
+        held_eff = np.minimum(held, top)                # NaN without a held decision
+        has_held = held_eff >= c.z_min_m - _TOL_M
+        # the two per-drop candidates: "now" (top) and the held decision (z_min if none)
+        ze = np.empty((n, 2))
+        ze[:, 0] = top
+        ze[:, 1] = np.where(has_held, held_eff, c.z_min_m)
+        xg, yg, xe, ye = self._positions(pos, vel, ze, smooth)
+        # phi_d: the grid candidates (all of them, above the window along the backward-extended
+        # path, so the kernel average at the top of the window stays centred), then the two
+        if np.isfinite(xg.sum() + yg.sum()):
+            use_g = None
+            phi_g = c.table.density_fixed(xg, yg, self._slices)
         else:
-            use = valid
-        zc = np.where(use, cand, c.z_min_m)
-        deploy = zc + c.z_inf_m
-        if not smooth:
-            deploy = np.minimum(deploy, pos[:, 2:3])
-        x, y = self._predict(pos, vel, deploy)
-        if c.inflation_time_s > 0:
-            wn, we, _ = c.wind.at(zc + 0.5 * c.z_inf_m)
-            x = x + wn * c.inflation_time_s
-            y = y + we * c.inflation_time_s
-        phi = c.table.density_along(x, y, zc)
-        use = use & np.isfinite(x) & np.isfinite(y)
-        phi = np.where(use & np.isfinite(phi), phi, 0.0)
+            use_g = np.isfinite(xg) & np.isfinite(yg)
+            phi_g = c.table.density_along(xg, yg, g)
+            phi_g = np.where(use_g & np.isfinite(phi_g), phi_g, 0.0)
+        phi_e = c.table.density_along(xe, ye, ze)
+        use_e = np.isfinite(xe) & np.isfinite(ye)
+        use_e[:, 1] &= has_held
+        phi_e = np.where(use_e & np.isfinite(phi_e), phi_e, 0.0)
         if smooth:
-            phi = self._smooth(phi, use, cand)
-        phi = np.where(valid, phi, 0.0)
+            phi_g, phi_e = self._smooth(phi_g, phi_e, use_g, use_e, ze)
+        valid_g = g <= top[:, None] + _TOL_M
 
         if c.selection == "argmax":
-            z, found = self._argmax(cand, phi, valid, held)
+            z, found = self._argmax(phi_g, phi_e, valid_g, has_held, top, held)
         else:
-            z, found = self._sample(ids, t, vel, cand[:, :k + 1], phi[:, :k + 1],
-                                    valid[:, :k + 1], top)
+            cand = np.empty((n, k + 1))
+            cand[:, :k] = g
+            cand[:, k] = top
+            phi = np.empty((n, k + 1))
+            phi[:, :k] = np.where(valid_g, phi_g, 0.0)
+            phi[:, k] = phi_e[:, 0]
+            valid = np.ones((n, k + 1), dtype=bool)
+            valid[:, :k] = valid_g
+            z, found = self._sample(ids, t, vel, cand, phi, valid, top)
         keep = np.isfinite(held)
         z = np.where(found, z, np.where(keep, held, c.default_altitude_m))
         code = np.where(found, OK, np.where(keep, 3, 4)).astype(np.int64)
         info = None
         if detail:
-            m = valid[0, :k + 1].copy()
+            m = np.append(valid_g[0], True)
             if k and m[k - 1] and abs(top[0] - g[k - 1]) <= _TOL_M:
                 m[k] = False                        # "now" coincides with the top grid point
-            info = (cand[0, :k + 1][m].copy(), phi[0, :k + 1][m].copy())
+            info = (np.append(g, top[0])[m], np.append(np.where(valid_g[0], phi_g[0], 0.0),
+                                                       phi_e[0, 0])[m])
         return z, code, info
 
-    def _smooth(self, phi, valid, cand):
-        """Gaussian kernel average of phi_d over candidate altitude (std ``smoothing_m``),
-        normalized over the ``valid`` entries (which span the whole grid but for the table's
-        ends, so the average is centred at the top of the window too)."""
+    def _positions(self, pos, vel, ze, smooth):
+        """Predicted drogue positions at the grid candidates' deployment altitudes ``grid +
+        z_inf`` (N, k) and at the per-drop candidates' ``ze + z_inf`` (N, 2), plus the wind drift
+        during inflation: ``(xg, yg, xe, ye)`` [m]."""
+        c = self.cfg
+        h = pos[:, 2]
+        k = self.grid.size
+        deploy_e = ze + c.z_inf_m
+        if not smooth:
+            deploy_e = np.minimum(deploy_e, h[:, None])
+        if c.predictor == "numerical":
+            deploy_g = np.broadcast_to(self._deploy_g, (h.size, k))
+            if not smooth:
+                deploy_g = np.minimum(deploy_g, h[:, None])
+            track = predict_numerical(np.concatenate([pos, vel], axis=1), c.wind, c.drogue,
+                                      altitudes_m=np.concatenate([deploy_g, deploy_e], axis=1),
+                                      ground_elevation_m=c.ground_elevation_m)
+            x, y = track.x_m, track.y_m
+            xg = x[:, :k] + self._inflate_g[0]
+            yg = y[:, :k] + self._inflate_g[1]
+            xe, ye = x[:, k:], y[:, k:]
+        else:
+            st = self.drift.start(h)
+            xg, yg = self.drift.positions_fixed(pos[:, 0], pos[:, 1], h, st, self._fixed, vel,
+                                                c.lag_correction)
+            xe, ye = self.drift.positions(pos[:, 0], pos[:, 1], h, st, deploy_e, vel,
+                                          c.lag_correction)
+        if c.inflation_time_s > 0:
+            wn, we, _ = c.wind.at(ze + 0.5 * c.z_inf_m)
+            xe = xe + wn * c.inflation_time_s
+            ye = ye + we * c.inflation_time_s
+        return xg, yg, xe, ye
+
+    def _convolve(self, p):
+        """``sum_j w_|j| p[:, m + j]`` over the grid (zero beyond it, ``|j| <= 3 std``) for
+        ``p`` (N, k): products with the banded kernel matrix, each small enough that BLAS
+        keeps it on one thread (threads cost far more than they gain at this size, and a
+        Monte Carlo campaign runs one process per core)."""
+        blocks, rows, dense = self._kernel
+        n, k = p.shape
+        if dense is not None and n * k * k <= _MAX_PRODUCT:
+            return p @ dense
+        out = np.empty_like(p)
+        for r0 in range(0, n, rows):
+            r1 = min(r0 + rows, n)
+            for b0, b1, lo, hi, band in blocks:
+                np.matmul(p[r0:r1, lo:hi], band, out=out[r0:r1, b0:b1])
+        return out
+
+    def _smooth(self, phi_g, phi_e, use_g, use_e, ze):
+        """Gaussian kernel average of phi_d over candidate altitude (std ``smoothing_m``).
+
+        The grid candidates (N, k): truncated at 3 std, normalized over the used entries
+        (``use_g``, None for all: they span the whole grid but for the table's ends, so the
+        average is centred at the top of the window too).  The "now" and held candidates
+        ``ze`` (N, 2): their own value plus the grid around them (untruncated weights)."""
+        c = self.cfg
+        g = self.grid
+        if use_g is None:
+            out_g = self._convolve(phi_g)
+            out_g /= self._den
+            vg = None
+        else:
+            vg = use_g.astype(float)
+            den = self._convolve(vg)
+            out_g = np.where(den > 0, self._convolve(phi_g) / np.where(den > 0, den, 1.0), 0.0)
+        w = self._weights(ze)
+        if vg is not None:
+            w *= vg[:, None, :]
+        num = np.einsum("ijk,ik->ij", w, phi_g) + phi_e
+        den_e = w.sum(axis=2) + 1.0
+        return out_g, np.where(use_e, num / den_e, 0.0)
+
+    def _weights(self, ze):
+        """Kernel weights ``exp(-(ze - grid)^2 / (2 smoothing_m^2))`` (N, 2, k); looked up
+        for candidates on the grid or at z_max (the "now" candidate high above the window)."""
         c = self.cfg
         g = self.grid
         k = g.size
-        sig = c.smoothing_m / c.candidate_step_m
-        r = int(np.ceil(3.0 * sig))
-        vg = valid[:, :k].astype(float)
-        pg = phi[:, :k] * vg
-        num = np.zeros_like(pg)
-        den = np.zeros_like(pg)
-        for j in range(-r, r + 1):
-            w = np.exp(-0.5 * (j / sig) ** 2)
-            lo, hi = max(0, -j), min(k, k - j)
-            num[:, lo:hi] += w * pg[:, lo + j:hi + j]
-            den[:, lo:hi] += w * vg[:, lo + j:hi + j]
-        out = np.empty_like(phi)
-        out[:, :k] = np.where(den > 0, num / np.where(den > 0, den, 1.0), 0.0)
-        # the "now" and held candidates: their own value plus the grid around them
-        for col in (k, k + 1):
-            w = np.exp(-0.5 * ((cand[:, col:col + 1] - g[None, :]) / c.smoothing_m) ** 2) * vg
-            n_ = np.sum(w * pg, axis=1) + phi[:, col]
-            d_ = np.sum(w, axis=1) + 1.0
-            out[:, col] = np.where(valid[:, col], n_ / d_, 0.0)
-        return out
+        if self._wtab is not None:
+            j = np.rint((ze - c.z_min_m) / c.candidate_step_m)
+            np.clip(j, 0, k - 1, out=j)
+            j = j.astype(np.intp)
+            j[ze == c.z_max_m] = k
+            on = self._wz[j] == ze
+            w = self._wtab[j]
+            if not on.all():
+                off = ~on
+                w[off] = np.exp(-0.5 * ((ze[off][:, None] - g[None, :]) / c.smoothing_m) ** 2)
+            return w
+        return np.exp(-0.5 * ((ze[:, :, None] - g) / c.smoothing_m) ** 2)
 
-    def _predict(self, pos, vel, deploy):
+    def _argmax(self, phi_g, phi_e, valid_g, has_held, top, held):
         c = self.cfg
-        if c.predictor == "numerical":
-            track = predict_numerical(np.concatenate([pos, vel], axis=1), c.wind, c.drogue,
-                                      altitudes_m=deploy, ground_elevation_m=c.ground_elevation_m)
-            x, y = track.x_m, track.y_m
-        else:
-            dx, dy = self.drift.displacement(pos[:, 2], deploy, vel, c.lag_correction)
-            x, y = pos[:, :1] + dx, pos[:, 1:2] + dy
-        return x, y
-
-    def _argmax(self, cand, phi, valid, held):
-        c = self.cfg
-        k = cand.shape[1] - 2
-        rows = np.arange(cand.shape[0])
-        score = np.where(valid[:, :k + 1], phi[:, :k + 1], -1.0)
+        n, k = phi_g.shape
+        rows = np.arange(n)
+        score = np.empty((n, k + 1))
+        score[:, :k] = phi_g
+        np.copyto(score[:, :k], -1.0, where=~valid_g)
+        score[:, k] = phi_e[:, 0]                   # "now" is always a candidate
         best_phi = np.max(score, axis=1)
         # ties (a plateau of maxima): take the middle one
         tie = score >= best_phi[:, None] * (1.0 - 1e-12)
-        count = np.cumsum(tie, axis=1)
-        want = (count[:, -1] + 1) // 2
-        best = np.argmax(count >= want[:, None], axis=1)
+        best = np.argmax(tie, axis=1)
+        count = np.count_nonzero(tie, axis=1)
+        several = count > 1
+        if several.any():
+            r = np.flatnonzero(several)
+            cum = np.cumsum(tie[r], axis=1)
+            best[r] = np.argmax(cum >= ((count[r] + 1) // 2)[:, None], axis=1)
         best_phi = score[rows, best]
-        best_z = cand[rows, best]
-        has_held = valid[:, k + 1]
-        held_phi = np.where(has_held, phi[:, k + 1], -1.0)
+        best_z = np.where(best == k, top, self.grid[np.minimum(best, k - 1)])
+        held_phi = np.where(has_held, phi_e[:, 1], -1.0)
         switch = ~has_held | (best_phi > held_phi * (1.0 + c.hysteresis))
         z = np.where(switch, best_z, held)      # a kept decision already passed fires as is
         found = np.where(switch, best_phi, held_phi) > 0.0

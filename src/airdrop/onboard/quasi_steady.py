@@ -26,6 +26,7 @@ With ``lag_correction`` three first-order corrections to the quasi-steady drift 
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numpy as np
@@ -60,6 +61,27 @@ class Track(NamedTuple):
     altitude_m: np.ndarray
     x_m: np.ndarray
     y_m: np.ndarray
+
+
+class FixedAltitudes(NamedTuple):
+    """Look-ups of :class:`DriftTable` at altitudes that do not change between predictions
+    (:meth:`DriftTable.fixed`); everything :meth:`DriftTable.positions_fixed` needs per column.
+
+    With ``F`` the lag memory, ``L`` the lag integral and ``D`` the drift integral at ``z``: the
+    displacement from ``h0 >= z`` is ``D(h0) + L(h0) + shift - scale exp(-depth(h0)) F(h0)``
+    plus the velocity terms, with ``shift = -D(z) - L(z) + tau(z) F(z) + offset`` and ``scale =
+    tau(z) exp(depth(z))``; above ``h0`` it is ``D(h0) + plain``, ``plain = -D(z) + offset``.
+    """
+
+    altitude_m: np.ndarray          # (M,) [m]
+    shift: tuple                    # (north, east) (M,) [m]
+    scale: np.ndarray               # (M,) [s]
+    plain: tuple                    # (north, east) (M,) [m]
+    step_m: float                   # uniform spacing of altitude_m [m], or NaN
+
+
+# columns of DriftTable._stack: what a prediction looks up at the start altitude h0
+_DN, _DE, _LN, _LE, _DEPTH, _FN, _FE, _TAU, _WN, _WE, _WU, _VD, _GEFF = range(13)
 
 
 class DriftTable:
@@ -107,6 +129,10 @@ class DriftTable:
         decay = np.exp(-dz_m / (0.5 * (vd[1:] * tau[1:] + vd[:-1] * tau[:-1])))
         self.depth = np.concatenate([[0.0], np.cumsum(-np.log(decay))])
         self.memory = tuple(_filter_down(w[:-1] - w[1:], decay) for w in (wn, we))
+        # every table a prediction reads at its start altitude, side by side: one look-up
+        self._stack = np.stack([self.drift[0], self.drift[1], self.lag[0], self.lag[1],
+                                self.depth, self.memory[0], self.memory[1], tau, wn, we, wu, vd,
+                                self.g_eff], axis=1)
 
     def _locate(self, h):
         """Grid cell and fraction of altitudes ``h`` (clamped to the table)."""
@@ -122,6 +148,136 @@ class DriftTable:
 
     def _at(self, table, h):
         return self._take(table, self._locate(h))
+
+    def _locate_finite(self, h):
+        """:meth:`_locate` for finite altitudes ``h`` (an array), with cheaper calls."""
+        u = np.maximum(h / self.dz_m, 0.0)
+        np.minimum(u, self.h.size - 1.0, out=u)
+        i = u.astype(np.intp)
+        np.minimum(i, self.h.size - 2, out=i)
+        return i, u - i
+
+    def start(self, h0):
+        """The tables at finite start altitudes ``h0`` (N,), side by side (N, 13) (for
+        :meth:`positions_fixed`; the same interpolation as every other look-up)."""
+        i, f = self._locate_finite(h0)
+        lo = self._stack[i]
+        return lo + f[:, None] * (self._stack[i + 1] - lo)
+
+    def fixed(self, z, offset=(0.0, 0.0)) -> FixedAltitudes:
+        """Precompute the look-ups at altitudes ``z`` (M,) [m] that every prediction to them
+        repeats; ``offset`` (north, east) [m] (scalars or (M,)) is added to the positions."""
+        z = np.asarray(z, float).reshape(-1)
+        at = self._locate(z)
+        take = self._take
+        d = [take(t, at) for t in self.drift]
+        lag = [take(t, at) for t in self.lag]
+        mem = [take(t, at) for t in self.memory]
+        tau = take(self.tau, at)
+        off = [np.broadcast_to(np.asarray(o, float), z.shape) for o in offset]
+        shift = tuple(-d[i] - lag[i] + tau * mem[i] + off[i] for i in range(2))
+        plain = tuple(-d[i] + off[i] for i in range(2))
+        step = float("nan")
+        if z.size > 1:
+            dz = np.diff(z)
+            if np.all(np.abs(dz - dz[0]) <= 1e-9 * max(abs(dz[0]), 1.0)) and dz[0] > 0:
+                step = float(dz[0])
+        return FixedAltitudes(z, shift, tau * np.exp(take(self.depth, at)), plain, step)
+
+    def positions_fixed(self, x0, y0, h0, start, fixed: FixedAltitudes, velocity,
+                        lag_correction: bool = True):
+        """Positions ``(x, y)`` (N, M) [m] predicted from ``(x0, y0, h0)`` (N,) at the fixed
+        altitudes: :meth:`displacement` (same terms, to rounding) without repeating the
+        look-ups at ``fixed.altitude_m``.
+
+        ``start`` is :meth:`start` at ``h0``; ``velocity`` (N, 3) the measured velocity.  The
+        exponentials along a uniformly spaced ``fixed`` are products of two short tables.
+        """
+        st = start
+        z = fixed.altitude_m
+        col = slice(None), None
+        if not lag_correction:
+            return ((x0 + st[:, _DN])[col] + fixed.plain[0],
+                    (y0 + st[:, _DE])[col] + fixed.plain[1])
+        above = bool(np.min(h0) < z[-1]) if z.size else False
+        x = (x0 + st[:, _DN] + st[:, _LN])[col] + fixed.shift[0]
+        y = (y0 + st[:, _DE] + st[:, _LE])[col] + fixed.shift[1]
+        fade0 = np.exp(-st[:, _DEPTH])
+        x -= fixed.scale * (fade0 * st[:, _FN])[col]
+        y -= fixed.scale * (fade0 * st[:, _FE])[col]
+        if above:
+            # z above h0: the plain quasi-steady path extended backwards, lag terms held
+            hi = z > h0[col]
+            x = np.where(hi, (x0 + st[:, _DN])[col] + fixed.plain[0], x)
+            y = np.where(hi, (y0 + st[:, _DE])[col] + fixed.plain[1], y)
+        if velocity is None:
+            return x, y
+        v = np.asarray(velocity, float)
+        wn0, we0, wu0, vd0, tau0, g0 = (st[:, j] for j in (_WN, _WE, _WU, _VD, _TAU, _GEFF))
+        # relax = tau0 (1 - exp(-fallen / (vd0 tau0))), fallen = max(h0 - z, 0)
+        e1 = _exp_fallen(h0, z, fixed.step_m, 1.0 / (vd0 * tau0))
+        # excess fall time, as _excess_fall_time, with exp(-2 (ln_c + s)) = exp(-2 ln_c) e2
+        a, ln_c, sign = _excess_setup(np.clip((wu0 - v[:, 2]) / vd0, 0.0, 3.0))
+        e2 = _exp_fallen(h0, z, fixed.step_m, 2.0 * g0 / (vd0 * vd0))
+        if above:
+            np.minimum(e1, 1.0, out=e1)
+            np.minimum(e2, 1.0, out=e2)
+        e2 *= (sign * np.exp(-2.0 * ln_c))[col]
+        e2 += 1.0
+        np.maximum(e2, 0.0, out=e2)
+        np.sqrt(e2, out=e2)
+        e2 += 1.0                                     # log(1 + y), y >= 0: as exact as log1p
+        np.log(e2, out=e2)                            # in absolute terms, at half the cost
+        e2 += (ln_c - a)[col]
+        e2 *= (vd0 / g0)[col]                         # the excess time [s]
+        e1 -= 1.0
+        e1 *= (-tau0)[col]                            # relax [s]
+        x += (v[:, 0] - wn0)[col] * e1
+        y += (v[:, 1] - we0)[col] * e1
+        x += wn0[col] * e2
+        y += we0[col] * e2
+        return x, y
+
+    def positions(self, x0, y0, h0, start, z, velocity, lag_correction: bool = True):
+        """Positions ``(x, y)`` (N, M) [m] predicted from ``(x0, y0, h0)`` (N,) at finite
+        altitudes ``z`` (N, M): ``x0 + displacement(h0, z, velocity)`` (the same terms in the
+        same order), reusing ``start`` (:meth:`start` at ``h0``); few calls for small M."""
+        st = start[:, None, :]
+        col = slice(None), None
+        h0c = h0[col]
+        zc = np.minimum(z, h0c)
+        i, f = self._locate_finite(zc)
+        lo = self._stack[i]
+        at = lo + f[..., None] * (self._stack[i + 1] - lo)
+        dx = st[..., _DN] - at[..., _DN]
+        dy = st[..., _DE] - at[..., _DE]
+        if np.any(z > zc):
+            # above h0: the quasi-steady path extended backwards (where the package came from)
+            j, g = self._locate_finite(z)
+            lo = self._stack[j, :2]
+            back = lo + g[..., None] * (self._stack[j + 1, :2] - lo)
+            dx = dx + at[..., _DN] - back[..., 0]
+            dy = dy + at[..., _DE] - back[..., 1]
+        if lag_correction:
+            dx = dx + st[..., _LN] - at[..., _LN]
+            dy = dy + st[..., _LE] - at[..., _LE]
+            fade = np.exp(at[..., _DEPTH] - st[..., _DEPTH])
+            tau_z = at[..., _TAU]
+            dx = dx + tau_z * (at[..., _FN] - fade * st[..., _FN])
+            dy = dy + tau_z * (at[..., _FE] - fade * st[..., _FE])
+            if velocity is not None:
+                v = np.asarray(velocity, float)
+                wn0, we0, wu0, vd0, tau0, g0 = (start[:, j][col] for j in
+                                                (_WN, _WE, _WU, _VD, _TAU, _GEFF))
+                fallen = np.maximum(h0c - zc, 0.0)
+                relax = tau0 * (1.0 - np.exp(-fallen / (vd0 * tau0)))
+                dx = dx + (v[:, :1] - wn0) * relax
+                dy = dy + (v[:, 1:2] - we0) * relax
+                extra = _excess_fall_time(np.clip((wu0 - v[:, 2:3]) / vd0, 0.0, 3.0), vd0, g0,
+                                          fallen)
+                dx = dx + wn0 * extra
+                dy = dy + we0 * extra
+        return x0[col] + dx, y0[col] + dy
 
     def displacement(self, h0, z, velocity=None, lag_correction: bool = True):
         """Horizontal displacement ``(dx, dy)`` [m] from altitude ``h0`` down to ``z``.
@@ -182,6 +338,44 @@ def _cumtrapz(f, dz):
     return np.concatenate([[0.0], np.cumsum(0.5 * dz * (f[1:] + f[:-1]))])
 
 
+def _exp_fallen(h0, z, step, rate):
+    """``exp(-(h0 - z) rate)`` (N, M) for start altitudes ``h0`` (N,), altitudes ``z`` (M,)
+    and rates (N,) [m-1].  With ``z`` uniformly spaced by ``step`` (not NaN) the exponentials
+    are products of two short tables (``exp`` costs as much as 30 multiplications), else one
+    ``exp`` per element.  Not clamped: above ``h0`` the values exceed 1."""
+    n, m = h0.size, z.size
+    b = math.isqrt(max(m - 1, 0)) + 1                # b * b >= m
+    a = -(-m // b)
+    if n < 4 or m < 16 or not math.isfinite(step):
+        return np.exp(-(h0[:, None] - z) * rate[:, None])
+    inc = step * rate                                # per step of z
+    if not float(np.abs(inc).max()) * b < 300.0:    # (NaN too) products could overflow
+        return np.exp(-(h0[:, None] - z) * rate[:, None])
+    base = -(h0 - z[0]) * rate                       # exponent at z[0]
+    lo = np.exp(inc[:, None] * np.arange(b))
+    hi = np.exp(base[:, None] + inc[:, None] * (b * np.arange(a)))
+    return (hi[:, :, None] * lo[:, None, :]).reshape(n, a * b)[:, :m]
+
+
+def _excess_setup(u):
+    """The per-start part of :func:`_excess_fall_time`: ``(a, ln c(a), sign)``."""
+    u = np.asarray(u, float)
+    if u.size == 1 and math.isfinite(u.flat[0]):   # one drop: scalar math costs far less
+        x = float(u.flat[0])
+        if x < 1.0:
+            a = math.atanh(min(x, 1.0 - 1e-9))
+            r = a, math.log(math.cosh(a)), -1.0
+        else:
+            a = math.atanh(1.0 / max(x, 1.0 + 1e-9))
+            r = a, math.log(math.sinh(max(a, 1e-300))), 1.0
+        return tuple(np.full(u.shape, v) for v in r)
+    below = u < 1.0
+    uu = np.where(below, np.minimum(u, 1.0 - 1e-9), 1.0 / np.maximum(u, 1.0 + 1e-9))
+    a = np.arctanh(uu)
+    ln_c = np.where(below, np.log(np.cosh(a)), np.log(np.sinh(np.maximum(a, 1e-300))))
+    return a, ln_c, np.where(below, -1.0, 1.0)
+
+
 def _excess_fall_time(u, v, g, fallen):
     """Time to fall ``fallen`` [m] from descent speed ``u v`` minus ``fallen / v`` [s], for
     ``dv/dt = g (1 - v^2 / v_t^2)`` (constant density); ``u`` is the speed over terminal.
@@ -191,12 +385,7 @@ def _excess_fall_time(u, v, g, fallen):
     Solved for ``t`` and written in logs: ``g (t - fallen / v) / v = ln(c(a)) - a +
     log1p(sqrt(1 -+ exp(-2 (ln c(a) + s))))``, ``c = cosh`` or ``sinh``.
     """
-    u = np.asarray(u, float)
-    below = u < 1.0
-    uu = np.where(below, np.minimum(u, 1.0 - 1e-9), 1.0 / np.maximum(u, 1.0 + 1e-9))
-    a = np.arctanh(uu)
-    ln_c = np.where(below, np.log(np.cosh(a)), np.log(np.sinh(np.maximum(a, 1e-300))))
-    sign = np.where(below, -1.0, 1.0)
+    a, ln_c, sign = _excess_setup(u)
     if np.ndim(fallen) > np.ndim(u):
         a, ln_c, sign = a[..., None], ln_c[..., None], sign[..., None]
     s = g * fallen / (v * v)

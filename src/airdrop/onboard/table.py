@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import os
 import tempfile
+from typing import NamedTuple
 
 import numpy as np
 
@@ -34,6 +35,17 @@ def _uniform_edges(name, edges):
         raise ValueError(f"slices.{name}: bins must be uniform in each slice (as the planner "
                          "writes them)")
     return edges[:, 0].copy(), (edges[:, -1] - edges[:, 0]) / d.shape[1], edges[:, -1].copy()
+
+
+class FixedSlices(NamedTuple):
+    """:meth:`SliceTable.fixed`: the slice look-ups at altitudes that do not change between
+    calls.  ``parts`` holds ``(weight, ax, bx, ay, by, base)`` per bracketing slice, each (M,)
+    (``weight`` None for 1: an altitude on a slice needs only that slice); ``inside`` (M,) is
+    False for altitudes outside the slices' range, or None when all are inside."""
+
+    altitude_m: np.ndarray
+    parts: tuple
+    inside: np.ndarray | None
 
 
 class SliceTable:
@@ -163,6 +175,83 @@ class SliceTable:
         v = (1.0 - t) * self._bilinear(self._order[k], x, y) \
             + t * self._bilinear(self._order[k + 1], x, y)
         return np.where(ok, v, 0.0)
+
+    def fixed(self, z) -> FixedSlices:
+        """Precompute :meth:`density_along` at altitudes ``z`` (M,) [m] that do not change
+        between calls (the optimizer's candidate grid), for :meth:`density_fixed`."""
+        z = np.asarray(z, float).reshape(-1)
+        a = self._asc
+        ok = np.isfinite(z) & (z >= a[0] - _TOL_M) & (z <= a[-1] + _TOL_M)
+        zz = np.where(ok, z, a[0])
+        if a.size == 1:
+            k = np.zeros(z.shape, dtype=np.intp)
+            t = np.zeros(z.shape)
+            sl = [(None, self._order[k])]
+        else:
+            k = np.clip(np.searchsorted(a, zz, side="right") - 1, 0, a.size - 2)
+            t = np.clip((zz - a[k]) / (a[k + 1] - a[k]), 0.0, 1.0)
+            if np.all((t == 0.0) | (t == 1.0)):
+                # on the slices: (1 - t) A + t B is exactly A or B
+                sl = [(None, self._order[np.where(t == 1.0, k + 1, k)])]
+            else:
+                sl = [(1.0 - t, self._order[k]), (t, self._order[k + 1])]
+        parts = tuple((w, self._ax[s], self._bx[s], self._ay[s], self._by[s],
+                       s * (self._p * self._q)) for w, s in sl)
+        return FixedSlices(z, parts, None if ok.all() else ok)
+
+    def density_fixed(self, x, y, fixed: FixedSlices):
+        """:meth:`density_along` at finite points ``x, y`` (N, M) on the slice surface at the
+        precomputed altitudes ``fixed`` (:meth:`fixed`, M altitudes) [m-2]."""
+        out = None
+        for w, ax, bx, ay, by, base in fixed.parts:
+            v = self._bilinear_uv(base, x * ax + bx, y * ay + by)
+            if w is not None:
+                v *= w
+            out = v if out is None else out + v
+        if fixed.inside is not None:
+            out *= fixed.inside
+        return out
+
+    def _bilinear_uv(self, base, u, v):
+        """Bilinear value at fractional bin-centre coordinates ``u, v`` (finite, overwritten)
+        of the slices starting at flat index ``base``: :meth:`_bilinear` from ``u, v`` on."""
+        p, q = self._p, self._q
+        inside = (u >= -0.5) & (u <= p - 0.5) & (v >= -0.5) & (v <= q - 0.5)
+        np.maximum(u, 0.0, out=u)
+        np.minimum(u, p - 1.0, out=u)
+        np.maximum(v, 0.0, out=v)
+        np.minimum(v, q - 1.0, out=v)
+        i0 = u.astype(np.intp)
+        np.minimum(i0, max(p - 2, 0), out=i0)
+        j0 = v.astype(np.intp)
+        np.minimum(j0, max(q - 2, 0), out=j0)
+        u -= i0
+        v -= j0
+        di, dj = (q if p > 1 else 0), (1 if q > 1 else 0)
+        i0 *= q
+        i0 += j0
+        i0 += base
+        f = self._flat
+        f00 = f.take(i0)
+        f01 = f.take(i0 + dj)
+        i0 += di
+        f10 = f.take(i0)
+        f11 = f.take(i0 + dj)
+        # f00 + u (f10 - f00) + v (f01 - f00) + u v (f00 - f01 - f10 + f11), as _bilinear
+        c = f00 - f01
+        c -= f10
+        c += f11
+        f10 -= f00
+        f10 *= u
+        f01 -= f00
+        f01 *= v
+        u *= v
+        u *= c
+        f00 += f10
+        f00 += f01
+        f00 += u
+        f00 *= inside
+        return f00
 
     def _bilinear(self, s, x, y):
         """Bilinear value of slice(s) ``s`` (int array) at finite points ``x, y``."""
