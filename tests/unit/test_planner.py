@@ -45,6 +45,53 @@ def test_discretization_masses_and_density():
     assert g.raw_mass_sum == pytest.approx(1.0, abs=0.05)
 
 
+def test_importance_sampling_draws_from_the_joint_pdf():
+    """The default discretization: points drawn from Eq. (29) itself carry nearly equal masses
+    (effective sample size close to N, against ~2 % for points spread over the box), and the
+    weighted sample reproduces the distribution's moments."""
+    n = 50_000
+    u = airdrop.Uncertainty()
+    s = discretize(GAUSS, u, n, seed=3)
+    box = discretize(GAUSS, u, n, method="sobol", seed=3)
+    ess = lambda m: m.sum() ** 2 / (m ** 2).sum() / m.size  # noqa: E731
+    assert s.method == "importance" and len(s) == n
+    assert ess(s.mass) > 0.95 and ess(box.mass) < 0.05
+    assert s.mass.sum() == pytest.approx(1.0, abs=1e-12)
+    assert s.raw_mass_sum == pytest.approx(1.0, abs=0.01)  # the box holds ~all the mass
+    # moments against the Gaussian's (0, 1300), 1e5 m2: QMC error of the mean ~ sigma / sqrt(N)
+    # = 1.4 m at worst; 5 m leaves room.  Covariance to 2 %.
+    mean = s.mass @ s.impact_xy
+    np.testing.assert_allclose(mean, [0.0, 1300.0], atol=5.0)
+    d = s.impact_xy - mean
+    cov = (s.mass[:, None] * d).T @ d
+    np.testing.assert_allclose(cov, [[1e5, 0.0], [0.0, 1e5]], rtol=0.02, atol=2e3)
+    # each parameter follows its law (truncated at 1e-4 tails)
+    for name in airdrop.Parameters.names():
+        v = getattr(s.parameters, name)
+        law = getattr(u, name).frozen()
+        assert s.mass @ v == pytest.approx(law.mean(), abs=0.02 * law.std())
+        assert np.sqrt(s.mass @ (v - law.mean()) ** 2) == pytest.approx(law.std(), rel=0.02)
+    # log_density is still the joint density of Eq. (29) at each point
+    i = 17
+    ref = (GAUSS.pdf(*s.impact_xy[i]) * u.main_drag_coefficient.frozen().pdf(
+        s.parameters.main_drag_coefficient[i]) * u.wind_magnitude_scale.frozen().pdf(
+        s.parameters.wind_magnitude_scale[i]) * u.wind_direction_offset_rad.frozen().pdf(
+        s.parameters.wind_direction_offset_rad[i]))
+    assert s.log_density[i] == pytest.approx(np.log(ref), rel=1e-12)
+
+
+def test_importance_sampling_respects_exclusions_and_levels():
+    a, b = Region.rectangle(0, 100, 0, 100), Region.rectangle(200, 300, 0, 100)
+    hole = Region.rectangle(40, 60, 40, 60)
+    dist = ImpactDistribution([Uniform(a, 2.0), Uniform(b, 1.0)], exclusions=[hole])
+    s = discretize(dist, airdrop.Uncertainty.none(), 40_000, seed=1)
+    x, y = s.impact_xy.T
+    assert s.mass[hole.contains(x, y)].sum() == 0.0
+    # 2:1 levels over equal areas, less the hole in the first: (2 * 0.96) / (2 * 0.96 + 1)
+    assert s.mass[a.contains(x, y)].sum() == pytest.approx(1.92 / 2.92, abs=0.01)
+    assert s.mass[b.contains(x, y)].sum() == pytest.approx(1.0 / 2.92, abs=0.01)
+
+
 @pytest.mark.parametrize("wind", [airdrop.ConstantWind([7.0, 0.0, 0.0]),
                                   airdrop.WindProfile([0, 500, 1200], [1, 4, 9], [2, -1, 3])])
 def test_fast_bvp_two_shots_on_constant_and_stick_winds(wind):

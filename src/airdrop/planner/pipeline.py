@@ -21,7 +21,8 @@ class PlannerSettings:
     ----------
     samples : int
         N, points of the ground joint PDF.
-    sampling : {"sobol", "halton", "random", "grid"}
+    sampling : {"importance", "sobol", "halton", "random", "grid"}
+        ``"importance"`` draws from the joint PDF (equal masses; see :mod:`.joint`).
     z_min_m, z_max_m : float
         z_t,min and z_t,max (Appendix B: 240 m and 1,000 m).
     resolution_m : float
@@ -41,7 +42,7 @@ class PlannerSettings:
     """
 
     samples: int = 200_000
-    sampling: str = "sobol"
+    sampling: str = "importance"
     z_min_m: float = 240.0
     z_max_m: float = 1000.0
     resolution_m: float = 4.0
