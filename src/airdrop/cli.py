@@ -211,6 +211,82 @@ def bvp_compare(
 
 
 @app.command()
+def montecarlo(
+    scenario: Path = typer.Argument(..., help="scenario TOML file with [planner] and "
+                                    "[montecarlo] sections"),
+    out: Path = typer.Option(Path("montecarlo-out"), "-o", "--out",
+                             help="directory for the tables, exports and figures"),
+    runs: Optional[int] = typer.Option(None, min=1, help="override montecarlo.runs"),
+    seed: Optional[int] = typer.Option(None, min=0, help="override montecarlo.seed"),
+    workers: Optional[int] = typer.Option(None, min=1, help="override montecarlo.workers "
+                                          "(default: all cores)"),
+    slices: Optional[Path] = typer.Option(None, help="slices from `airdrop plan` (.nc) instead "
+                                          "of planning them now (overrides onboard.slices)"),
+    samples: Optional[int] = typer.Option(None, min=1, help="override planner.samples"),
+    figures: bool = typer.Option(True, help="draw the figures"),
+):
+    """Closed-loop Monte Carlo: every policy of [montecarlo] flies the same seeded draws; writes
+    metrics, impacts (CSV, GeoJSON) and the thesis's Chapter 5 figures."""
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
+    from rich.progress import TimeElapsedColumn, TimeRemainingColumn
+
+    from .outputs import write_study
+    from .scenario import load_scenario
+    from .study import run_study
+
+    if slices is not None and slices.suffix != ".nc":
+        raise InputError("--slices", str(slices), "must end in .nc")
+    if out.exists() and not out.is_dir():
+        raise InputError("--out", str(out), "must be a directory (or not exist yet)")
+    sc = load_scenario(scenario)
+    mc = {k: v for k, v in (("runs", runs), ("seed", seed), ("workers", workers))
+          if v is not None}
+    if mc:
+        sc = sc.model_copy(update={"montecarlo": sc.montecarlo.model_copy(update=mc)})
+    if slices is not None:
+        sc = sc.model_copy(update={"onboard": sc.onboard.model_copy(
+            update={"slices": str(slices.resolve())})})
+    if samples is not None:
+        sc = sc.model_copy(update={"planner": sc.planner.model_copy(update={"samples": samples})})
+    with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
+                  TimeElapsedColumn(), TimeRemainingColumn(), console=console,
+                  transient=True) as bar:
+        task = bar.add_task("starting", total=None)
+
+        def progress(stage, done=None, total=None):
+            bar.update(task, description=stage, completed=done or 0, total=total)
+
+        study = run_study(sc, scenario.resolve().parent, progress=progress)
+    with console.status("writing tables and figures ..."):
+        paths = write_study(study, out, figures=figures)
+    m = study.campaign.metrics
+    table = Table(title=f"{sc.name}: {sc.montecarlo.runs} runs per policy")
+    table.add_column("metric")
+    for name in m:
+        table.add_column(name, justify="right")
+    keys = [("50 % CEP [m]", "cep50_m", "{:.1f}"), ("90 % CEP [m]", "cep90_m", "{:.1f}"),
+            ("mean error north [m]", "mean_error_north_m", "{:+.1f}"),
+            ("mean error east [m]", "mean_error_east_m", "{:+.1f}"),
+            ("exclusion hits", "exclusion_hits", "{:d}"),
+            ("median road distance [m]", "road_median_m", "{:.1f}"),
+            ("time under main [s]", "mean_time_under_main_s", "{:.1f}")]
+    keys += [(k, k, "{:.1%}") for k in sorted({k for v in m.values() for k in v
+                                                 if k.startswith("fraction_")})]
+    for label, key, fmt in keys:
+        if any(key in v for v in m.values()):
+            table.add_row(label, *("" if key not in v else fmt.format(v[key])
+                                   for v in m.values()))
+    console.print(table)
+    for w in study.warnings:
+        err_console.print(f"warning: {w}")
+    console.print(f"release centre ({study.release_centre_xy_m[0]:.1f}, "
+                  f"{study.release_centre_xy_m[1]:.1f}) m, target ({study.target_xy_m[0]:.1f}, "
+                  f"{study.target_xy_m[1]:.1f}) m; {study.seconds['total']:.1f} s")
+    console.print(f"wrote {len(paths)} files to {out}/: " + ", ".join(p.name for p in
+                                                                    paths.values()))
+
+
+@app.command()
 def schema():
     """Print the JSON Schema of scenario files."""
     from .scenario import json_schema

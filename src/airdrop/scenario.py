@@ -216,8 +216,9 @@ class ImpactDistributionSpec(_Model):
 
 class PlannerSpec(_Model):
     samples: int = Field(200_000, ge=1, le=50_000_000, description="N, joint-PDF samples")
-    sampling: Literal["sobol", "halton", "random", "grid"] = Field(
-        "sobol", description="how the joint PDF is discretized")
+    sampling: Literal["importance", "sobol", "halton", "random", "grid"] = Field(
+        "importance", description="how the joint PDF is discretized: drawn from it "
+        "(importance) or spread over its support box")
     z_min_m: float = Field(240.0, ge=0, description="z_t,min [m] (Appendix B)")
     z_max_m: float = Field(1000.0, gt=0, description="z_t,max [m] (Appendix B)")
     resolution_m: float = Field(4.0, gt=0, description="altitude between slices, Delta r [m]")
@@ -246,6 +247,81 @@ class SimulationSpec(_Model):
     max_time_s: float | None = Field(None, gt=0, description="time limit [s]")
 
 
+class SiteSpec(_Model):
+    name: str = Field("", description="drop zone name")
+    latitude_deg: float | None = Field(None, ge=-90, le=90,
+                                       description="latitude of the frame origin (WGS84) [deg]")
+    longitude_deg: float | None = Field(None, ge=-180, le=180,
+                                        description="longitude of the frame origin (WGS84) [deg]")
+
+
+class OnboardSpec(_Model):
+    slices: str | None = Field(None, description="slices file from `airdrop plan` (.nc); "
+                               "omit to plan them from [planner] at run time")
+    selection: Literal["argmax", "sample"] | None = Field(
+        None, description="Eq. (35) or Eq. (36); default from planner.distribution.purpose")
+    predictor: Literal["quasi_steady", "numerical"] = Field(
+        "quasi_steady", description="drogue path predictor")
+    z_inf_m: float | None = Field(None, ge=0, le=2000, description="inflation distance z_inf "
+                                  "[m]; default: simulated from the inflation model (thesis: "
+                                  "130 m)")
+    inflation_time_s: float | None = Field(None, ge=0, le=600, description="wind drift during "
+                                           "inflation [s]; default: matched to the simulated "
+                                           "transient")
+    smoothing_m: float = Field(20.0, ge=0, description="Gaussian average of phi_d over altitude "
+                               "[m]")
+    candidate_step_m: float = Field(4.0, gt=0, description="spacing of candidate z_t [m]")
+    hysteresis: float = Field(0.0, ge=0, le=10, description="arg max: relative margin to "
+                              "replace a held decision")
+    default_altitude_m: float | None = Field(None, ge=0, description="fallback z_t [m]; "
+                                             "default 625 m clipped to the window")
+
+
+PERTURBABLE = ("main_drag_coefficient", "wind_magnitude_scale", "wind_direction_offset_rad")
+POLICIES = ("fixed", "optimized", "reference", "no_uncertainty")
+
+
+class MonteCarloSpec(_Model):
+    runs: int = Field(500, ge=1, le=10_000_000, description="number of runs R")
+    seed: int = Field(0, ge=0, description="root seed of the campaign's draws")
+    release_area_m: tuple[float, float] = Field(
+        (500.0, 500.0), description="[north, east] sides of the uniform box of release points "
+        "[m] (thesis: 500 m x 500 m); [0, 0] releases every run at the centre")
+    release_centre: Literal["carp", "release"] | tuple[float, float] = Field(
+        "carp", description='"carp": the release point whose line of control passes through '
+        'the desired distribution\'s highest value; "release": [release] x_m, y_m; or [x, y] [m]')
+    perturb: list[Literal[PERTURBABLE]] = Field(
+        list(PERTURBABLE), description="parameters drawn per run (Appendix B laws of "
+        "[uncertainty]); the others stay nominal")
+    policies: list[Literal[POLICIES]] = Field(
+        ["fixed", "optimized"], description='"fixed": deploy at transition.altitude_m; '
+        '"optimized": the onboard optimizer; "no_uncertainty": the optimizer on slices planned '
+        'without parameter uncertainty (thesis Case 8); "reference": brute-force expected value')
+    target_m: tuple[float, float] | None = Field(
+        None, description="centre of the CEPs [x, y] [m]; default: the distribution's highest "
+        "value")
+    regions: dict[str, RegionSpec] = Field(default_factory=dict,
+                                           description="named target regions: fraction of "
+                                           "impacts in each")
+    roads_m: list[list[tuple[float, float]]] = Field(
+        default_factory=list, description="road polylines [[x, y], ...] [m]: distance from "
+        "each impact to the nearest")
+    workers: int | None = Field(None, ge=1, le=1024, description="worker processes; default "
+                                "all cores (the numbers do not depend on it)")
+    reference_draws: int = Field(64, ge=1, le=10_000, description="parameter draws per "
+                                 "candidate of the reference policy")
+
+    @model_validator(mode="after")
+    def _checks(self):
+        if min(self.release_area_m) < 0:
+            raise ValueError(f"montecarlo.release_area_m = {list(self.release_area_m)} is not "
+                             "allowed: both sides must be >= 0")
+        if len(set(self.policies)) != len(self.policies) or not self.policies:
+            raise ValueError(f"montecarlo.policies = {self.policies} is not allowed: one or "
+                             "more distinct policies")
+        return self
+
+
 class Scenario(_Model):
     """A complete drop scenario (the schema of scenario TOML files)."""
 
@@ -259,6 +335,9 @@ class Scenario(_Model):
     uncertainty: UncertaintySpec = UncertaintySpec()
     simulation: SimulationSpec = SimulationSpec()
     planner: PlannerSpec = PlannerSpec()
+    onboard: OnboardSpec = OnboardSpec()
+    montecarlo: MonteCarloSpec = MonteCarloSpec()
+    site: SiteSpec = SiteSpec()
 
     @model_validator(mode="after")
     def _transition_below_release(self):
@@ -303,14 +382,12 @@ class Scenario(_Model):
 
     def plan(self, base: Path | None = None, progress=None):
         """Build everything and run the offline planner (:func:`airdrop.planner.plan`)."""
-        from .planner import PlannerSettings, plan
+        from .planner import plan
 
         base = Path(".") if base is None else base
         vehicle = self.vehicle.build()
         ps = self.planner
-        settings = PlannerSettings(ps.samples, ps.sampling, ps.z_min_m, ps.z_max_m,
-                                   ps.resolution_m, ps.bins, ps.estimator, ps.step_m, ps.tol_m,
-                                   ps.smooth_bins, self.simulation.seed)
+        settings = self.planner_settings()
         result = plan(ps.distribution.build(base), self.wind.build(base),
                       uncertainty=self.uncertainty.build(vehicle.main.drag_coefficient),
                       vehicle=vehicle, atmosphere=self.atmosphere.build(), settings=settings,
@@ -318,6 +395,15 @@ class Scenario(_Model):
         result.slices.attrs["scenario"] = self.to_toml()
         result.slices.attrs["scenario_name"] = self.name
         return result
+
+    def planner_settings(self):
+        """The ``[planner]`` section as :class:`airdrop.planner.PlannerSettings`."""
+        from .planner import PlannerSettings
+
+        ps = self.planner
+        return PlannerSettings(ps.samples, ps.sampling, ps.z_min_m, ps.z_max_m, ps.resolution_m,
+                               ps.bins, ps.estimator, ps.step_m, ps.tol_m, ps.smooth_bins,
+                               self.simulation.seed)
 
     def to_toml(self) -> str:
         """The scenario as TOML text (round-trips through :func:`load_scenario`)."""

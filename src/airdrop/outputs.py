@@ -1,0 +1,180 @@
+"""The files of a Monte Carlo study: tables, exports, figures and a summary.
+
+:func:`write_study` writes, into one directory, every file atomically:
+
+``metrics.json``
+    Metrics per policy, the target, the release centre, z_inf and the scenario.
+``impacts.csv``
+    One row per policy and run (:func:`airdrop.montecarlo.impacts_to_csv`).
+``impacts.geojson``
+    The same as WGS84 points, when ``[site]`` gives the frame origin.
+``campaign.png``
+    Impacts over the desired distribution per policy (thesis Fig. 5.5, 5.8-5.13).
+``phi_d.png``
+    phi_d(z) seen by the optimizer at a few altitudes of the nominal descent (Fig. 5.4).
+``altitude_downrange.png``
+    Altitude against downrange of the nominal drop under each policy (Fig. 5.3).
+``summary.md``
+    The metrics as a table, with the run settings.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from .io import write_text
+from .montecarlo import impacts_to_csv, impacts_to_geojson
+from .onboard import OnboardOptimizer, OnboardPolicy
+from .plotting import plot_altitude_downrange, plot_campaign, plot_phi_d
+from .policy import FixedAltitude
+from .simulate import Release, simulate
+from .study import MonteCarloStudy
+
+#: Altitudes [m] of the nominal descent at which phi_d(z) is shown.
+PHI_D_ALTITUDES_M = (3000.0, 2000.0, 1400.0)
+
+_LABELS = {"fixed": "fixed z_t", "optimized": "optimized", "no_uncertainty":
+           "optimized, no uncertainty in planning (Case 8)", "reference":
+           "brute-force expected value"}
+
+
+def _jsonable(v):
+    if isinstance(v, dict):
+        return {str(k): _jsonable(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple, np.ndarray)):
+        return [_jsonable(x) for x in v]
+    if isinstance(v, (np.floating, float)):
+        return None if not math.isfinite(float(v)) else float(v)
+    if isinstance(v, np.integer):
+        return int(v)
+    return v
+
+
+def _nominal_histories(study: MonteCarloStudy) -> dict:
+    """The nominal drop from the release centre under each policy, with its history."""
+    sc = study.scenario
+    vehicle, atmosphere, wind = study.vehicle, study.atmosphere, study.wind
+    out = {}
+    for name in study.campaign.impacts:
+        if name == "fixed":
+            policy = FixedAltitude(sc.transition.altitude_m)
+        elif name in study.onboard:
+            policy = OnboardPolicy(study.onboard[name])
+        else:
+            continue
+        r = simulate(Release(*study.release_centre_xy_m, sc.release.altitude_m), policy, wind,
+                     vehicle, atmosphere=atmosphere, time_step_s=sc.simulation.time_step_s,
+                     sensor_rate_hz=sc.transition.sensor_rate_hz, record_history=True)
+        out[name] = r.history
+    return out
+
+
+def _decisions(study: MonteCarloStudy, history) -> list:
+    """Decisions of a fresh optimizer fed the nominal drogue descent at PHI_D_ALTITUDES_M."""
+    h = history.isel(run=0)
+    alt = h.altitude_m.values
+    drogue = np.flatnonzero(np.isfinite(alt) & (h.phase.values == 0))
+    opt = OnboardOptimizer(study.onboard["optimized"])
+    out = []
+    for a in PHI_D_ALTITUDES_M:
+        rows = drogue[alt[drogue] >= a]
+        if rows.size == 0:
+            continue
+        r = rows[-1]
+        state = [float(h[v].values[r]) for v in ("x_m", "y_m", "altitude_m", "vx_ms", "vy_ms",
+                                                   "vh_ms")]
+        opt.reset()
+        d = opt.update(float(h.time_s.values[r]), state[:3], state[3:])
+        if d.phi_d is not None:
+            out.append((f"at {alt[r]:.0f} m", d))
+    return out
+
+
+def write_study(study: MonteCarloStudy, out_dir, *, figures: bool = True) -> dict:
+    """Write the study's files into ``out_dir``; returns name -> path."""
+    out = Path(out_dir)
+    sc, camp = study.scenario, study.campaign
+    paths = {}
+    meta = {"scenario": sc.name, "runs": sc.montecarlo.runs, "seed": sc.montecarlo.seed,
+            "target_xy_m": study.target_xy_m, "release_centre_xy_m": study.release_centre_xy_m,
+            "release_area_m": sc.montecarlo.release_area_m, "perturb": sc.montecarlo.perturb,
+            "z_inf_m": study.z_inf_m, "inflation_time_s": study.inflation_time_s,
+            "fixed_transition_altitude_m": sc.transition.altitude_m,
+            "metrics": camp.metrics, "seconds": {**study.seconds, **camp.seconds},
+            "warnings": study.warnings, "scenario_toml": sc.to_toml()}
+    paths["metrics"] = write_text(out / "metrics.json",
+                                  json.dumps(_jsonable(meta), indent=2) + "\n")
+    paths["impacts_csv"] = impacts_to_csv(camp, out / "impacts.csv")
+    if sc.site.latitude_deg is not None and sc.site.longitude_deg is not None:
+        paths["impacts_geojson"] = impacts_to_geojson(
+            camp, out / "impacts.geojson", sc.site.latitude_deg, sc.site.longitude_deg,
+            target_xy=study.target_xy_m, exclusions=study.distribution.exclusions,
+            regions=study.regions or None)
+    if figures:
+        paths["campaign"] = plot_campaign(
+            camp, study.target_xy_m, out / "campaign.png", distribution=study.distribution,
+            exclusions=study.distribution.exclusions, regions=study.regions,
+            roads=study.roads, line_of_control=study.line_of_control,
+            title=f"{sc.name}: {sc.montecarlo.runs} runs")
+        hist = _nominal_histories(study)
+        if hist:
+            paths["altitude_downrange"] = plot_altitude_downrange(
+                {_LABELS.get(k, k): v for k, v in hist.items()}, out / "altitude_downrange.png",
+                title=f"{sc.name}: nominal drop from the release centre")
+        if "optimized" in hist:
+            decisions = _decisions(study, hist["optimized"])
+            if decisions:
+                paths["phi_d"] = plot_phi_d(decisions, out / "phi_d.png",
+                                            title=f"{sc.name}: phi_d(z) along the nominal "
+                                                  "descent")
+    paths["summary"] = write_text(out / "summary.md", summary_markdown(study))
+    return paths
+
+
+def summary_markdown(study: MonteCarloStudy) -> str:
+    """The study's metrics as a Markdown report."""
+    sc, m = study.scenario, study.campaign.metrics
+    names = list(m)
+    rows = [("runs", "runs", "{:d}"), ("50 % CEP about the target [m]", "cep50_m", "{:.1f}"),
+            ("90 % CEP [m]", "cep90_m", "{:.1f}"),
+            ("mean error north [m]", "mean_error_north_m", "{:+.1f}"),
+            ("mean error east [m]", "mean_error_east_m", "{:+.1f}"),
+            ("exclusion-zone hits", "exclusion_hits", "{:d}"),
+            ("mean time under the main [s]", "mean_time_under_main_s", "{:.1f}"),
+            ("road distance mean [m]", "road_mean_m", "{:.1f}"),
+            ("road distance median [m]", "road_median_m", "{:.1f}"),
+            ("road distance max [m]", "road_max_m", "{:.1f}")]
+    keys = sorted({k for v in m.values() for k in v if k.startswith("fraction_")})
+    rows += [(f"fraction {k[len('fraction_'):]}", k, "{:.1%}") for k in keys]
+    lines = [f"# {sc.name}: closed-loop Monte Carlo", "",
+             f"{sc.montecarlo.runs} runs, seed {sc.montecarlo.seed}; release at "
+             f"{sc.release.altitude_m:g} m, uniform over {sc.montecarlo.release_area_m[0]:g} m x "
+             f"{sc.montecarlo.release_area_m[1]:g} m about ({study.release_centre_xy_m[0]:.1f}, "
+             f"{study.release_centre_xy_m[1]:.1f}) m; perturbed: "
+             f"{', '.join(sc.montecarlo.perturb) or 'nothing'}.  Target "
+             f"({study.target_xy_m[0]:.1f}, {study.target_xy_m[1]:.1f}) m; fixed policy deploys "
+             f"at {sc.transition.altitude_m:g} m; optimizer z_inf = {study.z_inf_m:.1f} m, "
+             f"inflation drift {study.inflation_time_s:.2f} s.", "",
+             "| metric | " + " | ".join(_LABELS.get(n, n) for n in names) + " |",
+             "|---|" + "---:|" * len(names)]
+    for label, key, fmt in rows:
+        if not any(key in m[n] for n in names):
+            continue
+        cells = []
+        for n in names:
+            v = m[n].get(key)
+            cells.append("" if v is None else fmt.format(v))
+        lines.append(f"| {label} | " + " | ".join(cells) + " |")
+    if any("cep50_ci_m" in m[n] for n in names):
+        lines += ["", "95 % bootstrap intervals of the 50 % CEP: " + "; ".join(
+            f"{_LABELS.get(n, n)} {m[n]['cep50_ci_m'][0]:.1f}-{m[n]['cep50_ci_m'][1]:.1f} m"
+            for n in names if "cep50_ci_m" in m[n]) + "."]
+    if study.warnings:
+        lines += ["", "Warnings:", ""] + [f"- {w}" for w in study.warnings]
+    if study.roads:
+        lines += ["", "Road data © OpenStreetMap contributors (ODbL)."]
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,217 @@
+"""A scenario's closed-loop Monte Carlo study, end to end (thesis Chapter 5).
+
+:func:`run_study` turns a :class:`~airdrop.scenario.Scenario` into the comparison the thesis
+makes: slices planned (or read) for the desired distribution, the onboard optimizer built on
+them, a release box centred on the CARP, and every policy of ``[montecarlo] policies`` flown on
+the same seeded draws.  ``airdrop montecarlo`` is a thin shell over it; the figures and files
+are written by :func:`airdrop.outputs.write_study`.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .errors import InputError
+from .montecarlo import CampaignResult, CampaignSpec, run_campaign
+from .onboard import DrogueParams, OnboardConfig, OnboardPolicy, SliceTable, WindColumn
+from .planner import carp, inflation_equivalent, line_of_control, open_slices, peak_of, plan
+from .policy import FixedAltitude
+from .scenario import Scenario, resolve_path
+from .uncertainty import Uncertainty
+
+
+@dataclass
+class MonteCarloStudy:
+    """What :func:`run_study` returns.
+
+    Attributes
+    ----------
+    scenario : Scenario
+    campaign : CampaignResult
+        Impacts and metrics per policy.
+    target_xy_m : (float, float)
+        Centre of the target-centred CEPs [m].
+    release_centre_xy_m : (float, float)
+        Centre of the release box [m].
+    carp : CARP or None
+        The computed release point, when ``release_centre = "carp"``.
+    line_of_control : LineOfControl
+        Nominal impacts for z_t over the window, from the release centre.
+    distribution : ImpactDistribution
+    regions : dict
+        Target regions (name -> Region).
+    roads : list of (K, 2) arrays
+    slices : dict
+        Policy name -> the planner's Slices it flies on.
+    onboard : dict
+        Policy name -> its OnboardConfig.
+    z_inf_m, inflation_time_s : float
+        Inflation compensation of the onboard optimizer (:func:`~airdrop.planner.
+        inflation_equivalent` unless the scenario sets them).
+    wind, vehicle, atmosphere
+        The built objects the campaign flew in.
+    seconds : dict
+        Wall time per stage [s].
+    warnings : list of str
+    """
+
+    scenario: Scenario
+    campaign: CampaignResult
+    target_xy_m: tuple
+    release_centre_xy_m: tuple
+    carp: object
+    line_of_control: object
+    distribution: object
+    regions: dict
+    roads: list
+    slices: dict = field(default_factory=dict)
+    onboard: dict = field(default_factory=dict)
+    z_inf_m: float = float("nan")
+    inflation_time_s: float = float("nan")
+    wind: object = None
+    vehicle: object = None
+    atmosphere: object = None
+    seconds: dict = field(default_factory=dict)
+    warnings: list = field(default_factory=list)
+
+
+def _column(wind, x, y) -> WindColumn:
+    """The wind column the flight computer is given: the profile, or a 3D grid's column at
+    ``(x, y)`` (the release centre)."""
+    v = np.asarray(wind.velocity_ms)
+    if v.shape[:2] == (1, 1):
+        return WindColumn.from_wind_field(wind)
+    h = np.asarray(wind.altitude_m, float)
+    w = wind.velocity(np.full(h.size, float(x)), np.full(h.size, float(y)), h)
+    return WindColumn(h, w[:, 0], w[:, 1], w[:, 2])
+
+
+def _drogue(vehicle) -> DrogueParams:
+    d = vehicle.drogue
+    return DrogueParams(vehicle.mass_kg, d.drag_coefficient, d.radius_m,
+                        d.apparent_mass_coefficient)
+
+
+def run_study(sc: Scenario, base: Path | None = None, *, progress=None) -> MonteCarloStudy:
+    """Run the scenario's ``[montecarlo]`` study.
+
+    Parameters
+    ----------
+    sc : Scenario
+    base : Path, optional
+        Directory that relative file names in the scenario are resolved against.
+    progress : callable, optional
+        ``progress(stage, done, total)``: a stage name with ``done``/``total`` runs flown while
+        flying (``None`` before).
+    """
+    base = Path(".") if base is None else base
+    say = progress or (lambda stage, done=None, total=None: None)
+    mc, ob, ps = sc.montecarlo, sc.onboard, sc.planner
+    t0 = time.perf_counter()
+    seconds, warnings = {}, []
+    vehicle = sc.vehicle.build()
+    atmosphere = sc.atmosphere.build()
+    wind = sc.wind.build(base)
+    uncertainty = sc.uncertainty.build(vehicle.main.drag_coefficient)
+    distribution = ps.distribution.build(base)
+    window = dict(z_min_m=ps.z_min_m, z_max_m=ps.z_max_m)
+
+    say("calibrating the inflation compensation")
+    z_inf, t_inf = inflation_equivalent(vehicle, 0.5 * (ps.z_min_m + ps.z_max_m) + 130.0,
+                                        atmosphere=atmosphere, z_inf_m=ob.z_inf_m)
+    if ob.inflation_time_s is not None:
+        t_inf = ob.inflation_time_s
+    if sc.release.altitude_m <= ps.z_max_m + z_inf:
+        raise InputError("release.altitude_m", sc.release.altitude_m,
+                         f"must be above planner.z_max_m + z_inf ({ps.z_max_m + z_inf:.0f} m) "
+                         "for a Monte Carlo study")
+
+    say("placing the release point")
+    target = tuple(mc.target_m) if mc.target_m is not None else tuple(peak_of(distribution))
+    found = None
+    if mc.release_centre == "carp":
+        found = carp(np.asarray(target), wind, sc.release.altitude_m, vehicle=vehicle,
+                     atmosphere=atmosphere, z_inf_m=z_inf, **window)
+        warnings += list(found.warnings)
+        centre = tuple(float(v) for v in found.release_xy_m)
+        loc = found.line_of_control
+    else:
+        centre = ((sc.release.x_m, sc.release.y_m) if mc.release_centre == "release"
+                  else tuple(mc.release_centre))
+        loc = line_of_control(centre, sc.release.altitude_m, wind, vehicle=vehicle,
+                              atmosphere=atmosphere, z_inf_m=z_inf, **window)
+    seconds["setup"] = time.perf_counter() - t0
+
+    slices = {}
+    wants = set(mc.policies)
+    if wants & {"optimized"}:
+        t1 = time.perf_counter()
+        if ob.slices is not None:
+            say("reading the slices")
+            slices["optimized"] = open_slices(resolve_path(ob.slices, base))
+        else:
+            result = sc.plan(base, progress=lambda stage: say(f"planning: {stage}"))
+            warnings += result.warnings
+            slices["optimized"] = result.slices
+        seconds["plan"] = time.perf_counter() - t1
+    if "no_uncertainty" in wants:
+        # thesis Case 8: the PDF propagated as if every parameter were known exactly
+        t1 = time.perf_counter()
+        result = plan(distribution, wind,
+                      uncertainty=Uncertainty.none(vehicle.main.drag_coefficient),
+                      vehicle=vehicle, atmosphere=atmosphere, settings=sc.planner_settings(),
+                      progress=lambda stage: say(f"planning without uncertainty: {stage}"))
+        warnings += result.warnings
+        slices["no_uncertainty"] = result.slices
+        seconds["plan_no_uncertainty"] = time.perf_counter() - t1
+
+    column = _column(wind, *centre)
+    ground = float(getattr(atmosphere, "ground_elevation_m", 0.0))
+    configs = {name: OnboardConfig(
+        SliceTable.from_slices(s), column, _drogue(vehicle), z_inf_m=z_inf,
+        inflation_time_s=t_inf, selection=ob.selection, default_altitude_m=ob.default_altitude_m,
+        candidate_step_m=ob.candidate_step_m, hysteresis=ob.hysteresis,
+        smoothing_m=ob.smoothing_m, predictor=ob.predictor, seed=mc.seed,
+        update_interval_s=1.0 / sc.transition.sensor_rate_hz, ground_elevation_m=ground)
+        for name, s in slices.items()}
+
+    policies = {}
+    for name in mc.policies:
+        if name == "fixed":
+            policies[name] = FixedAltitude(sc.transition.altitude_m)
+        elif name == "reference":
+            from .montecarlo import ExpectedValuePolicy
+
+            policies[name] = ExpectedValuePolicy(
+                distribution, wind, vehicle=vehicle, atmosphere=atmosphere,
+                uncertainty=uncertainty, draws=mc.reference_draws, z_inf_m=z_inf, seed=mc.seed,
+                time_step_s=sc.simulation.time_step_s,
+                sensor_rate_hz=sc.transition.sensor_rate_hz, **window)
+        else:
+            policies[name] = OnboardPolicy(configs[name])
+
+    spec = CampaignSpec(runs=mc.runs, seed=mc.seed, release_xy_m=centre,
+                        release_half_width_m=(0.5 * mc.release_area_m[0],
+                                              0.5 * mc.release_area_m[1]),
+                        release_altitude_m=sc.release.altitude_m, perturb=tuple(mc.perturb))
+    regions = {name: r.build() for name, r in mc.regions.items()}
+    roads = [np.asarray(r, float) for r in mc.roads_m]
+    say("flying", 0, mc.runs * len(policies))
+    t1 = time.perf_counter()
+    campaign: CampaignResult = run_campaign(
+        policies, wind, spec, target_xy=target, vehicle=vehicle, uncertainty=uncertainty,
+        atmosphere=atmosphere, exclusions=distribution.exclusions, regions=regions or None,
+        roads=roads or None, workers=mc.workers,
+        progress=lambda done, total: say("flying", done, total),
+        time_step_s=sc.simulation.time_step_s, sensor_rate_hz=sc.transition.sensor_rate_hz)
+    seconds["campaign"] = time.perf_counter() - t1
+    seconds["total"] = time.perf_counter() - t0
+    for name, ws in campaign.warnings.items():
+        warnings += [f"{name}: {w}" for w in ws]
+    return MonteCarloStudy(sc, campaign, target, centre, found, loc, distribution, regions,
+                           roads, slices, configs, z_inf, t_inf, wind, vehicle, atmosphere,
+                           seconds, warnings)
