@@ -191,6 +191,15 @@ def test_drift_table_fast_paths_match_displacement(wind_case, lag):
         x, y = table.positions(x0, y0, h0, start, ze, v, lag)
         np.testing.assert_allclose(x, x0[:, None] + dx, rtol=0, atol=1e-9)
         np.testing.assert_allclose(y, y0[:, None] + dy, rtol=0, atol=1e-9)
+    fixed = table.fixed(z)
+    xb, yb = table.positions_fixed(x0, y0, h0, start, fixed, vel, lag)
+    for i in (0, n - 3, n - 1):                       # one drop (scalar fast paths)
+        s = slice(i, i + 1)
+        one = table.start(h0[s])
+        np.testing.assert_allclose(one, start[s], rtol=1e-15)
+        x, y = table.positions_fixed(x0[s], y0[s], h0[s], one, fixed, vel[s], lag)
+        np.testing.assert_allclose(x, xb[s], rtol=0, atol=1e-9)
+        np.testing.assert_allclose(y, yb[s], rtol=0, atol=1e-9)
 
 
 @pytest.mark.parametrize("bad", ["nonuniform", "negative", "shape", "nan", "purpose", "alt"])

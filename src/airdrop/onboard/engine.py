@@ -34,6 +34,8 @@ from then on.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .config import OnboardConfig
@@ -90,6 +92,10 @@ class Engine:
         g = self.grid
         k = g.size
         self._deploy_g = g + c.z_inf_m
+        # the grid, plus z_max when it is not a grid candidate ("now" early in the descent)
+        self._gz = g if g[-1] == c.z_max_m else np.append(g, c.z_max_m)
+        self._pos_lo = np.array([-c.max_distance_m, -c.max_distance_m, c.min_altitude_m])
+        self._pos_hi = np.array([c.max_distance_m, c.max_distance_m, c.max_altitude_m])
         if c.inflation_time_s > 0:
             wn, we, _ = c.wind.at(g + 0.5 * c.z_inf_m)
             self._inflate_g = (wn * c.inflation_time_s, we * c.inflation_time_s)
@@ -118,10 +124,9 @@ class Engine:
             self._kernel = (blocks, rows, dense)
             self._den = self._convolve(np.ones((1, k)))[0]
             # weights of the "now" and held candidates when they sit on the grid or at z_max
-            self._wz = np.append(g, c.z_max_m)
             self._wtab = None
             if k <= 512:
-                self._wtab = np.exp(-0.5 * ((self._wz[:, None] - g[None, :]) / c.smoothing_m)
+                self._wtab = np.exp(-0.5 * ((self._gz[:, None] - g[None, :]) / c.smoothing_m)
                                     ** 2)
 
     def reset(self):
@@ -155,14 +160,11 @@ class Engine:
         ids = np.asarray(ids, dtype=np.int64).reshape(-1)
         n = ids.size
         time_s = to_float(time_s)
-        z = np.full(n, c.default_altitude_m)
-        code = np.full(n, 7, dtype=np.int64)
-        now = np.zeros(n, dtype=bool)
-        info = None
         with np.errstate(all="ignore"):
-            h = np.full(n, np.nan)
+            h = None
             try:
-                self._ensure(int(ids.max()) + 1 if n else 0)
+                if n:
+                    self._ensure(int(ids.max()) + 1)
                 pos = np.asarray(pos, float).reshape(n, 3)
                 vel = np.asarray(vel, float).reshape(n, 3)
                 h = pos[:, 2].copy()
@@ -177,15 +179,21 @@ class Engine:
                 z = np.where(keep, held, c.default_altitude_m)
                 code = np.where(keep, 6, 7).astype(np.int64)
                 info = None
+                if h is None:
+                    h = np.full(n, np.nan)
             z = np.where(np.isfinite(z), z, c.default_altitude_m)
-            z = np.clip(z, c.z_min_m, c.z_max_m)
+            z = np.minimum(np.maximum(z, c.z_min_m), c.z_max_m)
             dep = z + c.z_inf_m
-            alt_ok = np.isfinite(h) & (h >= c.min_altitude_m) & (h <= c.max_altitude_m)
+            # (comparisons are False for NaN, so these also reject non-finite altitudes)
+            alt_ok = (h >= c.min_altitude_m) & (h <= c.max_altitude_m)
             try:
                 latched = self.deployed[ids]
                 now = latched | (alt_ok & (h <= dep))
                 ok = code == OK
-                self.held[ids[ok]] = z[ok]
+                if ok.all():
+                    self.held[ids] = z
+                else:
+                    self.held[ids[ok]] = z[ok]
                 self.last_z[ids] = z
                 self.last_code[ids] = code
                 self.deployed[ids] = now
@@ -196,18 +204,28 @@ class Engine:
                 now = alt_ok & (h <= dep)
         return z, dep, now, code, info
 
+    def _sane(self, t, pos, vel):
+        """Rows whose measurements are plausible (config limits), all finite: the range
+        checks are False for NaN and for infinities, and an infinite or NaN velocity component
+        makes the speed so."""
+        c = self.cfg
+        if not math.isfinite(t):
+            return np.zeros(pos.shape[0], dtype=bool)
+        ok = (pos >= self._pos_lo) & (pos <= self._pos_hi)
+        speed = np.sqrt(np.sum(vel * vel, axis=1))
+        return ok.all(axis=1) & (speed <= c.max_speed_ms)
+
     def _decide(self, ids, t, pos, vel, detail):
         c = self.cfg
         n = ids.size
         h = pos[:, 2]
-        speed = np.sqrt(np.sum(vel * vel, axis=1))
-        sane = (np.all(np.isfinite(pos), axis=1) & np.all(np.isfinite(vel), axis=1)
-                & (h >= c.min_altitude_m) & (h <= c.max_altitude_m)
-                & (np.abs(pos[:, 0]) <= c.max_distance_m) & (np.abs(pos[:, 1]) <= c.max_distance_m)
-                & (speed <= c.max_speed_ms) & np.isfinite(t))
+        sane = self._sane(t, pos, vel)
         latched = self.deployed[ids]
         held = self.held[ids]
         top = np.minimum(c.z_max_m, h - c.z_inf_m)
+        run = sane & ~latched & (top >= c.z_min_m)      # top is finite where sane
+        if run.all():
+            return self._optimize(ids, t, pos, vel, top, held, detail)
         z = np.full(n, c.default_altitude_m)
         code = np.full(n, 2, dtype=np.int64)
 
@@ -220,7 +238,6 @@ class Engine:
         code[low] = 5
         z[latched] = self.last_z[ids][latched]
         code[latched] = self.last_code[ids][latched]
-        run = sane & ~latched & ~low
         info = None
         if run.any():
             r = np.flatnonzero(run)
@@ -239,83 +256,118 @@ class Engine:
         held_eff = np.minimum(held, top)                # NaN without a held decision
         has_held = held_eff >= c.z_min_m - _TOL_M
         # the two per-drop candidates: "now" (top) and the held decision (z_min if none)
-        ze = np.empty((n, 2))
-        ze[:, 0] = top
-        ze[:, 1] = np.where(has_held, held_eff, c.z_min_m)
-        xg, yg, xe, ye = self._positions(pos, vel, ze, smooth)
+        ze = np.stack([top, np.where(has_held, held_eff, c.z_min_m)], axis=1)
+        col, wrow = self._grid_index(ze)
+        xy = self._grid_positions(pos, vel, smooth)
         # phi_d: the grid candidates (all of them, above the window along the backward-extended
         # path, so the kernel average at the top of the window stays centred), then the two
-        if np.isfinite(xg.sum() + yg.sum()):
+        if np.isfinite(xy.sum()):
             use_g = None
-            phi_g = c.table.density_fixed(xg, yg, self._slices)
+            phi_g = c.table.density_fixed_xy(xy, self._slices)
         else:
-            use_g = np.isfinite(xg) & np.isfinite(yg)
-            phi_g = c.table.density_along(xg, yg, g)
+            use_g = np.isfinite(xy).all(axis=0)
+            phi_g = c.table.density_along(xy[0], xy[1], g)
             phi_g = np.where(use_g & np.isfinite(phi_g), phi_g, 0.0)
-        phi_e = c.table.density_along(xe, ye, ze)
-        use_e = np.isfinite(xe) & np.isfinite(ye)
+        # on the grid a per-drop candidate is that grid candidate; elsewhere it is predicted
+        rows = np.arange(n)[:, None]
+        on = col >= 0
+        colc = np.maximum(col, 0)
+        phi_e = phi_g[rows, colc]
+        use_e = on if use_g is None else on & use_g[rows, colc]
+        if not on.all():
+            r, j = np.nonzero(~on)
+            xe, ye = self._positions(pos[r], vel[r], ze[r, j][:, None], smooth)
+            p = c.table.density_along(xe, ye, ze[r, j][:, None])[:, 0]
+            ok = np.isfinite(xe[:, 0]) & np.isfinite(ye[:, 0]) & np.isfinite(p)
+            phi_e[r, j] = np.where(ok, p, 0.0)
+            use_e[r, j] = ok
         use_e[:, 1] &= has_held
-        phi_e = np.where(use_e & np.isfinite(phi_e), phi_e, 0.0)
+        phi_e *= use_e                                  # (finite, >= 0)
         if smooth:
-            phi_g, phi_e = self._smooth(phi_g, phi_e, use_g, use_e, ze)
-        valid_g = g <= top[:, None] + _TOL_M
+            phi_g, phi_e = self._smooth(phi_g, phi_e, use_g, use_e, ze, wrow)
 
-        if c.selection == "argmax":
-            z, found = self._argmax(phi_g, phi_e, valid_g, has_held, top, held)
+        if c.selection == "argmax" and n == 1:
+            z, found = self._argmax_one(phi_g[0], phi_e[0], bool(has_held[0]), float(top[0]),
+                                        held)
         else:
-            cand = np.empty((n, k + 1))
-            cand[:, :k] = g
-            cand[:, k] = top
-            phi = np.empty((n, k + 1))
-            phi[:, :k] = np.where(valid_g, phi_g, 0.0)
-            phi[:, k] = phi_e[:, 0]
-            valid = np.ones((n, k + 1), dtype=bool)
-            valid[:, :k] = valid_g
-            z, found = self._sample(ids, t, vel, cand, phi, valid, top)
-        keep = np.isfinite(held)
-        z = np.where(found, z, np.where(keep, held, c.default_altitude_m))
-        code = np.where(found, OK, np.where(keep, 3, 4)).astype(np.int64)
+            valid_g = g <= top[:, None] + _TOL_M
+            if c.selection == "argmax":
+                z, found = self._argmax(phi_g, phi_e, valid_g, has_held, top, held)
+            else:
+                cand = np.empty((n, k + 1))
+                cand[:, :k] = g
+                cand[:, k] = top
+                phi = np.empty((n, k + 1))
+                phi[:, :k] = np.where(valid_g, phi_g, 0.0)
+                phi[:, k] = phi_e[:, 0]
+                valid = np.ones((n, k + 1), dtype=bool)
+                valid[:, :k] = valid_g
+                z, found = self._sample(ids, t, vel, cand, phi, valid, top)
+        if found.all():
+            code = np.zeros(n, dtype=np.int64)         # OK
+        else:
+            keep = np.isfinite(held)
+            z = np.where(found, z, np.where(keep, held, c.default_altitude_m))
+            code = np.where(found, OK, np.where(keep, 3, 4)).astype(np.int64)
         info = None
         if detail:
-            m = np.append(valid_g[0], True)
-            if k and m[k - 1] and abs(top[0] - g[k - 1]) <= _TOL_M:
-                m[k] = False                        # "now" coincides with the top grid point
-            info = (np.append(g, top[0])[m], np.append(np.where(valid_g[0], phi_g[0], 0.0),
-                                                       phi_e[0, 0])[m])
+            m = self._valid_count(top[0])               # the valid grid candidates, then "now"
+            now = not (m == k and abs(top[0] - g[k - 1]) <= _TOL_M)   # or the top grid point
+            info = (np.append(g[:m], top[:1]) if now else g[:m].copy(),
+                    np.append(phi_g[0, :m], phi_e[0, :1]) if now else phi_g[0, :m].copy())
         return z, code, info
 
-    def _positions(self, pos, vel, ze, smooth):
+    def _valid_count(self, top):
+        """Number of grid candidates at or below ``top`` (float): the window's."""
+        return int(np.searchsorted(self.grid, top + _TOL_M, side="right"))
+
+    def _grid_index(self, ze):
+        """``(col, row)`` (N, 2) of candidates ``ze`` (N, 2): their grid column where they are
+        exactly a grid candidate, and their row of the smoothing weight table (the grid, plus
+        z_max when it is not on the grid); -1 elsewhere."""
+        gz = self._gz
+        j = np.searchsorted(gz, ze)                     # gz[j - 1] < ze <= gz[j]
+        np.minimum(j, gz.size - 1, out=j)
+        row = np.where(gz[j] == ze, j, -1)
+        if gz.size == self.grid.size:
+            return row, row
+        return np.where(row < self.grid.size, row, -1), row
+
+    def _grid_positions(self, pos, vel, smooth):
         """Predicted drogue positions at the grid candidates' deployment altitudes ``grid +
-        z_inf`` (N, k) and at the per-drop candidates' ``ze + z_inf`` (N, 2), plus the wind drift
-        during inflation: ``(xg, yg, xe, ye)`` [m]."""
+        z_inf`` plus the wind drift during inflation, north and east stacked (2, N, k) [m]."""
         c = self.cfg
         h = pos[:, 2]
-        k = self.grid.size
-        deploy_e = ze + c.z_inf_m
-        if not smooth:
-            deploy_e = np.minimum(deploy_e, h[:, None])
         if c.predictor == "numerical":
-            deploy_g = np.broadcast_to(self._deploy_g, (h.size, k))
+            deploy = np.broadcast_to(self._deploy_g, (h.size, self.grid.size))
             if not smooth:
-                deploy_g = np.minimum(deploy_g, h[:, None])
+                deploy = np.minimum(deploy, h[:, None])
             track = predict_numerical(np.concatenate([pos, vel], axis=1), c.wind, c.drogue,
-                                      altitudes_m=np.concatenate([deploy_g, deploy_e], axis=1),
-                                      ground_elevation_m=c.ground_elevation_m)
+                                      altitudes_m=deploy, ground_elevation_m=c.ground_elevation_m)
+            return np.stack([track.x_m + self._inflate_g[0], track.y_m + self._inflate_g[1]])
+        return self.drift.positions_fixed_xy(pos[:, :2].T, h, self.drift.start(h), self._fixed,
+                                             vel, c.lag_correction)
+
+    def _positions(self, pos, vel, zc, smooth):
+        """Predicted drogue positions at the deployment altitudes of candidates ``zc`` (N, M)
+        plus the wind drift during inflation, ``(x, y)`` (N, M) [m]."""
+        c = self.cfg
+        h = pos[:, 2]
+        deploy = zc + c.z_inf_m
+        if not smooth:
+            deploy = np.minimum(deploy, h[:, None])
+        if c.predictor == "numerical":
+            track = predict_numerical(np.concatenate([pos, vel], axis=1), c.wind, c.drogue,
+                                      altitudes_m=deploy, ground_elevation_m=c.ground_elevation_m)
             x, y = track.x_m, track.y_m
-            xg = x[:, :k] + self._inflate_g[0]
-            yg = y[:, :k] + self._inflate_g[1]
-            xe, ye = x[:, k:], y[:, k:]
         else:
-            st = self.drift.start(h)
-            xg, yg = self.drift.positions_fixed(pos[:, 0], pos[:, 1], h, st, self._fixed, vel,
-                                                c.lag_correction)
-            xe, ye = self.drift.positions(pos[:, 0], pos[:, 1], h, st, deploy_e, vel,
-                                          c.lag_correction)
+            x, y = self.drift.positions(pos[:, 0], pos[:, 1], h, self.drift.start(h), deploy, vel,
+                                        c.lag_correction)
         if c.inflation_time_s > 0:
-            wn, we, _ = c.wind.at(ze + 0.5 * c.z_inf_m)
-            xe = xe + wn * c.inflation_time_s
-            ye = ye + we * c.inflation_time_s
-        return xg, yg, xe, ye
+            wn, we, _ = c.wind.at(zc + 0.5 * c.z_inf_m)
+            x = x + wn * c.inflation_time_s
+            y = y + we * c.inflation_time_s
+        return x, y
 
     def _convolve(self, p):
         """``sum_j w_|j| p[:, m + j]`` over the grid (zero beyond it, ``|j| <= 3 std``) for
@@ -333,13 +385,14 @@ class Engine:
                 np.matmul(p[r0:r1, lo:hi], band, out=out[r0:r1, b0:b1])
         return out
 
-    def _smooth(self, phi_g, phi_e, use_g, use_e, ze):
+    def _smooth(self, phi_g, phi_e, use_g, use_e, ze, row):
         """Gaussian kernel average of phi_d over candidate altitude (std ``smoothing_m``).
 
         The grid candidates (N, k): truncated at 3 std, normalized over the used entries
         (``use_g``, None for all: they span the whole grid but for the table's ends, so the
         average is centred at the top of the window too).  The "now" and held candidates
-        ``ze`` (N, 2): their own value plus the grid around them (untruncated weights)."""
+        ``ze`` (N, 2): their own value plus the grid around them (untruncated weights);
+        ``row`` is their weight-table row (:meth:`_grid_index`)."""
         c = self.cfg
         g = self.grid
         if use_g is None:
@@ -350,36 +403,30 @@ class Engine:
             vg = use_g.astype(float)
             den = self._convolve(vg)
             out_g = np.where(den > 0, self._convolve(phi_g) / np.where(den > 0, den, 1.0), 0.0)
-        w = self._weights(ze)
+        w = self._weights(ze, row)
         if vg is not None:
             w *= vg[:, None, :]
         num = np.einsum("ijk,ik->ij", w, phi_g) + phi_e
         den_e = w.sum(axis=2) + 1.0
         return out_g, np.where(use_e, num / den_e, 0.0)
 
-    def _weights(self, ze):
+    def _weights(self, ze, row):
         """Kernel weights ``exp(-(ze - grid)^2 / (2 smoothing_m^2))`` (N, 2, k); looked up
-        for candidates on the grid or at z_max (the "now" candidate high above the window)."""
+        for candidates on the grid or at z_max (``row`` from :meth:`_grid_index`: the "now"
+        candidate high above the window is z_max)."""
         c = self.cfg
         g = self.grid
-        k = g.size
-        if self._wtab is not None:
-            j = np.rint((ze - c.z_min_m) / c.candidate_step_m)
-            np.clip(j, 0, k - 1, out=j)
-            j = j.astype(np.intp)
-            j[ze == c.z_max_m] = k
-            on = self._wz[j] == ze
-            w = self._wtab[j]
-            if not on.all():
-                off = ~on
-                w[off] = np.exp(-0.5 * ((ze[off][:, None] - g[None, :]) / c.smoothing_m) ** 2)
-            return w
-        return np.exp(-0.5 * ((ze[:, :, None] - g) / c.smoothing_m) ** 2)
+        if self._wtab is None:
+            return np.exp(-0.5 * ((ze[:, :, None] - g) / c.smoothing_m) ** 2)
+        w = self._wtab[row]
+        off = row < 0
+        if off.any():
+            w[off] = np.exp(-0.5 * ((ze[off][:, None] - g[None, :]) / c.smoothing_m) ** 2)
+        return w
 
     def _argmax(self, phi_g, phi_e, valid_g, has_held, top, held):
         c = self.cfg
         n, k = phi_g.shape
-        rows = np.arange(n)
         score = np.empty((n, k + 1))
         score[:, :k] = phi_g
         np.copyto(score[:, :k], -1.0, where=~valid_g)
@@ -394,13 +441,27 @@ class Engine:
             r = np.flatnonzero(several)
             cum = np.cumsum(tie[r], axis=1)
             best[r] = np.argmax(cum >= ((count[r] + 1) // 2)[:, None], axis=1)
-        best_phi = score[rows, best]
+            best_phi = score[np.arange(n), best]
         best_z = np.where(best == k, top, self.grid[np.minimum(best, k - 1)])
         held_phi = np.where(has_held, phi_e[:, 1], -1.0)
         switch = ~has_held | (best_phi > held_phi * (1.0 + c.hysteresis))
         z = np.where(switch, best_z, held)      # a kept decision already passed fires as is
         found = np.where(switch, best_phi, held_phi) > 0.0
         return z, found
+
+    def _argmax_one(self, phi_g, phi_e, has_held, top, held):
+        """:meth:`_argmax` for one drop: ``phi_g`` (k,), ``phi_e`` (2,), ``held`` (1,)."""
+        m = self._valid_count(top)
+        score = np.append(phi_g[:m], phi_e[0])      # the window's grid candidates, then "now"
+        best_phi = score.max()
+        tie = np.flatnonzero(score >= best_phi * (1.0 - 1e-12))
+        best = int(tie[(tie.size - 1) // 2])        # the middle of a plateau
+        best_phi = float(score[best])
+        held_phi = float(phi_e[1]) if has_held else -1.0
+        if not has_held or best_phi > held_phi * (1.0 + self.cfg.hysteresis):
+            z = top if best == m else float(self.grid[best])
+            return np.array([z]), np.array([best_phi > 0.0])
+        return held.copy(), np.array([held_phi > 0.0])
 
     def _sample(self, ids, t, vel, cand, phi, valid, top):
         c = self.cfg

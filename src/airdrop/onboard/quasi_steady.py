@@ -74,9 +74,9 @@ class FixedAltitudes(NamedTuple):
     """
 
     altitude_m: np.ndarray          # (M,) [m]
-    shift: tuple                    # (north, east) (M,) [m]
+    shift: np.ndarray               # (2, M): north, east [m]
     scale: np.ndarray               # (M,) [s]
-    plain: tuple                    # (north, east) (M,) [m]
+    plain: np.ndarray               # (2, M): north, east [m]
     step_m: float                   # uniform spacing of altitude_m [m], or NaN
 
 
@@ -160,6 +160,11 @@ class DriftTable:
     def start(self, h0):
         """The tables at finite start altitudes ``h0`` (N,), side by side (N, 13) (for
         :meth:`positions_fixed`; the same interpolation as every other look-up)."""
+        if h0.size == 1:                                 # one drop: scalar arithmetic
+            u = min(max(float(h0[0]) / self.dz_m, 0.0), self.h.size - 1.0)
+            i = min(int(u), self.h.size - 2)
+            lo = self._stack[i]
+            return (lo + (u - i) * (self._stack[i + 1] - lo))[None, :]
         i, f = self._locate_finite(h0)
         lo = self._stack[i]
         return lo + f[:, None] * (self._stack[i + 1] - lo)
@@ -175,8 +180,8 @@ class DriftTable:
         mem = [take(t, at) for t in self.memory]
         tau = take(self.tau, at)
         off = [np.broadcast_to(np.asarray(o, float), z.shape) for o in offset]
-        shift = tuple(-d[i] - lag[i] + tau * mem[i] + off[i] for i in range(2))
-        plain = tuple(-d[i] + off[i] for i in range(2))
+        shift = np.stack([-d[i] - lag[i] + tau * mem[i] + off[i] for i in range(2)])
+        plain = np.stack([-d[i] + off[i] for i in range(2)])
         step = float("nan")
         if z.size > 1:
             dz = np.diff(z)
@@ -193,50 +198,54 @@ class DriftTable:
         ``start`` is :meth:`start` at ``h0``; ``velocity`` (N, 3) the measured velocity.  The
         exponentials along a uniformly spaced ``fixed`` are products of two short tables.
         """
+        xy = self.positions_fixed_xy(np.stack([x0, y0]), h0, start, fixed, velocity,
+                                     lag_correction)
+        return xy[0], xy[1]
+
+    def positions_fixed_xy(self, xy0, h0, start, fixed: FixedAltitudes, velocity,
+                           lag_correction: bool = True):
+        """:meth:`positions_fixed` with north and east stacked: ``xy0`` (2, N) -> (2, N, M)."""
         st = start
         z = fixed.altitude_m
-        col = slice(None), None
+        rc = slice(None), slice(None), None              # (2, N) -> (2, N, 1)
         if not lag_correction:
-            return ((x0 + st[:, _DN])[col] + fixed.plain[0],
-                    (y0 + st[:, _DE])[col] + fixed.plain[1])
+            return (xy0 + st[:, _DN:_DE + 1].T)[rc] + fixed.plain[:, None, :]
         above = bool(np.min(h0) < z[-1]) if z.size else False
-        x = (x0 + st[:, _DN] + st[:, _LN])[col] + fixed.shift[0]
-        y = (y0 + st[:, _DE] + st[:, _LE])[col] + fixed.shift[1]
-        fade0 = np.exp(-st[:, _DEPTH])
-        x -= fixed.scale * (fade0 * st[:, _FN])[col]
-        y -= fixed.scale * (fade0 * st[:, _FE])[col]
+        xy = (xy0 + (st[:, _DN:_DE + 1] + st[:, _LN:_LE + 1]).T)[rc] + fixed.shift[:, None, :]
+        xy -= fixed.scale * (np.exp(-st[:, _DEPTH])[:, None] * st[:, _FN:_FE + 1]).T[rc]
         if above:
             # z above h0: the plain quasi-steady path extended backwards, lag terms held
-            hi = z > h0[col]
-            x = np.where(hi, (x0 + st[:, _DN])[col] + fixed.plain[0], x)
-            y = np.where(hi, (y0 + st[:, _DE])[col] + fixed.plain[1], y)
+            hi = z > h0[:, None]
+            xy = np.where(hi, (xy0 + st[:, _DN:_DE + 1].T)[rc] + fixed.plain[:, None, :], xy)
         if velocity is None:
-            return x, y
+            return xy
         v = np.asarray(velocity, float)
-        wn0, we0, wu0, vd0, tau0, g0 = (st[:, j] for j in (_WN, _WE, _WU, _VD, _TAU, _GEFF))
-        # relax = tau0 (1 - exp(-fallen / (vd0 tau0))), fallen = max(h0 - z, 0)
-        e1 = _exp_fallen(h0, z, fixed.step_m, 1.0 / (vd0 * tau0))
-        # excess fall time, as _excess_fall_time, with exp(-2 (ln_c + s)) = exp(-2 ln_c) e2
-        a, ln_c, sign = _excess_setup(np.clip((wu0 - v[:, 2]) / vd0, 0.0, 3.0))
-        e2 = _exp_fallen(h0, z, fixed.step_m, 2.0 * g0 / (vd0 * vd0))
+        w0 = st[:, _WN:_WE + 1]
+        vd0, tau0, g0 = st[:, _VD], st[:, _TAU], st[:, _GEFF]
+        col = slice(None), None
+        # e[0] = exp(-fallen / (vd0 tau0)) (relax = tau0 (1 - e[0])), e[1] = exp(-2 s) with
+        # s = g0 fallen / vd0^2 (the excess fall time), fallen = max(h0 - z, 0)
+        e = _exp_fallen(h0, z, fixed.step_m, np.stack([1.0 / (vd0 * tau0),
+                                                       2.0 * g0 / (vd0 * vd0)]))
         if above:
-            np.minimum(e1, 1.0, out=e1)
-            np.minimum(e2, 1.0, out=e2)
-        e2 *= (sign * np.exp(-2.0 * ln_c))[col]
+            np.minimum(e, 1.0, out=e)
+        # as _excess_fall_time, with exp(-2 (ln_c + s)) = exp(-2 ln_c) exp(-2 s)
+        offset, scale = _excess_coefficients((st[:, _WU] - v[:, 2]) / vd0)
+        e2 = e[1]
+        e2 *= scale[col]
         e2 += 1.0
         np.maximum(e2, 0.0, out=e2)
         np.sqrt(e2, out=e2)
         e2 += 1.0                                     # log(1 + y), y >= 0: as exact as log1p
         np.log(e2, out=e2)                            # in absolute terms, at half the cost
-        e2 += (ln_c - a)[col]
+        e2 += offset[col]
         e2 *= (vd0 / g0)[col]                         # the excess time [s]
+        e1 = e[0]
         e1 -= 1.0
         e1 *= (-tau0)[col]                            # relax [s]
-        x += (v[:, 0] - wn0)[col] * e1
-        y += (v[:, 1] - we0)[col] * e1
-        x += wn0[col] * e2
-        y += we0[col] * e2
-        return x, y
+        xy += (v[:, :2] - w0).T[rc] * e1
+        xy += w0.T[rc] * e2
+        return xy
 
     def positions(self, x0, y0, h0, start, z, velocity, lag_correction: bool = True):
         """Positions ``(x, y)`` (N, M) [m] predicted from ``(x0, y0, h0)`` (N,) at finite
@@ -339,36 +348,46 @@ def _cumtrapz(f, dz):
 
 
 def _exp_fallen(h0, z, step, rate):
-    """``exp(-(h0 - z) rate)`` (N, M) for start altitudes ``h0`` (N,), altitudes ``z`` (M,)
-    and rates (N,) [m-1].  With ``z`` uniformly spaced by ``step`` (not NaN) the exponentials
+    """``exp(-(h0 - z) rate)`` (R, N, M) for start altitudes ``h0`` (N,), altitudes ``z`` (M,)
+    and rates (R, N) [m-1].  With ``z`` uniformly spaced by ``step`` (not NaN) the exponentials
     are products of two short tables (``exp`` costs as much as 30 multiplications), else one
     ``exp`` per element.  Not clamped: above ``h0`` the values exceed 1."""
     n, m = h0.size, z.size
     b = math.isqrt(max(m - 1, 0)) + 1                # b * b >= m
     a = -(-m // b)
     if n < 4 or m < 16 or not math.isfinite(step):
-        return np.exp(-(h0[:, None] - z) * rate[:, None])
+        return np.exp((z - h0[:, None]) * rate[..., None])
     inc = step * rate                                # per step of z
     if not float(np.abs(inc).max()) * b < 300.0:    # (NaN too) products could overflow
-        return np.exp(-(h0[:, None] - z) * rate[:, None])
-    base = -(h0 - z[0]) * rate                       # exponent at z[0]
-    lo = np.exp(inc[:, None] * np.arange(b))
-    hi = np.exp(base[:, None] + inc[:, None] * (b * np.arange(a)))
-    return (hi[:, :, None] * lo[:, None, :]).reshape(n, a * b)[:, :m]
+        return np.exp((z - h0[:, None]) * rate[..., None])
+    base = (z[0] - h0) * rate                        # exponent at z[0]
+    lo = np.exp(inc[..., None] * np.arange(b))
+    hi = np.exp(base[..., None] + inc[..., None] * (b * np.arange(a)))
+    return (hi[..., :, None] * lo[..., None, :]).reshape(rate.shape + (a * b,))[..., :m]
+
+
+def _excess_coefficients(u):
+    """``(ln c(a) - a, sign exp(-2 ln c(a)))`` of :func:`_excess_fall_time` for descent
+    speeds over terminal ``u`` (N,) (clipped to [0, 3] first, as there)."""
+    if u.size == 1 and math.isfinite(u[0]):        # one drop: scalar math costs far less
+        a, ln_c, sign = _excess_scalar(min(max(float(u[0]), 0.0), 3.0))
+        return np.array([ln_c - a]), np.array([sign * math.exp(-2.0 * ln_c)])
+    a, ln_c, sign = _excess_setup(np.minimum(np.maximum(u, 0.0), 3.0))
+    return ln_c - a, sign * np.exp(-2.0 * ln_c)
+
+
+def _excess_scalar(x):
+    """:func:`_excess_setup` for one float."""
+    if x < 1.0:
+        a = math.atanh(min(x, 1.0 - 1e-9))
+        return a, math.log(math.cosh(a)), -1.0
+    a = math.atanh(1.0 / max(x, 1.0 + 1e-9))
+    return a, math.log(math.sinh(max(a, 1e-300))), 1.0
 
 
 def _excess_setup(u):
     """The per-start part of :func:`_excess_fall_time`: ``(a, ln c(a), sign)``."""
     u = np.asarray(u, float)
-    if u.size == 1 and math.isfinite(u.flat[0]):   # one drop: scalar math costs far less
-        x = float(u.flat[0])
-        if x < 1.0:
-            a = math.atanh(min(x, 1.0 - 1e-9))
-            r = a, math.log(math.cosh(a)), -1.0
-        else:
-            a = math.atanh(1.0 / max(x, 1.0 + 1e-9))
-            r = a, math.log(math.sinh(max(a, 1e-300))), 1.0
-        return tuple(np.full(u.shape, v) for v in r)
     below = u < 1.0
     uu = np.where(below, np.minimum(u, 1.0 - 1e-9), 1.0 / np.maximum(u, 1.0 + 1e-9))
     a = np.arctanh(uu)

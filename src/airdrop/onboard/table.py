@@ -102,6 +102,12 @@ class SliceTable:
         self._asc = alt[order]
         self._order = order
         self._flat = self.density.reshape(-1)
+        # for _bilinear_uv: the largest u, v (bin centres), cell corners' flat offsets
+        shape = (2,) + (1,) * 2
+        self._uv_top = np.array([self._p - 1.0, self._q - 1.0]).reshape(shape)
+        self._ij_top = np.array([max(self._p - 2, 0), max(self._q - 2, 0)]).reshape(shape)
+        di, dj = (self._q if self._p > 1 else 0), (1 if self._q > 1 else 0)
+        self._corner = np.array([0, dj, di, di + dj])
 
     # -- construction / storage ----------------------------------------------------------------
     @classmethod
@@ -184,9 +190,7 @@ class SliceTable:
         ok = np.isfinite(z) & (z >= a[0] - _TOL_M) & (z <= a[-1] + _TOL_M)
         zz = np.where(ok, z, a[0])
         if a.size == 1:
-            k = np.zeros(z.shape, dtype=np.intp)
-            t = np.zeros(z.shape)
-            sl = [(None, self._order[k])]
+            sl = [(None, self._order[np.zeros(z.shape, dtype=np.intp)])]
         else:
             k = np.clip(np.searchsorted(a, zz, side="right") - 1, 0, a.size - 2)
             t = np.clip((zz - a[k]) / (a[k + 1] - a[k]), 0.0, 1.0)
@@ -195,16 +199,21 @@ class SliceTable:
                 sl = [(None, self._order[np.where(t == 1.0, k + 1, k)])]
             else:
                 sl = [(1.0 - t, self._order[k]), (t, self._order[k + 1])]
-        parts = tuple((w, self._ax[s], self._bx[s], self._ay[s], self._by[s],
-                       s * (self._p * self._q)) for w, s in sl)
+        parts = tuple((w, np.stack([self._ax[s], self._ay[s]]),
+                       np.stack([self._bx[s], self._by[s]]), s * (self._p * self._q))
+                      for w, s in sl)
         return FixedSlices(z, parts, None if ok.all() else ok)
 
     def density_fixed(self, x, y, fixed: FixedSlices):
         """:meth:`density_along` at finite points ``x, y`` (N, M) on the slice surface at the
-        precomputed altitudes ``fixed`` (:meth:`fixed`, M altitudes) [m-2]."""
+        precomputed altitudes ``fixed`` (:meth:`fixed`, M altitudes) [m-2]; the same value."""
+        return self.density_fixed_xy(np.stack([x, y]), fixed)
+
+    def density_fixed_xy(self, xy, fixed: FixedSlices):
+        """:meth:`density_fixed` with the points stacked: ``xy`` (2, N, M) (north, east)."""
         out = None
-        for w, ax, bx, ay, by, base in fixed.parts:
-            v = self._bilinear_uv(base, x * ax + bx, y * ay + by)
+        for w, a, b, base in fixed.parts:
+            v = self._bilinear_uv(base, xy * a[:, None, :] + b[:, None, :])
             if w is not None:
                 v *= w
             out = v if out is None else out + v
@@ -212,31 +221,29 @@ class SliceTable:
             out *= fixed.inside
         return out
 
-    def _bilinear_uv(self, base, u, v):
-        """Bilinear value at fractional bin-centre coordinates ``u, v`` (finite, overwritten)
-        of the slices starting at flat index ``base``: :meth:`_bilinear` from ``u, v`` on."""
+    def _bilinear_uv(self, base, uv):
+        """Bilinear value at fractional bin-centre coordinates ``uv`` (2, ...) (finite; it is
+        overwritten) of the slices starting at flat index ``base``: :meth:`_bilinear` from
+        ``u, v`` on, with the same arithmetic."""
         p, q = self._p, self._q
-        inside = (u >= -0.5) & (u <= p - 0.5) & (v >= -0.5) & (v <= q - 0.5)
-        np.maximum(u, 0.0, out=u)
-        np.minimum(u, p - 1.0, out=u)
-        np.maximum(v, 0.0, out=v)
-        np.minimum(v, q - 1.0, out=v)
-        i0 = u.astype(np.intp)
-        np.minimum(i0, max(p - 2, 0), out=i0)
-        j0 = v.astype(np.intp)
-        np.minimum(j0, max(q - 2, 0), out=j0)
-        u -= i0
-        v -= j0
-        di, dj = (q if p > 1 else 0), (1 if q > 1 else 0)
-        i0 *= q
-        i0 += j0
-        i0 += base
-        f = self._flat
-        f00 = f.take(i0)
-        f01 = f.take(i0 + dj)
-        i0 += di
-        f10 = f.take(i0)
-        f11 = f.take(i0 + dj)
+        top = self._uv_top
+        inside = ((uv >= -0.5) & (uv <= top + 0.5)).all(axis=0)
+        np.maximum(uv, 0.0, out=uv)
+        np.minimum(uv, top, out=uv)
+        ij = uv.astype(np.intp)
+        np.minimum(ij, self._ij_top, out=ij)
+        uv -= ij                                        # fractions
+        idx = ij[0] * q
+        idx += ij[1]
+        idx += base
+        u, v = uv
+        dj, di = self._corner[1], self._corner[2]
+        flat = self._flat
+        f00 = flat.take(idx)
+        f01 = flat.take(idx + dj)
+        idx += di
+        f10 = flat.take(idx)
+        f11 = flat.take(idx + dj)
         # f00 + u (f10 - f00) + v (f01 - f00) + u v (f00 - f01 - f10 + f11), as _bilinear
         c = f00 - f01
         c -= f10
