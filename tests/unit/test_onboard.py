@@ -8,7 +8,8 @@
   fallbacks on bad sensors; ``update`` never raises.
 * No sliding: along a simulated descent in a steady wind over a Gaussian inverse-cost table the
   decision converges to a fixed z_t*, and the main is deployed at z_t* + z_inf, not at z_min.
-* The sampling rule (Eq. 36) re-drawn at each update deploys with density proportional to phi_d.
+* The sampling rule (Eq. 36) re-drawn at each update deploys with density proportional to phi_d,
+  and a drop's draws do not depend on the other drops in its batch.
 * ``airdrop.onboard`` runs with numpy and the standard library only.
 * End to end (slow): planner slices + simulator, fixed 625 m vs optimized transition (Fig. 5.5).
 """
@@ -506,6 +507,53 @@ def test_sampling_rule_deploys_with_density_phi_d():
     # and the shape: a third as many per metre below 600 m as above
     below = np.histogram(zt, bins=[236.0, 420.0, 600.0])[0]
     assert abs(below[0] / below.sum() - 184 / 364) < 0.12
+
+
+@pytest.mark.parametrize("selection", ["sample", "argmax"])
+def test_a_drops_decisions_do_not_depend_on_the_batch(selection):
+    """Each drop's draws come from (seed, drop id, its update count): updated alone, in a batch
+    with other drops, or in another row order, a drop decides the same (sampling); and arg max,
+    whose one-drop path is scalar, agrees with the batch path too."""
+    table, _ = gaussian_table(noise=0.05, seed=2)
+    if selection == "sample":
+        table = SliceTable(table.altitude_m, table.x_edges_m, table.y_edges_m, table.density,
+                           "distribution")
+    cfg = OnboardConfig(table, WindColumn.constant(0.0, WIND_E), seed=11)
+    n, steps = 6, 40
+    rng = np.random.default_rng(4)
+    state = np.zeros((steps, n, 6))
+    state[0, :, 1] = rng.uniform(0.0, 600.0, n)
+    state[0, :, 2] = rng.uniform(900.0, 2500.0, n)
+    state[0, :, 4] = WIND_E
+    state[0, :, 5] = -45.0
+    for k in range(1, steps):                      # 45 m/s down, 10 Hz: the "now" band
+        state[k] = state[k - 1] + [0.0, 0.7, -4.5, 0.0, 0.0, 0.0]
+    ids = np.arange(n)
+
+    def fly(rows):
+        pol = OnboardPolicy(cfg)
+        for k in range(steps):
+            pol.transition_altitude(0.1 * k, state[k, rows], ids[rows])
+        return pol.transition_altitudes_m
+
+    batch = fly(ids)
+    shuffled = fly(ids[::-1])
+    part = fly(ids[[1, 4, 2]])
+    np.testing.assert_allclose(shuffled, batch, rtol=0, atol=1e-6)
+    np.testing.assert_allclose(part[[1, 4, 2]], batch[[1, 4, 2]], rtol=0, atol=1e-6)
+    for i in ids:
+        alone = fly(ids[i:i + 1])
+        np.testing.assert_allclose(alone[i], batch[i], rtol=0, atol=1e-6)
+    opt = OnboardOptimizer(cfg)                    # one drop, id 0
+    for k in range(steps):
+        d = opt.update(0.1 * k, state[k, 0, :3], state[k, 0, 3:])
+    assert d.transition_altitude_m == pytest.approx(batch[0], abs=1e-6)
+    if selection == "sample":                      # the draws differ between drops and seeds
+        assert np.unique(np.round(batch)).size > 1
+        other = OnboardPolicy(OnboardConfig(table, WindColumn.constant(0.0, WIND_E), seed=12))
+        for k in range(steps):
+            other.transition_altitude(0.1 * k, state[k], ids)
+        assert not np.allclose(other.transition_altitudes_m, batch)
 
 
 # -- the simulator adapter ---------------------------------------------------------------------

@@ -74,7 +74,8 @@ class OnboardConfig:
     lag_correction : bool
         First-order lag corrections in the quasi-steady predictor.
     seed : int
-        Seed of the sampling rule's random stream.
+        Seed of the sampling rule's random numbers: each drop's uniform at each update is a
+        hash of (seed, drop id, the drop's update count), whatever else is in the batch.
     update_interval_s : float
         Expected time between updates [s], used by the sampling rule until two updates have
         been seen.

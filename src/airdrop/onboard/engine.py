@@ -26,7 +26,9 @@ every update.  Among equal maxima (a plateau) the middle one is taken.
 
 Sampling rule.  At every update z_t* is drawn afresh from phi_d on ``[z_min, top]`` (the thesis);
 a draw within the altitude the package will fall before the next update (``|v_h| dt``) means
-"deploy now".  With consistent predictions this is a hazard process whose deployment altitude
+"deploy now".  The uniform behind a draw is a hash of ``(config.seed, drop id, the drop's update
+count)`` (:func:`counter_uniform`), so a drop's decisions do not depend on which other drops are
+updated with it, or in which order (a campaign split across processes draws as a serial one).  With consistent predictions this is a hazard process whose deployment altitude
 has density ``phi_d(z) / integral phi_d``, i.e. exactly Eq. (36); but z_t* reported between
 updates is only the latest draw, not a plan, and prediction changes reshape the distribution
 from then on.
@@ -59,6 +61,45 @@ _BLOCK = 32
 #: Largest matrix product (multiply-adds) in the smoothing: OpenBLAS uses one thread below
 #: 65536 x 4.
 _MAX_PRODUCT = 120_000
+
+
+_MASK64 = (1 << 64) - 1
+_GAMMA = 0x9E3779B97F4A7C15                 # splitmix64's increment (odd)
+_MIX = (0xBF58476D1CE4E5B9, 0x94D049BB133111EB)
+
+
+def _fmix_int(z: int) -> int:
+    """splitmix64's finalizer on a Python int (a bijection of 64-bit integers)."""
+    z ^= z >> 30
+    z = (z * _MIX[0]) & _MASK64
+    z ^= z >> 27
+    z = (z * _MIX[1]) & _MASK64
+    return z ^ (z >> 31)
+
+
+def _fmix(z):
+    """:func:`_fmix_int` on a uint64 array (numpy wraps array arithmetic modulo 2^64)."""
+    z = z ^ (z >> np.uint64(30))
+    z *= np.uint64(_MIX[0])
+    z ^= z >> np.uint64(27)
+    z *= np.uint64(_MIX[1])
+    z ^= z >> np.uint64(31)
+    return z
+
+
+def counter_uniform(seed: int, ids, counter):
+    """Uniform numbers in [0, 1) (53 bits) from ``(seed, drop id, counter)``: element
+    ``counter`` of the splitmix64 stream keyed by ``seed`` and the drop id, so a drop's
+    numbers do not depend on which other drops are drawn with it, or in which order.
+
+    ``ids`` and ``counter`` are non-negative integer arrays of one shape.
+    """
+    key = np.uint64(_fmix_int((int(seed) + _GAMMA) & _MASK64))
+    ids = np.asarray(ids).astype(np.uint64).reshape(-1)
+    counter = np.asarray(counter).astype(np.uint64).reshape(-1)
+    stream = _fmix(ids * np.uint64(_GAMMA) + key)           # distinct per drop id
+    r = _fmix(stream + (counter + np.uint64(1)) * np.uint64(_GAMMA))
+    return (r >> np.uint64(11)).astype(np.float64) * (1.0 / 9007199254740992.0)
 
 
 def to_float(value) -> float:
@@ -136,7 +177,7 @@ class Engine:
         self.last_code = np.zeros(0, dtype=np.int64)
         self.deployed = np.zeros(0, dtype=bool)
         self.last_time = np.full(0, np.nan)
-        self.rng = np.random.default_rng(self.cfg.seed)
+        self.updates = np.zeros(0, dtype=np.uint64)     # per drop: updates seen so far
 
     def _ensure(self, size):
         have = self.held.size
@@ -148,6 +189,7 @@ class Engine:
         self.last_code = np.concatenate([self.last_code, np.zeros(extra, dtype=np.int64)])
         self.deployed = np.concatenate([self.deployed, np.zeros(extra, dtype=bool)])
         self.last_time = np.concatenate([self.last_time, np.full(extra, np.nan)])
+        self.updates = np.concatenate([self.updates, np.zeros(extra, dtype=np.uint64)])
 
     # -- the update ------------------------------------------------------------------------------
     def step(self, ids, time_s, pos, vel, detail=False):
@@ -199,6 +241,7 @@ class Engine:
                 self.deployed[ids] = now
                 if np.isfinite(time_s):
                     self.last_time[ids] = time_s
+                self.updates[ids] += np.uint64(1)
             except Exception as exc:  # noqa: BLE001
                 self.last_error = f"{type(exc).__name__}: {exc}"
                 now = alt_ok & (h <= dep)
@@ -479,7 +522,8 @@ class Engine:
         cdf = np.cumsum(mass, axis=1)
         total = cdf[:, -1]
         found = total > 0.0
-        u = self.rng.random(n) * total
+        # this drop's own uniform for this update: independent of the batch's make-up
+        u = counter_uniform(c.seed, ids, self.updates[ids]) * total
         idx = np.minimum(np.sum(cdf <= u[:, None], axis=1), cand.shape[1] - 1)
         before = cdf[rows, idx] - mass[rows, idx]
         frac = np.clip((u - before) / np.where(mass[rows, idx] > 0, mass[rows, idx], 1.0),
