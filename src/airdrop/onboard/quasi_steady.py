@@ -211,40 +211,40 @@ class DriftTable:
         if not lag_correction:
             return (xy0 + st[:, _DN:_DE + 1].T)[rc] + fixed.plain[:, None, :]
         above = bool(np.min(h0) < z[-1]) if z.size else False
-        xy = (xy0 + (st[:, _DN:_DE + 1] + st[:, _LN:_LE + 1]).T)[rc] + fixed.shift[:, None, :]
+        row = xy0 + st[:, _DN:_DE + 1].T                 # start position + drift integral
+        if velocity is not None:
+            v = np.asarray(velocity, float)
+            w0 = st[:, _WN:_WE + 1]
+            vd0, tau0, g0 = st[:, _VD], st[:, _TAU], st[:, _GEFF]
+            # e[0] = exp(-fallen / (vd0 tau0)), e[1] = exp(-2 s) with s = g0 fallen / vd0^2,
+            # fallen = max(h0 - z, 0)
+            e = _exp_fallen(h0, z, fixed.step_m, np.stack([1.0 / (vd0 * tau0),
+                                                           2.0 * g0 / (vd0 * vd0)]))
+            if above:
+                np.minimum(e, 1.0, out=e)
+            offset, scale = _excess_coefficients((st[:, _WU] - v[:, 2]) / vd0)
+            # the velocity terms (v - w0) relax + w0 extra, relax = tau0 (1 - e[0]) and extra
+            # = (vd0 / g0) (offset + log(1 + sqrt(1 + scale e[1]))) (_excess_fall_time, with
+            # exp(-2 (ln_c + s)) = exp(-2 ln_c) exp(-2 s)); the per-drop parts go into row
+            relax_c = (v[:, :2] - w0) * tau0[:, None]
+            extra_c = w0 * (vd0 / g0)[:, None]
+            row = row + (relax_c + extra_c * offset[:, None]).T
+        xy = (row + st[:, _LN:_LE + 1].T)[rc] + fixed.shift[:, None, :]
         xy -= fixed.scale * (np.exp(-st[:, _DEPTH])[:, None] * st[:, _FN:_FE + 1]).T[rc]
         if above:
             # z above h0: the plain quasi-steady path extended backwards, lag terms held
-            hi = z > h0[:, None]
-            xy = np.where(hi, (xy0 + st[:, _DN:_DE + 1].T)[rc] + fixed.plain[:, None, :], xy)
+            xy = np.where(z > h0[:, None], row[rc] + fixed.plain[:, None, :], xy)
         if velocity is None:
             return xy
-        v = np.asarray(velocity, float)
-        w0 = st[:, _WN:_WE + 1]
-        vd0, tau0, g0 = st[:, _VD], st[:, _TAU], st[:, _GEFF]
-        col = slice(None), None
-        # e[0] = exp(-fallen / (vd0 tau0)) (relax = tau0 (1 - e[0])), e[1] = exp(-2 s) with
-        # s = g0 fallen / vd0^2 (the excess fall time), fallen = max(h0 - z, 0)
-        e = _exp_fallen(h0, z, fixed.step_m, np.stack([1.0 / (vd0 * tau0),
-                                                       2.0 * g0 / (vd0 * vd0)]))
-        if above:
-            np.minimum(e, 1.0, out=e)
-        # as _excess_fall_time, with exp(-2 (ln_c + s)) = exp(-2 ln_c) exp(-2 s)
-        offset, scale = _excess_coefficients((st[:, _WU] - v[:, 2]) / vd0)
         e2 = e[1]
-        e2 *= scale[col]
+        e2 *= scale[:, None]
         e2 += 1.0
         np.maximum(e2, 0.0, out=e2)
         np.sqrt(e2, out=e2)
         e2 += 1.0                                     # log(1 + y), y >= 0: as exact as log1p
         np.log(e2, out=e2)                            # in absolute terms, at half the cost
-        e2 += offset[col]
-        e2 *= (vd0 / g0)[col]                         # the excess time [s]
-        e1 = e[0]
-        e1 -= 1.0
-        e1 *= (-tau0)[col]                            # relax [s]
-        xy += (v[:, :2] - w0).T[rc] * e1
-        xy += w0.T[rc] * e2
+        xy -= relax_c.T[rc] * e[0]
+        xy += extra_c.T[rc] * e2
         return xy
 
     def positions(self, x0, y0, h0, start, z, velocity, lag_correction: bool = True):
