@@ -1,8 +1,8 @@
 """The decision loop, vectorized over drops: validate, predict, evaluate phi_d(z), select.
 
-One :class:`Engine` keeps per-drop memory (held decision, latch, last update time) in arrays
-indexed by a stable drop id; :class:`~airdrop.onboard.optimizer.OnboardOptimizer` drives it for
-one drop, :class:`~airdrop.onboard.policy.OnboardPolicy` for a simulator batch.
+One :class:`Engine` keeps per-drop memory (held decision, latch, last update time, update count)
+in arrays indexed by a stable drop id; :class:`~airdrop.onboard.optimizer.OnboardOptimizer`
+drives it for one drop, :class:`~airdrop.onboard.policy.OnboardPolicy` for a simulator batch.
 
 Per update and drop (thesis Chapter 3, Fig. 3.8):
 
@@ -26,12 +26,19 @@ every update.  Among equal maxima (a plateau) the middle one is taken.
 
 Sampling rule.  At every update z_t* is drawn afresh from phi_d on ``[z_min, top]`` (the thesis);
 a draw within the altitude the package will fall before the next update (``|v_h| dt``) means
-"deploy now".  The uniform behind a draw is a hash of ``(config.seed, drop id, the drop's update
-count)`` (:func:`counter_uniform`), so a drop's decisions do not depend on which other drops are
-updated with it, or in which order (a campaign split across processes draws as a serial one).  With consistent predictions this is a hazard process whose deployment altitude
+"deploy now".  With consistent predictions this is a hazard process whose deployment altitude
 has density ``phi_d(z) / integral phi_d``, i.e. exactly Eq. (36); but z_t* reported between
 updates is only the latest draw, not a plan, and prediction changes reshape the distribution
-from then on.
+from then on.  The uniform behind a draw is a hash of ``(config.seed, drop id, the drop's update
+count)`` (:func:`counter_uniform`), so a drop's decisions do not depend on which other drops are
+updated with it, or in which order: a campaign split across processes draws as a serial one
+given the same drop ids.
+
+Cost.  Everything that depends only on the config is computed once (:meth:`Engine._prepare`):
+the grid candidates' deployment altitudes are the same at every update, so their drift-table
+and slice look-ups, inflation drift and smoothing kernel are precomputed, and an update looks up
+each drop's start altitude once and predicts the "now" and held candidates only when they are
+off the grid.
 """
 
 from __future__ import annotations
@@ -436,8 +443,6 @@ class Engine:
         average is centred at the top of the window too).  The "now" and held candidates
         ``ze`` (N, 2): their own value plus the grid around them (untruncated weights);
         ``row`` is their weight-table row (:meth:`_grid_index`)."""
-        c = self.cfg
-        g = self.grid
         if use_g is None:
             out_g = self._convolve(phi_g)
             out_g /= self._den

@@ -222,10 +222,10 @@ class SliceTable:
         return out
 
     def _bilinear_uv(self, base, uv):
-        """Bilinear value at fractional bin-centre coordinates ``uv`` (2, ...) (finite; it is
-        overwritten) of the slices starting at flat index ``base``: :meth:`_bilinear` from
-        ``u, v`` on, with the same arithmetic."""
-        p, q = self._p, self._q
+        """Bilinear value (N, M) at fractional bin-centre coordinates ``uv`` (2, N, M) (finite;
+        overwritten) of the slices starting at flat index ``base`` (M,): :meth:`_bilinear`
+        from ``u, v`` on, with the same arithmetic."""
+        q = self._q
         top = self._uv_top
         inside = ((uv >= -0.5) & (uv <= top + 0.5)).all(axis=0)
         np.maximum(uv, 0.0, out=uv)
