@@ -4,6 +4,8 @@ from .campaign import CampaignResult, CampaignSpec, run_campaign
 from .export import impacts_to_csv, impacts_to_geojson, local_to_lonlat
 from .metrics import (bootstrap_ci, cep, distance_to_polylines, fraction_in, hits_in,
                       impact_metrics)
+from .reference import ExpectedValuePolicy, score_candidates
 
 __all__ = ["CampaignResult", "CampaignSpec", "run_campaign", "bootstrap_ci", "cep", "distance_to_polylines", "fraction_in", "hits_in",
-           "impact_metrics", "impacts_to_csv", "impacts_to_geojson", "local_to_lonlat"]
+           "impact_metrics", "ExpectedValuePolicy", "score_candidates",
+           "impacts_to_csv", "impacts_to_geojson", "local_to_lonlat"]
