@@ -44,14 +44,15 @@ INFLATION_S = 5.8
 
 
 # -- hand-built tables -----------------------------------------------------------------------
-def gaussian_table(noise=0.0, seed=0):
+def gaussian_table(noise=0.0, seed=0, first_edge=-1520.0):
     """Inverse-cost slices of the Chapter 5 Gaussian: on slice z a Gaussian centred where a steady
-    main descent (about 7.4 m/s) in the 7 m/s wind lands on the target."""
+    main descent (about 7.4 m/s) in the 7 m/s wind lands on the target (50 m bins; the first
+    east edge ``first_edge`` from the centre: -1520 puts a bin centre 5 m from the peak)."""
     alt = np.arange(1000.0, 239.0, -4.0)
     c = TARGET[1] - WIND_E * alt / 7.4
     p = q = 60
     xe = np.repeat(np.linspace(-1500.0, 1500.0, p + 1)[None], alt.size, 0)
-    ye = c[:, None] + np.linspace(-1520.0, 1480.0, q + 1)[None]
+    ye = c[:, None] + np.linspace(first_edge, first_edge + 3000.0, q + 1)[None]
     xc = 0.5 * (xe[:, 1:] + xe[:, :-1])
     yc = 0.5 * (ye[:, 1:] + ye[:, :-1])
     d = np.exp(-0.5 * (xc[:, :, None] ** 2 + (yc[:, None, :] - c[:, None, None]) ** 2)
@@ -423,9 +424,13 @@ def test_no_sliding_decision_converges_and_fires(y0):
     s, d, trace = _fly(opt, y0)
     z_star = d.transition_altitude_m
     assert d.status == "ok" and z_star > 300.0
-    assert z_star + Z_INF - 5.0 < s[2] <= z_star + Z_INF
+    # deployed at the update nearest z_t* + z_inf: within half an update's fall (<= 2.5 m at
+    # 45 m/s and 10 Hz) above it, or one update (4.5 m) below
+    assert z_star + Z_INF - 5.0 < s[2] <= z_star + Z_INF + 2.5
     late = trace[trace[:, 0] < z_star + Z_INF + 400.0, 1]
-    assert np.ptp(late) == 0.0, np.unique(late)               # held for the last 400 m
+    # held for the last 400 m; the last update may only move it up to "now", less than one
+    # update's fall above the held value (the same deployment)
+    assert np.ptp(late[:-1]) == 0.0 and 0.0 <= late[-1] - late[0] < 4.5, np.unique(late)
     # where the package really meets the peak: its position at z + z_inf plus the inflation drift
     # equals the slice centre c(z)
     path = np.array([state for _, state in _truth_descent(y0)])
@@ -433,6 +438,56 @@ def test_no_sliding_decision_converges_and_fires(y0):
     y_at = np.interp(zs + Z_INF, path[::-1, 2], path[::-1, 1]) + WIND_E * INFLATION_S
     z_opt = zs[np.argmin(np.abs(y_at - np.interp(zs, table.altitude_m[::-1], c[::-1])))]
     assert abs(z_star - z_opt) <= 8.0, (z_star, z_opt)
+
+
+def _z_opt(table, c, y0):
+    """Where the package really meets the slice peak: its position at z + z_inf plus the
+    inflation drift equals the slice centre c(z)."""
+    path = np.array([state for _, state in _truth_descent(y0)])
+    zs = np.arange(240.0, 1000.0, 0.5)
+    y_at = np.interp(zs + Z_INF, path[::-1, 2], path[::-1, 1]) + WIND_E * INFLATION_S
+    return zs[np.argmin(np.abs(y_at - np.interp(zs, table.altitude_m[::-1], c[::-1])))]
+
+
+def test_spline_reproduces_linear_fields_and_peaks_between_bin_centres():
+    alt = np.array([0.0])
+    xe, ye = np.linspace(0, 400, 41)[None], np.linspace(-200, 200, 41)[None]
+    xc, yc = 0.5 * (xe[0, 1:] + xe[0, :-1]), 0.5 * (ye[0, 1:] + ye[0, :-1])
+    lin = SliceTable(alt, xe, ye, (5.0 + 0.01 * xc[:, None] + 0.02 * yc[None, :])[None])
+    x = np.linspace(20, 380, 37)
+    y = np.linspace(-180, 180, 37)
+    # a quadratic B-spline reproduces linear functions exactly (away from the held edges)
+    np.testing.assert_allclose(lin.density_spline(x, y, 0.0), 5.0 + 0.01 * x + 0.02 * y,
+                               rtol=1e-12)
+    f = np.exp(-0.5 * (((xc[:, None] - 203.7) / 60) ** 2 + ((yc[None, :] + 12.8) / 60) ** 2))
+    peak = SliceTable(alt, xe, ye, f[None])
+    X, Y = np.meshgrid(np.linspace(180, 230, 501), np.linspace(-40, 10, 501), indexing="ij")
+    for fn, tol in ((peak.density_spline, 0.2), (peak.density_along, 5.0)):
+        v = fn(X, Y, 0.0)
+        i = np.unravel_index(np.argmax(v), v.shape)
+        assert abs(X[i] - 203.7) <= tol and abs(Y[i] + 12.8) <= tol, fn.__name__
+    v = peak.density_along(X, Y, 0.0)
+    i = np.unravel_index(np.argmax(v), v.shape)
+    assert (X[i], Y[i]) == (205.0, -15.0)      # bilinear: the bin centre nearest the peak
+    assert peak.density_spline(-0.1, 0.0, 0.0) == 0.0 and peak.density_spline(0.1, 0, 0) > 0
+
+
+def test_refinement_removes_the_bin_quantization_of_a_broad_peak():
+    """A bin centre 20 m (0.4 bins) from every slice's peak, raw phi_d (no smoothing over
+    altitude): the bilinear arg max opens the main where the package meets that bin centre,
+    ~25 m of altitude off; the B-spline refinement opens it where the package meets the peak
+    (with or without the smoothing)."""
+    table, c = gaussian_table(first_edge=-1545.0)
+    wind = WindColumn.constant(0.0, WIND_E)
+    z_opt = _z_opt(table, c, 250.0)
+    errors = {}
+    for refine, smooth in ((0.0, 0.0), (40.0, 0.0), (40.0, 20.0)):
+        cfg = OnboardConfig(table, wind, refine_m=refine, smoothing_m=smooth)
+        _, d, _ = _fly(OnboardOptimizer(cfg), 250.0)
+        errors[refine, smooth] = d.transition_altitude_m - z_opt
+    # candidate step 4 m: within one step and a half of the optimum
+    assert abs(errors[40.0, 0.0]) <= 6.0 and abs(errors[40.0, 20.0]) <= 6.0, errors
+    assert abs(errors[0.0, 0.0]) >= 15.0, errors
 
 
 def test_no_sliding_with_a_noisy_table():
@@ -451,7 +506,7 @@ def test_no_sliding_with_a_noisy_table():
 
 def z_ok(d, s):
     return d.status == "ok" and d.transition_altitude_m > 300.0 and \
-        d.transition_altitude_m + Z_INF - 5.0 < s[2] <= d.deploy_altitude_m
+        d.transition_altitude_m + Z_INF - 5.0 < s[2] <= d.deploy_altitude_m + 2.5
 
 
 def test_now_is_a_candidate_and_a_passed_decision_fires():

@@ -70,6 +70,12 @@ class OnboardConfig:
         peak follows the noise; 20 m (a few slice steps, less than one 50 m bin along the
         path) removes most of it.  Candidates above the window are evaluated along the
         backward-extended drogue path for the average, so it stays centred at the window's top.
+    refine_m : float
+        Arg-max rule: after the arg max on the bilinear slices, search again within this many
+        metres of altitude about it on the slices' quadratic B-spline
+        (:meth:`SliceTable.density_spline`), with the same smoothing.  A bilinear surface peaks
+        only at bin centres, so without it the choice of a broad peak is off by up to half a bin
+        (here 20-30 m on the ground, the same way for every drop: a bias).  0 turns it off.
     predictor : {"quasi_steady", "numerical"}
     lag_correction : bool
         First-order lag corrections in the quasi-steady predictor.
@@ -99,6 +105,7 @@ class OnboardConfig:
     candidate_step_m: float = 4.0
     hysteresis: float = 0.0
     smoothing_m: float = 20.0
+    refine_m: float = 40.0
     predictor: str = "quasi_steady"
     lag_correction: bool = True
     seed: int = 0
@@ -142,6 +149,7 @@ class OnboardConfig:
                                          z_max - z_min, lo_open=True))
         s(self, "hysteresis", _num("hysteresis", self.hysteresis, 0.0, 10.0))
         s(self, "smoothing_m", _num("smoothing_m", self.smoothing_m, 0.0, z_max - z_min))
+        s(self, "refine_m", _num("refine_m", self.refine_m, 0.0, z_max - z_min))
         if self.predictor not in PREDICTORS:
             raise ValueError(f"onboard.predictor = {self.predictor!r}: must be one of "
                              f"{PREDICTORS}")

@@ -19,8 +19,9 @@ class Decision:
     deploy_altitude_m : float
         z_t* + z_inf: the altitude at or below which the main is deployed [m].
     deploy_now : bool
-        The measured altitude is at or below ``deploy_altitude_m``: deploy the main now.  Once
-        True it stays True (the optimizer latches the decision).
+        Deploy the main now: the measured altitude is at or below ``deploy_altitude_m`` plus
+        half the altitude the package falls before the next update (so the update nearest to
+        ``deploy_altitude_m`` fires).  Once True it stays True (the optimizer latches it).
     status : str
         ``"ok"`` or ``"fallback: <why>"``.
     phi_d : ndarray or None

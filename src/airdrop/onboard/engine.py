@@ -15,7 +15,8 @@ Per update and drop (thesis Chapter 3, Fig. 3.8):
    is deployed), moved on by the wind drift during inflation (``inflation_time_s``), optionally
    averaged over altitude with a Gaussian kernel (``smoothing_m``) against the slices' noise.
 4. ``"argmax"`` (Eq. 35) with a hold rule; ``"sample"`` (Eq. 36) re-drawn at every update.
-5. ``deploy_now`` when the measured altitude is at or below ``z_t* + z_inf``; latched.
+5. ``deploy_now`` when the measured altitude is within half an update's fall of
+   ``z_t* + z_inf`` or below (the update nearest to it fires); latched.
 
 Hold rule (arg max).  A decision, once made, is kept unless a candidate is strictly better:
 ``phi_d(best) > (1 + hysteresis) phi_d(held)``, both evaluated with the current prediction.  A
@@ -177,6 +178,21 @@ class Engine:
                 self._wtab = np.exp(-0.5 * ((self._gz[:, None] - g[None, :]) / c.smoothing_m)
                                     ** 2)
 
+        # arg-max refinement on the B-spline: a window of grid offsets (search +- refine_m,
+        # plus the kernel's reach) and the kernel as a (window, search) matrix
+        self._refine_win = None
+        if c.refine_m > 0 and c.selection == "argmax":
+            rc = int(np.ceil(c.refine_m / c.candidate_step_m - 1e-9))
+            r = 0
+            if c.smoothing_m > 0:
+                sig = c.smoothing_m / c.candidate_step_m
+                r = min(int(np.ceil(3.0 * sig)), k - 1)
+            offs = np.arange(-(rc + r), rc + r + 1)
+            d = np.arange(offs.size)[:, None] - (r + np.arange(2 * rc + 1))[None, :]
+            band = (np.exp(-0.5 * (d / sig) ** 2) * (np.abs(d) <= r) if r > 0 else
+                    (d == 0).astype(float))
+            self._refine_win = (offs, r, band)
+
     def reset(self):
         """Forget every drop (a new descent)."""
         self.held = np.full(0, np.nan)
@@ -237,7 +253,7 @@ class Engine:
             alt_ok = (h >= c.min_altitude_m) & (h <= c.max_altitude_m)
             try:
                 latched = self.deployed[ids]
-                now = latched | (alt_ok & (h <= dep))
+                now = latched | (alt_ok & (h <= dep + self._half_step(ids, time_s, vel)))
                 ok = code == OK
                 if ok.all():
                     self.held[ids] = z
@@ -253,6 +269,22 @@ class Engine:
                 self.last_error = f"{type(exc).__name__}: {exc}"
                 now = alt_ok & (h <= dep)
         return z, dep, now, code, info
+
+    def _half_step(self, ids, t, vel):
+        """Half the altitude a drop falls before its next update [m]: deploying once the
+        measured altitude is within it of ``z_t* + z_inf`` fires at the update nearest to
+        that altitude, not the first one past it (which would open the main on average half
+        an update low, and land that much short: ~2 m at 42 m/s and 10 Hz)."""
+        c = self.cfg
+        try:
+            dt = t - self.last_time[ids]
+            dt = np.where(np.isfinite(dt) & (dt > 0) & (dt <= 100 * c.update_interval_s), dt,
+                          c.update_interval_s)
+            v = -np.asarray(vel, float).reshape(ids.size, 3)[:, 2]
+            out = 0.5 * np.where(np.isfinite(v) & (v > 0) & (v <= c.max_speed_ms), v, 0.0) * dt
+            return np.where(np.isfinite(out), out, 0.0)
+        except Exception:  # noqa: BLE001 - a refinement only; the flight loop must not stop
+            return 0.0
 
     def _sane(self, t, pos, vel):
         """Rows whose measurements are plausible (config limits), all finite: the range
@@ -353,6 +385,8 @@ class Engine:
                 valid = np.ones((n, k + 1), dtype=bool)
                 valid[:, :k] = valid_g
                 z, found = self._sample(ids, t, vel, cand, phi, valid, top)
+        if c.selection == "argmax" and self._refine_win is not None:
+            z = self._refine(xy, z, top, held, pos, vel)
         if found.all():
             code = np.zeros(n, dtype=np.int64)         # OK
         else:
@@ -366,6 +400,68 @@ class Engine:
             info = (np.append(g[:m], top[:1]) if now else g[:m].copy(),
                     np.append(phi_g[0, :m], phi_e[0, :1]) if now else phi_g[0, :m].copy())
         return z, code, info
+
+    def _refine(self, xy, z, top, held, pos, vel):
+        """Redo the arg max near the bilinear choice ``z`` (N,) on the slices' quadratic
+        B-spline: the grid candidates within ``refine_m`` of it, "now" and the held decision,
+        each with the same kernel average (normalized over the window's entries), and the same
+        hold rule.  ``xy`` (2, N, k) are the grid candidates' predicted positions."""
+        c = self.cfg
+        g = self.grid
+        k = g.size
+        n = z.size
+        offs, r, band = self._refine_win
+        # the window about the choice ("now" above the grid: about the top grid candidate)
+        jb = np.rint((np.minimum(z, g[-1]) - g[0]) / c.candidate_step_m).astype(np.intp)
+        np.clip(jb, 0, k - 1, out=jb)
+        j = jb[:, None] + offs[None, :]                          # (N, W)
+        inwin = (j >= 0) & (j < k)
+        jc = np.clip(j, 0, k - 1)
+        rows = np.arange(n)[:, None]
+        px, py = xy[0][rows, jc], xy[1][rows, jc]
+        phi = c.table.density_spline(px, py, g[jc])
+        ok = inwin & np.isfinite(phi) & np.isfinite(px) & np.isfinite(py)
+        phi = np.where(ok, phi, 0.0)
+        okf = ok.astype(float)
+        if r > 0:
+            den = okf @ band
+            sm = np.where(den > 0, (phi @ band) / np.where(den > 0, den, 1.0), 0.0)
+        else:
+            sm = phi
+        cj = j[:, r:r + band.shape[1]]                           # the search part's grid index
+        valid = (cj >= 0) & (cj < k) & (g[np.clip(cj, 0, k - 1)] <= top[:, None] + _TOL_M)
+        # "now" and the held decision, at their own predicted positions, when they lie in the
+        # search part of the window (there their kernel average is complete; elsewhere the
+        # bilinear stage has already ruled on them)
+        reach = (offs[-1] - r) * c.candidate_step_m + _TOL_M
+        near = lambda a: np.abs(a - g[jb]) <= reach             # noqa: E731
+        held_eff = np.minimum(held, top)
+        has_held = (held_eff >= c.z_min_m - _TOL_M) & near(held_eff)
+        now_in = near(top)
+        ze = np.stack([top, np.where(has_held, held_eff, top)], axis=1)
+        xe, ye = self._positions(pos, vel, ze, c.smoothing_m > 0)
+        pe = c.table.density_spline(xe, ye, ze)
+        oke = np.isfinite(pe) & np.isfinite(xe) & np.isfinite(ye)
+        pe = np.where(oke, pe, 0.0)
+        if r > 0:
+            w = np.exp(-0.5 * ((ze[:, :, None] - g[jc][:, None, :]) / c.smoothing_m) ** 2)
+            w *= okf[:, None, :]
+            pe = np.where(oke, (np.einsum("ijk,ik->ij", w, phi) + pe) / (w.sum(axis=2) + 1.0),
+                          0.0)
+        score = np.concatenate([np.where(valid, sm, -1.0),
+                                np.where(now_in & oke[:, 0], pe[:, 0], -1.0)[:, None]], axis=1)
+        best_phi = score.max(axis=1)
+        tie = score >= best_phi[:, None] * (1.0 - 1e-12)
+        cum = np.cumsum(tie, axis=1)
+        best = np.argmax(cum >= ((cum[:, -1] + 1) // 2)[:, None], axis=1)   # plateau middle
+        m = cj.shape[1]
+        best_z = np.where(best == m, top,
+                          g[np.clip(cj[np.arange(n), np.minimum(best, m - 1)], 0, k - 1)])
+        held_phi = np.where(has_held & oke[:, 1], pe[:, 1], -1.0)
+        switch = ~has_held | (best_phi > held_phi * (1.0 + c.hysteresis))
+        out = np.where(switch, best_z, held)
+        good = np.where(switch, best_phi, held_phi) > 0.0
+        return np.where(good, out, z)
 
     def _valid_count(self, top):
         """Number of grid candidates at or below ``top`` (float): the window's."""

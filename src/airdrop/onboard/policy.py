@@ -63,7 +63,10 @@ class OnboardPolicy:
                 if self._last_time is not None and np.isfinite(t) and t < self._last_time - 1e-9:
                     self.reset()
                 ids = self._ids(t, s, index)
-                _, dep, _, code, _ = self._engine.step(ids, t, s[:, :3], s[:, 3:])
+                _, dep, now, code, _ = self._engine.step(ids, t, s[:, :3], s[:, 3:])
+                # the simulator deploys once the altitude is at or below what it is given: the
+                # current altitude when the optimizer says "now" (it anticipates half an update)
+                dep = np.where(now & np.isfinite(s[:, 2]), np.maximum(dep, s[:, 2]), dep)
                 self._prev = (ids, s.copy(), dep.copy(), t)
                 if np.isfinite(t):
                     self._last_time = t

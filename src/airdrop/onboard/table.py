@@ -5,6 +5,13 @@ The planner (:mod:`airdrop.planner.slices`) bins each altitude's density on its 
 (holding the edge bins' values out to the grid's edges, zero beyond), and interpolates linearly in
 altitude between the two slices that bracket ``z`` (thesis Fig. 3.8); altitudes outside the
 slices' range give zero.
+
+:meth:`SliceTable.density_spline` evaluates the same slices as a quadratic B-spline with the bin
+values as coefficients: positive weights (no overshoot next to an exclusion edge), C1, and exact
+for quadratics up to a constant, so the maximum of a smooth peak lands where the peak is.  The
+bilinear surface peaks only at bin centres, which puts the arg max of a broad peak up to half a
+bin (tens of metres) off; the optimizer uses the spline to refine its arg max (see
+:mod:`airdrop.onboard.engine`).
 """
 
 from __future__ import annotations
@@ -181,6 +188,53 @@ class SliceTable:
         v = (1.0 - t) * self._bilinear(self._order[k], x, y) \
             + t * self._bilinear(self._order[k + 1], x, y)
         return np.where(ok, v, 0.0)
+
+    def density_spline(self, x, y, z):
+        """phi_xy [m-2] as a quadratic B-spline in x-y (bin values as coefficients, edge bins
+        held out to the grid's edges, zero beyond), linear in altitude between the bracketing
+        slices; 0 outside the slices' altitude range and at non-finite points."""
+        x, y, z = np.broadcast_arrays(np.asarray(x, float), np.asarray(y, float),
+                                      np.asarray(z, float))
+        ok = np.isfinite(x) & np.isfinite(y) & np.isfinite(z)
+        a = self._asc
+        ok &= (z >= a[0] - _TOL_M) & (z <= a[-1] + _TOL_M)
+        x = np.where(ok, x, 0.0)
+        y = np.where(ok, y, 0.0)
+        z = np.where(ok, z, a[0])
+        if a.size == 1:
+            return np.where(ok, self._spline(self._order[np.zeros(z.shape, np.intp)], x, y), 0.0)
+        k = np.clip(np.searchsorted(a, z, side="right") - 1, 0, a.size - 2)
+        t = np.clip((z - a[k]) / (a[k + 1] - a[k]), 0.0, 1.0)
+        v = self._spline(self._order[k], x, y)
+        if np.any(t > 0.0):
+            v = (1.0 - t) * v + t * self._spline(self._order[k + 1], x, y)
+        return np.where(ok, v, 0.0)
+
+    def _spline(self, s, x, y):
+        """Quadratic B-spline value of slice(s) ``s`` (int array) at finite points ``x, y``."""
+        p, q = self._p, self._q
+        u = x * self._ax[s] + self._bx[s]
+        v = y * self._ay[s] + self._by[s]
+        inside = (u >= -0.5) & (u <= p - 0.5) & (v >= -0.5) & (v <= q - 0.5)
+        u = np.clip(u, -0.5, p - 0.5)
+        v = np.clip(v, -0.5, q - 0.5)
+        i = np.floor(u + 0.5)
+        j = np.floor(v + 0.5)
+        tu, tv = u - i, v - j                                   # in [-1/2, 1/2]
+        wu = ((0.5 - tu) ** 2 * 0.5, 0.75 - tu * tu, (0.5 + tu) ** 2 * 0.5)
+        wv = ((0.5 - tv) ** 2 * 0.5, 0.75 - tv * tv, (0.5 + tv) ** 2 * 0.5)
+        i = i.astype(np.intp)
+        j = j.astype(np.intp)
+        base = s * (p * q)
+        f = self._flat
+        out = 0.0
+        for a, w_a in zip((-1, 0, 1), wu):
+            row = base + np.clip(i + a, 0, p - 1) * q
+            acc = 0.0
+            for b, w_b in zip((-1, 0, 1), wv):
+                acc = acc + w_b * f.take(row + np.clip(j + b, 0, q - 1))
+            out = out + w_a * acc
+        return out * inside
 
     def fixed(self, z) -> FixedSlices:
         """Precompute :meth:`density_along` at altitudes ``z`` (M,) [m] that do not change
