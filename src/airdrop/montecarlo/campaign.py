@@ -107,13 +107,29 @@ def _chunks(n: int, size: int) -> list[np.ndarray]:
     return [c for c in np.array_split(np.arange(n), k) if c.size]
 
 
+class _RunNumbers:
+    """A policy seen with the campaign's run numbers as drop indices (not the chunk's rows), so
+    a policy's per-drop memory and random streams follow the run wherever it is flown."""
+
+    def __init__(self, policy, first: int):
+        self.policy, self.first = policy, int(first)
+        self.static = policy.static
+
+    def transition_altitude(self, time_s, state, index=None):
+        if index is not None:
+            index = np.asarray(index) + self.first
+        return self.policy.transition_altitude(time_s, state, index)
+
+
 def _fly(policy, wind, vehicle, atmosphere, release: Release, params: Parameters, rows,
          sim_kw):
-    """Fly runs ``rows`` of the campaign with a fresh copy of ``policy`` (a worker's task)."""
+    """Fly runs ``rows`` (consecutive) of the campaign with a fresh copy of ``policy`` (a
+    worker's task)."""
     if hasattr(policy, "reset"):
         policy.reset()
     sub = Release(release.x_m[rows], release.y_m[rows], release.altitude_m)
-    r = simulate(sub, policy, wind, vehicle, params.take(rows), atmosphere=atmosphere, **sim_kw)
+    r = simulate(sub, _RunNumbers(policy, rows[0]), wind, vehicle, params.take(rows),
+                 atmosphere=atmosphere, **sim_kw)
     return r.impacts, list(r.warnings) + list(getattr(policy, "warnings", []))
 
 

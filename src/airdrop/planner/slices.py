@@ -141,7 +141,8 @@ def compute_slices(samples: GroundSamples, bvp: BVPResult, wind, top_altitude_m:
         p x q bins per slice.
     estimator : {"mass", "thesis"}
     smooth_bins : float
-        Optional Gaussian smoothing of each slice (standard deviation in bins); 0 for none.
+        Optional Gaussian smoothing of each slice: standard deviation in bins of the lowest slice,
+        the same length in metres in every slice; 0 for none.
     """
     if estimator not in ESTIMATORS:
         raise InputError("planner.estimator", estimator, "must be 'mass' or 'thesis'")
@@ -212,7 +213,13 @@ def compute_slices(samples: GroundSamples, bvp: BVPResult, wind, top_altitude_m:
     if smooth_bins > 0:
         from scipy.ndimage import gaussian_filter
 
-        dens = np.stack([gaussian_filter(d, smooth_bins, mode="constant") for d in dens])
+        # the same length in metres in every slice (bins of the lowest slice): a kernel fixed in
+        # bins would be wider in the higher, wider slices and lower their peaks more, which
+        # pulls the optimizer's arg max down in altitude
+        bx, by = (hi_x - lo_x) / p, (hi_y - lo_y) / q
+        sx, sy = smooth_bins * bx[-1] / bx, smooth_bins * by[-1] / by
+        dens = np.stack([gaussian_filter(d, (a, b), mode="constant")
+                         for d, a, b in zip(dens, sx, sy)])
         norm = (dens * area).sum(axis=(1, 2), keepdims=True)
         dens = total_mass * dens / np.where(norm > 0, norm, 1.0)
     attrs = {"estimator": estimator, "samples": len(samples),
