@@ -270,6 +270,8 @@ class OnboardSpec(_Model):
                                            "transient")
     smoothing_m: float = Field(20.0, ge=0, description="Gaussian average of phi_d over altitude "
                                "[m]")
+    refine_m: float = Field(40.0, ge=0, description="arg max: re-search this far [m of "
+                            "altitude] on the slices' B-spline; 0 = off")
     candidate_step_m: float = Field(4.0, gt=0, description="spacing of candidate z_t [m]")
     hysteresis: float = Field(0.0, ge=0, le=10, description="arg max: relative margin to "
                               "replace a held decision")

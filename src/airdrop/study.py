@@ -175,7 +175,7 @@ def run_study(sc: Scenario, base: Path | None = None, *, progress=None) -> Monte
         SliceTable.from_slices(s), column, _drogue(vehicle), z_inf_m=z_inf,
         inflation_time_s=t_inf, selection=ob.selection, default_altitude_m=ob.default_altitude_m,
         candidate_step_m=ob.candidate_step_m, hysteresis=ob.hysteresis,
-        smoothing_m=ob.smoothing_m, predictor=ob.predictor, seed=mc.seed,
+        smoothing_m=ob.smoothing_m, refine_m=ob.refine_m, predictor=ob.predictor, seed=mc.seed,
         update_interval_s=1.0 / sc.transition.sensor_rate_hz, ground_elevation_m=ground)
         for name, s in slices.items()}
 
