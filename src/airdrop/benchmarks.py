@@ -16,7 +16,7 @@ Figures (higher is better):
 ``onboard_update_ms``, ``montecarlo_500_s``
     One onboard update of :class:`airdrop.onboard.OnboardOptimizer` (predict, phi_d, select;
     median over a descent) on Fig. 5.5 slices, and a 500-run closed-loop campaign from 4,000 m
-    with 10 Hz updates (fixed 625 m and optimized policies on the same draws) [s].
+    with 10 Hz updates (fixed 625 m and optimized policies on the same draws; all cores) [s].
 ``bvp_per_s``, ``bvp_scipy_baseline_per_s``
     BVPs solved per second by the batched solver (the planner run's BVP stage) and by a
     per-sample ``solve_ivp`` shooting solver on a few samples of the same problem.
@@ -164,13 +164,14 @@ def _planner_figures(quick: bool) -> dict:
 def _onboard_figures(quick: bool) -> dict:
     from .distributions import Gaussian, ImpactDistribution
     from .montecarlo import CampaignSpec, run_campaign
+    from .montecarlo.campaign import default_workers
     from .onboard import OnboardConfig, OnboardOptimizer, OnboardPolicy, SliceTable, WindColumn
     from .planner import PlannerSettings, plan
     from .wind import ConstantWind
 
     wind = ConstantWind([0.0, 7.0, 0.0])
     dist = ImpactDistribution([Gaussian((0.0, 1300.0), ((1e5, 0.0), (0.0, 1e5)))])
-    slices = plan(dist, wind, settings=PlannerSettings(samples=200_000))
+    slices = plan(dist, wind, settings=PlannerSettings(samples=200_000, smooth_bins=2.0))
     config = OnboardConfig(SliceTable.from_slices(slices.slices),
                            WindColumn.from_wind_field(wind))
     nominal = simulate(Release(0.0, 284.0, 4000.0), FixedAltitude(625.0), wind,
@@ -191,9 +192,11 @@ def _onboard_figures(quick: bool) -> dict:
                         perturb=("main_drag_coefficient", "wind_magnitude_scale"))
     policies = {"fixed": FixedAltitude(625.0), "optimized": OnboardPolicy(config)}
     t = time.perf_counter()
-    r = run_campaign(policies, wind, spec, target_xy=(0.0, 1300.0), ci=False)
+    r = run_campaign(policies, wind, spec, target_xy=(0.0, 1300.0), ci=False, workers=None)
     wall = time.perf_counter() - t
     return {"onboard_update_ms": 1e3 * float(np.median(times)),
             f"montecarlo_{runs}_s": wall,
             "montecarlo_cep50_fixed_m": r.metrics["fixed"]["cep50_m"],
-            "montecarlo_cep50_optimized_m": r.metrics["optimized"]["cep50_m"]}
+            "montecarlo_cep50_optimized_m": r.metrics["optimized"]["cep50_m"],
+            "montecarlo_mean_along_wind_error_m": r.metrics["optimized"]["mean_error_east_m"],
+            "montecarlo_workers": default_workers()}

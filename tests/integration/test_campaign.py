@@ -9,6 +9,7 @@ from airdrop.distributions import Gaussian, ImpactDistribution
 from airdrop.montecarlo import CampaignSpec, run_campaign
 from airdrop.onboard import OnboardConfig, OnboardPolicy, SliceTable, WindColumn
 from airdrop.planner import PlannerSettings, plan
+from airdrop.uncertainty import normal
 
 TARGET = (0.0, 1300.0)
 WIND = airdrop.ConstantWind([0.0, 7.0, 0.0])
@@ -17,7 +18,13 @@ WIND = airdrop.ConstantWind([0.0, 7.0, 0.0])
 @pytest.fixture(scope="module")
 def onboard_policy():
     dist = ImpactDistribution([Gaussian(TARGET, ((1e5, 0.0), (0.0, 1e5)))])
-    slices = plan(dist, WIND, settings=PlannerSettings(samples=200_000)).slices
+    # planned for the uncertainty the campaign draws (Fig. 5.5 perturbs C_d and the wind
+    # magnitude, not its direction): slices that also hedge against a direction error that
+    # never comes open the main ~2 m lower on average (measured: mean along-wind error -3.6 m
+    # over 500 runs with all three, -1 m nominal without the direction)
+    unc = airdrop.Uncertainty(wind_direction_offset_rad=normal(0.0, 0.0))
+    slices = plan(dist, WIND, uncertainty=unc,
+                  settings=PlannerSettings(samples=200_000, smooth_bins=2.0)).slices
     return OnboardPolicy(OnboardConfig(SliceTable.from_slices(slices),
                                        WindColumn.from_wind_field(WIND)))
 
@@ -33,7 +40,7 @@ def spec(**kw):
 
 def test_policies_fly_identical_draws_and_optimized_wins(onboard_policy):
     r = run_campaign({"fixed": airdrop.FixedAltitude(625.0), "optimized": onboard_policy},
-                     WIND, spec(), target_xy=TARGET)
+                     WIND, spec(runs=200), target_xy=TARGET, workers=2)
     a, b = r.impacts["fixed"], r.impacts["optimized"]
     for var in ("release_x_m", "release_y_m", "main_drag_coefficient", "wind_magnitude_scale",
                 "wind_direction_offset_rad"):
@@ -41,10 +48,14 @@ def test_policies_fly_identical_draws_and_optimized_wins(onboard_policy):
     assert np.all(a.wind_direction_offset_rad.values == 0.0)  # not perturbed in Fig. 5.5
     fixed, opt = r.metrics["fixed"], r.metrics["optimized"]
     assert 50.0 < fixed["cep50_m"] < 110.0
-    # thesis Fig. 5.5: 81 m -> 19 m; with 60 runs require a clear win: half the fixed CEP, and
-    # the optimized interval's upper end below the fixed estimate
-    assert opt["cep50_m"] < 0.5 * fixed["cep50_m"]
-    assert opt["cep50_ci_m"][1] < fixed["cep50_m"]
+    # thesis Fig. 5.5: 81 m -> 19 m.  200 runs: the optimized CEP below a third of the fixed
+    # one, and its bootstrap interval's upper end below half the fixed estimate
+    assert opt["cep50_m"] < fixed["cep50_m"] / 3.0
+    assert opt["cep50_ci_m"][1] < 0.5 * fixed["cep50_m"]
+    # no systematic along-wind (east) bias: the issue's |mean error| <= 5 m.  The optimized
+    # impacts scatter by ~20 m along the wind, so the mean of 200 is known to ~1.5 m; what is
+    # left is the decision's own bias (inflation compensation, arg max, deployment timing)
+    assert abs(opt["mean_error_east_m"]) <= 5.0, opt["mean_error_east_m"]
 
 
 def test_same_seed_same_impacts():
