@@ -96,21 +96,58 @@ def _print_impacts(result, name):
 @app.command()
 def demo(
     out: Path = typer.Option(Path("airdrop-demo"), help="folder for the demo's outputs"),
-    runs: Optional[int] = typer.Option(None, min=1, help="Monte Carlo runs (default 500)"),
+    runs: Optional[int] = typer.Option(None, min=1, help="drops of the dispersion and Monte "
+                                       "Carlo runs per policy (default 500)"),
+    workers: Optional[int] = typer.Option(None, min=1, help="Monte Carlo worker processes "
+                                          "(default: all cores)"),
 ):
-    """Run the bundled example end to end on real data and write its outputs into a folder."""
-    from .demo import run_demo
+    """Run the bundled example end to end on real data (one drop, its dispersion, then plan and
+    fly fixed vs optimized transitions) and write its report and figures into a folder."""
+    from rich.markup import escape
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
+    from rich.progress import TimeElapsedColumn
 
-    with console.status("running the demo ..."):
-        summary = run_demo(out, runs)
-    table = Table(title="airdrop demo: P-3 dropsonde wind, 4,000 m release, main at 625 m")
+    from .demo import run_demo, write_report
+    from .outputs import write_study
+
+    if out.exists() and not out.is_dir():
+        raise InputError("--out", str(out), "must be a directory (or not exist yet)")
+    with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
+                  TimeElapsedColumn(), console=console, transient=True) as bar:
+        task = bar.add_task("starting (the first run compiles the numerical kernels)",
+                            total=None)
+
+        def progress(stage, done=None, total=None):
+            bar.update(task, description=stage, completed=done or 0, total=total)
+
+        run = run_demo(out, runs, progress=progress, workers=workers)
+        progress("writing the report, tables and figures")
+        files = write_study(run.study, out / "montecarlo")
+        summary = write_report(run, out, files)
+    policies = [k[:-len("_cep50_m")] for k in summary if k.endswith("_cep50_m")]
+    table = Table(title="airdrop demo: P-3 dropsonde wind, 4,000 m release, one drop and its "
+                  "dispersion")
     table.add_column("quantity")
     table.add_column("value", justify="right")
     for k, v in summary.items():
-        table.add_row(k, f"{v:.2f}" if isinstance(v, float) else str(v))
+        if not any(k.startswith(p + "_") for p in policies):
+            table.add_row(k, f"{v:.2f}" if isinstance(v, float) else str(v))
     console.print(table)
-    console.print(f"outputs written to {out.resolve()}/ (summary.md, trajectory.png, "
-                  "dispersion.png, history.nc, impacts.csv, scenario.toml)")
+    mc = Table(title=f"plan, then {summary['montecarlo_runs']} runs per policy from the CARP")
+    mc.add_column("metric")
+    for p in policies:
+        mc.add_column(p, justify="right")
+    for label, key, fmt in (("50 % CEP [m]", "cep50_m", "{:.1f}"),
+                            ("90 % CEP [m]", "cep90_m", "{:.1f}"),
+                            ("exclusion hits", "exclusion_hits", "{:d}"),
+                            ("mean error north [m]", "mean_error_north_m", "{:+.1f}"),
+                            ("mean error east [m]", "mean_error_east_m", "{:+.1f}")):
+        mc.add_row(escape(label), *(fmt.format(summary[f"{p}_{key}"])
+                                    if f"{p}_{key}" in summary else "" for p in policies))
+    console.print(mc)
+    console.print(f"report written to {(out / 'summary.md').resolve()} (figures and tables in "
+                  f"{out.resolve()}/ and {(out / 'montecarlo').resolve()}/); "
+                  f"{summary['seconds']:.0f} s")
 
 
 @app.command()
@@ -312,6 +349,50 @@ def bench(
         if not isinstance(v, dict):
             console.print(f"{k}: {v:,.0f}")
     console.print(f"written to {out}")
+
+
+@app.command()
+def reproduce(
+    out: Path = typer.Option(..., "--out", "-o", help="folder for report.md, results.json and "
+                             "the figures"),
+    quick: bool = typer.Option(False, help="reduced N and runs (CI; a few minutes), every case"),
+):
+    """Rerun the thesis's Chapter 5 and Tables 3.1-3.4: report.md with every figure, and
+    results.json with each metric beside the thesis's value."""
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
+    from rich.progress import TimeElapsedColumn
+
+    from rich.text import Text
+
+    from .reproduce import PARTS, run
+
+    if out.exists() and not out.is_dir():
+        raise InputError("--out", str(out), "must be a directory (or not exist yet)")
+    with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
+                  TimeElapsedColumn(), console=console, transient=True) as bar:
+        parts = bar.add_task("reproduction", total=len(PARTS))
+        stage = bar.add_task("starting (the first run compiles the numerical kernels)",
+                             total=None)
+
+        def progress(text, done=None, total=None):
+            if text in PARTS or text == "writing the report":
+                bar.update(parts, description=f"part: {text}", completed=done)
+                bar.update(stage, description="", completed=0, total=None)
+            elif total is not None and total != len(PARTS):
+                bar.update(stage, description=text, completed=done, total=total)
+            else:
+                bar.update(stage, description=text, completed=0, total=None)
+
+        doc = run(out, quick=quick, progress=progress)
+    table = Table(title=f"airdrop reproduce{' --quick' if quick else ''}: checks")
+    for col in ("check", "ours", "result"):
+        table.add_column(col)
+    for c in doc["checks"]:
+        table.add_row(Text(c["check"]), Text(c["ours"]),
+                      Text({True: "met", False: "NOT met", None: "blocked"}[c["passed"]]))
+    console.print(table)
+    console.print(f"report written to {(out / 'report.md').resolve()}, results to "
+                  f"{(out / 'results.json').resolve()}; {doc['meta']['seconds']:.0f} s")
 
 
 def main(argv=None):

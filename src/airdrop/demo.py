@@ -1,13 +1,26 @@
 """`airdrop demo`: the bundled example end to end on real data.
 
 A thesis Appendix B package dropped from 4,000 m through the wind profile a NOAA WP-3D dropsonde
-measured east of Barbados (2020-01-17), the main opening at a fixed 625 m: one nominal drop with
-its full history, then a Monte Carlo dispersion over the Appendix B uncertainties.
+measured east of Barbados (2020-01-17), in two parts:
+
+1. one nominal drop from the release point with its full history, the main deployed at a fixed
+   altitude, then a Monte Carlo dispersion over the Appendix B uncertainties (``history.nc``,
+   ``impacts.csv``, ``trajectory.png``, ``dispersion.png``);
+2. the whole pipeline of thesis Chapter 5 on the same wind: the planner turns the scenario's
+   inverse cost map on the ground (a Gaussian downwind, with an exclusion strip) into x-y slices,
+   the release box is centred on the CARP, and the fixed and the optimized transition policies
+   fly the same seeded draws (:func:`airdrop.study.run_study`; files of
+   :func:`airdrop.outputs.write_study` in ``montecarlo/``).
+
+``summary.md`` reports both, with the table fixed against optimized; ``summary.json`` holds the
+same numbers.
 """
 
 from __future__ import annotations
 
+import json
 import time
+from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 
@@ -16,6 +29,21 @@ import numpy as np
 from . import io
 from .plotting import plot_dispersion, plot_trajectory
 from .scenario import Scenario, load_scenario
+from .study import MonteCarloStudy, run_study
+
+#: Where the bundled wind comes from (README "Data"), for every report the demo writes.
+DATA_SOURCE = ("Wind: NOAA WP-3D dropsonde D20200117_143249, released at 6,794 m at 13.63 N "
+               "56.96 W east of Barbados on 2020-01-17 14:32 UTC (ATOMIC/EUREC4A), averaged in "
+               "25 m bins and bundled as `p3_dropsonde_20200117.csv`; it comes from the "
+               "pydropsonde example data (MIT licence, `airdrop/data/LICENSE.pydropsonde`).")
+
+#: Rows of the fixed-vs-optimized table: label, metric key, format.
+_ROWS = (("50 % CEP about the target [m]", "cep50_m", "{:.1f}"),
+         ("90 % CEP about the target [m]", "cep90_m", "{:.1f}"),
+         ("exclusion-zone hits", "exclusion_hits", "{:d}"),
+         ("mean error north [m]", "mean_error_north_m", "{:+.1f}"),
+         ("mean error east [m]", "mean_error_east_m", "{:+.1f}"),
+         ("mean time under the main [s]", "mean_time_under_main_s", "{:.1f}"))
 
 
 def demo_scenario() -> tuple[Scenario, Path]:
@@ -24,21 +52,63 @@ def demo_scenario() -> tuple[Scenario, Path]:
     return load_scenario(path), path.parent
 
 
-def run_demo(out_dir, runs: int | None = None) -> dict:
-    """Run the demo, write its outputs into ``out_dir`` and return a summary dict."""
+def _with_runs(scenario: Scenario, runs: int) -> Scenario:
+    """``runs`` drops for the dispersion and ``runs`` per policy for the Monte Carlo study."""
+    return scenario.model_copy(update={
+        "simulation": scenario.simulation.model_copy(update={"runs": int(runs)}),
+        "montecarlo": scenario.montecarlo.model_copy(update={"runs": int(runs)})})
+
+
+@dataclass
+class DemoRun:
+    """What :func:`run_demo` returns: the numbers so far, the study, and wall times [s]."""
+
+    summary: dict
+    study: MonteCarloStudy
+    scenario: Scenario
+    seconds: dict = field(default_factory=dict)
+    started: float = 0.0
+
+
+def run_demo(out_dir, runs: int | None = None, *, progress=None,
+             workers: int | None = None) -> DemoRun:
+    """Run the demo: part 1 is written into ``out_dir``, part 2's study is returned.
+
+    The study's files are written by :func:`airdrop.outputs.write_study` (a sibling layer, so
+    the caller composes the two, as ``airdrop demo`` does), then :func:`write_report` writes the
+    report::
+
+        run = run_demo(out, runs)
+        files = write_study(run.study, out / "montecarlo")
+        summary = write_report(run, out, files)
+
+    Parameters
+    ----------
+    out_dir : path
+        Folder for the outputs (created).
+    runs : int, optional
+        Drops of the dispersion and runs per policy of the study (default: the scenario's, 500).
+    progress : callable, optional
+        ``progress(stage, done, total)``, as for :func:`airdrop.study.run_study`.
+    workers : int, optional
+        Worker processes of the study (default: all cores; the numbers do not depend on it).
+    """
+    say = progress or (lambda stage, done=None, total=None: None)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
     scenario, base = demo_scenario()
     if runs is not None:
-        scenario = scenario.model_copy(update={"simulation": scenario.simulation.model_copy(
-            update={"runs": int(runs)})})
-    t0 = time.perf_counter()
+        scenario = _with_runs(scenario, runs)
+    if workers is not None:
+        scenario = scenario.model_copy(update={"montecarlo": scenario.montecarlo.model_copy(
+            update={"workers": int(workers)})})
+
+    say("one nominal drop and its dispersion (a first run also compiles the numba kernels)")
     nominal = scenario.model_copy(update={"simulation": scenario.simulation.model_copy(
         update={"runs": 1, "perturb": False})})
     one = nominal.simulate(base, record_history=True)
     many = scenario.simulate(base)
-    elapsed = time.perf_counter() - t0
-
     io.write_text(out / "scenario.toml", scenario.to_toml())
     io.write_dataset(one.history, out / "history.nc")
     io.write_dataset(many.impacts.drop_vars("impact_velocity_ms"), out / "impacts.csv")
@@ -46,6 +116,11 @@ def run_demo(out_dir, runs: int | None = None) -> dict:
                     title="Nominal drop, P-3 dropsonde wind (2020-01-17)")
     plot_dispersion(many.impacts, out / "dispersion.png",
                     title=f"{scenario.simulation.runs} drops, Appendix B uncertainty")
+    seconds = {"dispersion": time.perf_counter() - t0}
+
+    t1 = time.perf_counter()
+    study = run_study(scenario, base, progress=say)
+    seconds["study"] = time.perf_counter() - t1
 
     imp = one.impacts.isel(run=0)
     x, y = many.impacts.impact_x_m.values, many.impacts.impact_y_m.values
@@ -62,18 +137,122 @@ def run_demo(out_dir, runs: int | None = None) -> dict:
         "mean_impact_east_m": float(y.mean()),
         "cep50_about_mean_m": float(np.percentile(r, 50)),
         "cep90_about_mean_m": float(np.percentile(r, 90)),
-        "seconds": elapsed,
+        "planner_samples": int(scenario.planner.samples),
+        "target_north_m": float(study.target_xy_m[0]),
+        "target_east_m": float(study.target_xy_m[1]),
+        "release_centre_north_m": float(study.release_centre_xy_m[0]),
+        "release_centre_east_m": float(study.release_centre_xy_m[1]),
+        "montecarlo_runs": int(scenario.montecarlo.runs),
     }
-    lines = ["# airdrop demo", "", f"Scenario `{scenario.name}`: {scenario.description}.", "",
-             "Wind: NOAA WP-3D dropsonde D20200117_143249 (ATOMIC/EUREC4A), bundled as "
-             "`p3_dropsonde_20200117.csv` (pydropsonde example data, MIT licence).", "",
-             "| quantity | value |", "|---|---|"]
-    lines += [f"| {k} | {v:.2f} |" if isinstance(v, float) else f"| {k} | {v} |"
-              for k, v in summary.items()]
-    lines += ["", "Files: `scenario.toml` (rerun with `airdrop simulate`), `history.nc` (nominal "
-              "drop), `impacts.csv` (all runs), `trajectory.png`, `dispersion.png`."]
-    io.write_text(out / "summary.md", "\n".join(lines) + "\n")
+    for name, m in study.campaign.metrics.items():
+        for _, key, _ in _ROWS:
+            if key in m:
+                v = m[key]
+                summary[f"{name}_{key}"] = int(v) if key == "exclusion_hits" else float(v)
+    return DemoRun(summary, study, scenario, seconds, t0)
+
+
+def write_report(run: DemoRun, out_dir, study_files: dict | None = None) -> dict:
+    """Write ``summary.md`` and ``summary.json`` into ``out_dir``; returns the summary dict.
+
+    ``study_files`` is what :func:`airdrop.outputs.write_study` returned for
+    ``out_dir/montecarlo`` (name -> path): the report links the figures among them.
+    """
+    out = Path(out_dir)
+    seconds = dict(run.seconds)
+    if run.started:
+        seconds["total"] = time.perf_counter() - run.started
+    summary = {**run.summary, "seconds": seconds.get("total", float("nan"))}
+    names = {Path(p).name for p in (study_files or {}).values()}
+    io.write_text(out / "summary.json", json.dumps(summary, indent=2) + "\n")
+    io.write_text(out / "summary.md", _summary_markdown(run.scenario, summary, run.study,
+                                                         seconds, names))
     return summary
 
 
-__all__ = ["run_demo", "demo_scenario"]
+def _exclusions_text(exclusions) -> str:
+    rects = [r.rectangle_m for r in exclusions if r.rectangle_m is not None]
+    if not exclusions:
+        return ""
+    text = ", zero over " + (f"{len(exclusions)} exclusion regions" if len(exclusions) > 1
+                             else "an exclusion region")
+    if rects:
+        text += " (" + "; ".join(f"north {a:g} to {b:g} m, east {c:g} to {d:g} m"
+                                 for a, b, c, d in rects) + ")"
+    return text
+
+
+def _summary_markdown(scenario: Scenario, s: dict, study: MonteCarloStudy, seconds: dict,
+                      files: set) -> str:
+    mc, ps = scenario.montecarlo, scenario.planner
+    metrics = study.campaign.metrics
+    names = list(metrics)
+    excl = ps.distribution.exclusions
+    lines = ["# airdrop demo", "",
+             f"Scenario `{scenario.name}`: {scenario.description}.", "", DATA_SOURCE, "",
+             "## 1. One drop and its dispersion", "",
+             f"From ({scenario.release.x_m:g}, {scenario.release.y_m:g}) m (north, east) at "
+             f"{scenario.release.altitude_m:g} m, main deployed at "
+             f"{scenario.transition.altitude_m:g} m; {s['runs']} drops over the Appendix B "
+             "uncertainties (C_d, wind magnitude and direction), all from that point.", "",
+             "| quantity | value |", "|---|---|"]
+    part1 = ("nominal_impact_north_m", "nominal_impact_east_m", "nominal_descent_time_s",
+             "nominal_transition_altitude_m", "nominal_opening_time_s", "runs",
+             "mean_impact_north_m", "mean_impact_east_m", "cep50_about_mean_m",
+             "cep90_about_mean_m")
+    lines += [f"| {k} | {s[k]:.2f} |" if isinstance(s[k], float) else f"| {k} | {s[k]} |"
+              for k in part1]
+    lines += ["", "![nominal drop](trajectory.png)", "", "![dispersion](dispersion.png)", "",
+              "## 2. Plan, then Monte Carlo: fixed vs optimized transition", "",
+              f"The planner propagates the desired impact distribution (an inverse cost map: a "
+              f"Gaussian centred at ({s['target_north_m']:.0f}, {s['target_east_m']:.0f}) m"
+              f"{_exclusions_text(excl)}"
+              + f") up through the same wind, N = {ps.samples:,} samples, slices every "
+              f"{ps.resolution_m:g} m for z_t in [{ps.z_min_m:g}, {ps.z_max_m:g}] m.  "
+              f"{mc.runs} runs per policy, seed {mc.seed}, released uniformly over "
+              f"{mc.release_area_m[0]:g} m x {mc.release_area_m[1]:g} m centred on the CARP "
+              f"({s['release_centre_north_m']:.1f}, {s['release_centre_east_m']:.1f}) m; "
+              f"perturbed: {', '.join(mc.perturb) or 'nothing'}.  Both policies fly the same "
+              f"releases and parameters: `fixed` deploys the main at "
+              f"{scenario.transition.altitude_m:g} m, `optimized` is the onboard optimizer "
+              f"(arg max of phi_d, z_inf = {study.z_inf_m:.1f} m).  CEPs are about the target.",
+              "",
+              "| metric | " + " | ".join(names) + " |", "|---|" + "---:|" * len(names)]
+    for label, key, fmt in _ROWS:
+        if any(key in metrics[n] for n in names):
+            lines.append(f"| {label} | " + " | ".join(
+                fmt.format(metrics[n][key]) if key in metrics[n] else "" for n in names) + " |")
+    ci = [f"{n} {metrics[n]['cep50_ci_m'][0]:.1f}-{metrics[n]['cep50_ci_m'][1]:.1f} m"
+          for n in names if "cep50_ci_m" in metrics[n]]
+    if ci:
+        lines += ["", "95 % bootstrap intervals of the 50 % CEP: " + "; ".join(ci) + "."]
+    figs = [("campaign.png", "impacts of both policies over the desired distribution, with the "
+             "CEP circles and the line of control (thesis Fig. 5.5, 5.8-5.10)"),
+            ("phi_d.png", "phi_d(z) the optimizer sees along the nominal descent (Fig. 5.4)"),
+            ("altitude_downrange.png", "the nominal drop from the CARP under each policy "
+             "(Fig. 5.3)")]
+    figs = [(f, what) for f, what in figs if f in files]
+    if figs:
+        lines += ["", "Figures:", ""]
+        lines += [f"- [`montecarlo/{f}`](montecarlo/{f}): {what}" for f, what in figs]
+    if "campaign.png" in files:
+        lines += ["", "![campaign](montecarlo/campaign.png)"]
+    if "summary.md" in files:
+        lines += ["", "The study's own report: [`montecarlo/summary.md`](montecarlo/summary.md)"
+                  + (", numbers in `montecarlo/metrics.json`" if "metrics.json" in files
+                     else "") + "."]
+    lines += [""]
+    if study.warnings:
+        lines += ["Warnings:", ""] + [f"- {w}" for w in study.warnings] + [""]
+    lines += ["## Files", "",
+              "`summary.json` (the numbers of this report), `scenario.toml` (the whole "
+              "scenario; rerun part 2 with `airdrop montecarlo scenario.toml`), `history.nc` "
+              "(nominal drop), `impacts.csv` (part 1 drops), `trajectory.png`, "
+              "`dispersion.png`; `montecarlo/`: `metrics.json`, `impacts.csv` (one row per "
+              "policy and run), `campaign.png`, `phi_d.png`, `altitude_downrange.png`, "
+              "`summary.md`.", "",
+              "Wall time: " + ", ".join(f"{k} {v:.1f} s" for k, v in seconds.items()) + "."]
+    return "\n".join(lines) + "\n"
+
+
+__all__ = ["run_demo", "write_report", "DemoRun", "demo_scenario", "DATA_SOURCE"]
