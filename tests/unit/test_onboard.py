@@ -428,9 +428,12 @@ def test_no_sliding_decision_converges_and_fires(y0):
     # 45 m/s and 10 Hz) above it, or one update (4.5 m) below
     assert z_star + Z_INF - 5.0 < s[2] <= z_star + Z_INF + 2.5
     late = trace[trace[:, 0] < z_star + Z_INF + 400.0, 1]
-    # held for the last 400 m; the last update may only move it up to "now", less than one
-    # update's fall above the held value (the same deployment)
-    assert np.ptp(late[:-1]) == 0.0 and 0.0 <= late[-1] - late[0] < 4.5, np.unique(late)
+    # held for the last 400 m but for one step when the B-spline refinement starts (within
+    # refine_m + z_inf + two updates of the choice, by at most refine_m = 40 m); the last
+    # update may only move it up to "now", less than one update's fall (the same deployment)
+    held = late[:-1]
+    assert np.count_nonzero(np.diff(held)) <= 1 and np.ptp(held) <= 40.0, np.unique(late)
+    assert 0.0 <= late[-1] - held[-1] < 4.5, np.unique(late)
     # where the package really meets the peak: its position at z + z_inf plus the inflation drift
     # equals the slice centre c(z)
     path = np.array([state for _, state in _truth_descent(y0)])

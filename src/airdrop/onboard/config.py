@@ -75,7 +75,9 @@ class OnboardConfig:
         metres of altitude about it on the slices' quadratic B-spline
         (:meth:`SliceTable.density_spline`), with the same smoothing.  A bilinear surface peaks
         only at bin centres, so without it the choice of a broad peak is off by up to half a bin
-        (here 20-30 m on the ground, the same way for every drop: a bias).  0 turns it off.
+        (here 20-30 m on the ground, the same way for every drop: a bias).  It runs once the
+        package is within ``refine_m + z_inf`` plus two updates' fall of the choice (only then
+        can the refined choice fire; higher up every update re-decides anyway).  0: off.
     predictor : {"quasi_steady", "numerical"}
     lag_correction : bool
         First-order lag corrections in the quasi-steady predictor.

@@ -192,6 +192,7 @@ class Engine:
             band = (np.exp(-0.5 * (d / sig) ** 2) * (np.abs(d) <= r) if r > 0 else
                     (d == 0).astype(float))
             self._refine_win = (offs, r, band)
+            self._gslice = c.table.slice_index(g)          # None unless the grid is on slices
 
     def reset(self):
         """Forget every drop (a new descent)."""
@@ -386,7 +387,16 @@ class Engine:
                 valid[:, :k] = valid_g
                 z, found = self._sample(ids, t, vel, cand, phi, valid, top)
         if c.selection == "argmax" and self._refine_win is not None:
-            z = self._refine(xy, z, top, held, pos, vel)
+            # only where the refined choice could fire by the next update: it moves z by at
+            # most refine_m, and until then the choice is re-made at every update anyway
+            fall = 2.0 * np.abs(vel[:, 2]) * c.update_interval_s
+            soon = pos[:, 2] - c.z_inf_m - z <= c.refine_m + fall + _TOL_M
+            if soon.all():
+                z = self._refine(xy, z, top, held, pos, vel)
+            elif soon.any():
+                i = np.flatnonzero(soon)
+                z = z.copy()
+                z[i] = self._refine(xy[:, i], z[i], top[i], held[i], pos[i], vel[i])
         if found.all():
             code = np.zeros(n, dtype=np.int64)         # OK
         else:
@@ -413,13 +423,16 @@ class Engine:
         offs, r, band = self._refine_win
         # the window about the choice ("now" above the grid: about the top grid candidate)
         jb = np.rint((np.minimum(z, g[-1]) - g[0]) / c.candidate_step_m).astype(np.intp)
-        np.clip(jb, 0, k - 1, out=jb)
+        jb = np.minimum(np.maximum(jb, 0), k - 1)
         j = jb[:, None] + offs[None, :]                          # (N, W)
         inwin = (j >= 0) & (j < k)
-        jc = np.clip(j, 0, k - 1)
+        jc = np.minimum(np.maximum(j, 0), k - 1)
         rows = np.arange(n)[:, None]
         px, py = xy[0][rows, jc], xy[1][rows, jc]
-        phi = c.table.density_spline(px, py, g[jc])
+        if self._gslice is not None:
+            phi = c.table.spline_on_slices(self._gslice[jc], px, py)
+        else:
+            phi = c.table.density_spline(px, py, g[jc])
         ok = inwin & np.isfinite(phi) & np.isfinite(px) & np.isfinite(py)
         phi = np.where(ok, phi, 0.0)
         okf = ok.astype(float)
@@ -429,7 +442,8 @@ class Engine:
         else:
             sm = phi
         cj = j[:, r:r + band.shape[1]]                           # the search part's grid index
-        valid = (cj >= 0) & (cj < k) & (g[np.clip(cj, 0, k - 1)] <= top[:, None] + _TOL_M)
+        cjc = np.minimum(np.maximum(cj, 0), k - 1)
+        valid = (cj >= 0) & (cj < k) & (g[cjc] <= top[:, None] + _TOL_M)
         # "now" and the held decision, at their own predicted positions, when they lie in the
         # search part of the window (there their kernel average is complete; elsewhere the
         # bilinear stage has already ruled on them)
@@ -439,15 +453,35 @@ class Engine:
         has_held = (held_eff >= c.z_min_m - _TOL_M) & near(held_eff)
         now_in = near(top)
         ze = np.stack([top, np.where(has_held, held_eff, top)], axis=1)
-        xe, ye = self._positions(pos, vel, ze, c.smoothing_m > 0)
-        pe = c.table.density_spline(xe, ye, ze)
-        oke = np.isfinite(pe) & np.isfinite(xe) & np.isfinite(ye)
-        pe = np.where(oke, pe, 0.0)
-        if r > 0:
-            w = np.exp(-0.5 * ((ze[:, :, None] - g[jc][:, None, :]) / c.smoothing_m) ** 2)
-            w *= okf[:, None, :]
-            pe = np.where(oke, (np.einsum("ijk,ik->ij", w, phi) + pe) / (w.sum(axis=2) + 1.0),
-                          0.0)
+        pe = np.zeros((n, 2))
+        oke = np.zeros((n, 2), dtype=bool)
+        # on the grid (the held decision nearly always): the grid candidate's own average
+        col = np.rint((ze - g[jb][:, None]) / c.candidate_step_m).astype(np.intp) + offs[-1] - r
+        on = (col >= 0) & (col < cj.shape[1])
+        colc = np.minimum(np.maximum(col, 0), cj.shape[1] - 1)
+        on &= np.abs(g[cjc[np.arange(n)[:, None], colc]] - ze) <= _TOL_M
+        on &= (cj[np.arange(n)[:, None], colc] >= 0) & (cj[np.arange(n)[:, None], colc] < k)
+        pe[on] = sm[np.arange(n)[:, None], colc][on]
+        oke[on] = True
+        # elsewhere, and needed: predicted and averaged with the window's grid around them
+        need = ~on & np.stack([now_in, has_held], axis=1)
+        if need.any():
+            rr, cc = np.nonzero(need)
+            zq = ze[rr, cc][:, None]
+            xe, ye = self._positions(pos[rr], vel[rr], zq, c.smoothing_m > 0)
+            pq = c.table.density_spline(xe, ye, zq)[:, 0]
+            okq = np.isfinite(pq) & np.isfinite(xe[:, 0]) & np.isfinite(ye[:, 0])
+            pq = np.where(okq, pq, 0.0)
+            if r > 0:
+                # the kernel average of the window's grid about it: the smoothed curve there
+                # (adding its own value, as the bilinear stage does, would favour an off-grid
+                # "now" over the grid near a concave peak, where a point tops its average)
+                w = np.exp(-0.5 * ((zq - g[jc[rr]]) / c.smoothing_m) ** 2) * okf[rr]
+                den = w.sum(axis=1)
+                pq = np.where(okq & (den > 0), (w * phi[rr]).sum(axis=1)
+                              / np.where(den > 0, den, 1.0), 0.0)
+            pe[rr, cc] = pq
+            oke[rr, cc] = okq
         score = np.concatenate([np.where(valid, sm, -1.0),
                                 np.where(now_in & oke[:, 0], pe[:, 0], -1.0)[:, None]], axis=1)
         best_phi = score.max(axis=1)
@@ -455,8 +489,7 @@ class Engine:
         cum = np.cumsum(tie, axis=1)
         best = np.argmax(cum >= ((cum[:, -1] + 1) // 2)[:, None], axis=1)   # plateau middle
         m = cj.shape[1]
-        best_z = np.where(best == m, top,
-                          g[np.clip(cj[np.arange(n), np.minimum(best, m - 1)], 0, k - 1)])
+        best_z = np.where(best == m, top, g[cjc[np.arange(n), np.minimum(best, m - 1)]])
         held_phi = np.where(has_held & oke[:, 1], pe[:, 1], -1.0)
         switch = ~has_held | (best_phi > held_phi * (1.0 + c.hysteresis))
         out = np.where(switch, best_z, held)

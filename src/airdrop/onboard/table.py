@@ -203,12 +203,30 @@ class SliceTable:
         z = np.where(ok, z, a[0])
         if a.size == 1:
             return np.where(ok, self._spline(self._order[np.zeros(z.shape, np.intp)], x, y), 0.0)
-        k = np.clip(np.searchsorted(a, z, side="right") - 1, 0, a.size - 2)
-        t = np.clip((z - a[k]) / (a[k + 1] - a[k]), 0.0, 1.0)
+        k = np.minimum(np.maximum(np.searchsorted(a, z, side="right") - 1, 0), a.size - 2)
+        t = np.minimum(np.maximum((z - a[k]) / (a[k + 1] - a[k]), 0.0), 1.0)
         v = self._spline(self._order[k], x, y)
         if np.any(t > 0.0):
             v = (1.0 - t) * v + t * self._spline(self._order[k + 1], x, y)
         return np.where(ok, v, 0.0)
+
+    def slice_index(self, z):
+        """Index into ``density`` of the slice at each altitude ``z`` (array), or None unless
+        every ``z`` is a slice altitude (to 1e-6 m)."""
+        z = np.asarray(z, float)
+        a = self._asc
+        k = np.minimum(np.searchsorted(a, z - _TOL_M), a.size - 1)
+        if not np.all(np.abs(a[k] - z) <= _TOL_M):
+            return None
+        return self._order[k]
+
+    def spline_on_slices(self, s, x, y):
+        """:meth:`density_spline` at points ``x, y`` on slices ``s`` (from :meth:`slice_index`,
+        broadcast against them); 0 at non-finite points."""
+        ok = np.isfinite(x) & np.isfinite(y)
+        if ok.all():
+            return self._spline(s, x, y)
+        return self._spline(s, np.where(ok, x, 0.0), np.where(ok, y, 0.0)) * ok
 
     def _spline(self, s, x, y):
         """Quadratic B-spline value of slice(s) ``s`` (int array) at finite points ``x, y``."""
@@ -216,25 +234,19 @@ class SliceTable:
         u = x * self._ax[s] + self._bx[s]
         v = y * self._ay[s] + self._by[s]
         inside = (u >= -0.5) & (u <= p - 0.5) & (v >= -0.5) & (v <= q - 0.5)
-        u = np.clip(u, -0.5, p - 0.5)
-        v = np.clip(v, -0.5, q - 0.5)
+        u = np.minimum(np.maximum(u, -0.5), p - 0.5)
+        v = np.minimum(np.maximum(v, -0.5), q - 0.5)
         i = np.floor(u + 0.5)
         j = np.floor(v + 0.5)
         tu, tv = u - i, v - j                                   # in [-1/2, 1/2]
-        wu = ((0.5 - tu) ** 2 * 0.5, 0.75 - tu * tu, (0.5 + tu) ** 2 * 0.5)
-        wv = ((0.5 - tv) ** 2 * 0.5, 0.75 - tv * tv, (0.5 + tv) ** 2 * 0.5)
-        i = i.astype(np.intp)
-        j = j.astype(np.intp)
-        base = s * (p * q)
-        f = self._flat
-        out = 0.0
-        for a, w_a in zip((-1, 0, 1), wu):
-            row = base + np.clip(i + a, 0, p - 1) * q
-            acc = 0.0
-            for b, w_b in zip((-1, 0, 1), wv):
-                acc = acc + w_b * f.take(row + np.clip(j + b, 0, q - 1))
-            out = out + w_a * acc
-        return out * inside
+        # weights and clamped node indices of the three nodes on each axis, stacked first
+        wu = np.stack([(0.5 - tu) ** 2 * 0.5, 0.75 - tu * tu, (0.5 + tu) ** 2 * 0.5])
+        wv = np.stack([(0.5 - tv) ** 2 * 0.5, 0.75 - tv * tv, (0.5 + tv) ** 2 * 0.5])
+        off = np.array([-1, 0, 1]).reshape((3,) + (1,) * np.ndim(u))
+        iu = np.minimum(np.maximum(i.astype(np.intp) + off, 0), p - 1) * q + s * (p * q)
+        jv = np.minimum(np.maximum(j.astype(np.intp) + off, 0), q - 1)
+        f = self._flat.take(iu[:, None] + jv[None, :])         # (3, 3, ...)
+        return ((f * wv[None]).sum(axis=1) * wu).sum(axis=0) * inside
 
     def fixed(self, z) -> FixedSlices:
         """Precompute :meth:`density_along` at altitudes ``z`` (M,) [m] that do not change
