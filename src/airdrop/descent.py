@@ -138,6 +138,10 @@ def descend_main(x_m, y_m, start_altitude_m: float, wind: WindField,
                   for a in (vx, vy, vh))
     out = np.empty((n, 8))
     path = np.empty((n, levels.size, 3)) if record_path else np.empty((1, 1, 3))
+    # fresh writable float64 arrays: numba compiles one version per array type, and read-only
+    # inputs (broadcast views) would compile the whole kernel a second time (~50 s)
+    x, y, vx, vy, vh, cd, cosd, sind, scale = (np.array(a, dtype=float) for a in
+                                               (x, y, vx, vy, vh, cd, cosd, sind, scale))
     kernel.descend_main(x, y, vx, vy, vh, cd, cosd, sind, scale, float(dh), drag_coef, grav,
                         lvl_k, lvl_f, grid, out, path, record_path,
                         kernel.no_slices() if slices is None else slices)

@@ -85,10 +85,12 @@ def descend_main(x0, y0, vx0, vy0, vh0, cd, wind_cos, wind_sin, wind_scale, dh, 
     per_chunk = (nblocks + NCHUNK - 1) // NCHUNK
     for chunk in nb.prange(NCHUNK):
         for blk in range(chunk * per_chunk, min(nblocks, (chunk + 1) * per_chunk)):
-            _block(blk * BLOCK, min(n, (blk + 1) * BLOCK), chunk, x0, y0, vx0, vy0, vh0, cd,
-                   wind_cos, wind_sin, wind_scale, dh, drag_coef, grav, lvl_k, lvl_f, ax, ay, w,
-                   uniform[0], uniform[1], origin[0], origin[1], inv_spacing[0], inv_spacing[1],
-                   clamp, out, path, record, slices)
+            # np.int64: a prange index is unsigned, and a second integer type would compile
+            # _block twice
+            _block(np.int64(blk * BLOCK), np.int64(min(n, (blk + 1) * BLOCK)), np.int64(chunk),
+                   x0, y0, vx0, vy0, vh0, cd, wind_cos, wind_sin, wind_scale, dh, drag_coef,
+                   grav, lvl_k, lvl_f, ax, ay, w, uniform[0], uniform[1], origin[0],
+                   origin[1], inv_spacing[0], inv_spacing[1], clamp, out, path, record, slices)
 
 
 @nb.njit(cache=True)

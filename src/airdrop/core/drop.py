@@ -106,7 +106,8 @@ def run_drops(state, phase, status, t_dep, t_open, dep_alt, impact, z_deploy, cd
     """
     n = state.shape[0]
     for p in nb.prange(n):
-        _run_one(p, state, phase, status, t_dep, t_open, dep_alt, impact, z_deploy, cd_main,
+        # np.int64: a prange index is unsigned, and a second integer type compiles _run_one twice
+        _run_one(np.int64(p), state, phase, status, t_dep, t_open, dep_alt, impact, z_deploy, cd_main,
                  wind_cos, wind_sin, wind_scale, vehicle, atmos, wind, dt, k0, k1,
                  steps_per_sensor, hist, record)
 
