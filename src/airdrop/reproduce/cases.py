@@ -1,0 +1,237 @@
+"""The Chapter 5 cases as scenario dicts, their sizes, and the stand-ins for what the thesis
+leaves out.
+
+Each Monte Carlo case is one scenario dict (the schema of :mod:`airdrop.scenario`, see
+docs/scenario.md) run by :func:`airdrop.study.run_study`; the builders here are the only place
+where a case's settings are written down.  Where the thesis does not give a setting, the choice
+is made here, once, and described by the ``*_CHOICE`` texts that the report quotes.
+
+Frame (:mod:`airdrop.frame`): x north, y east [m], altitude above ground.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+#: The bundled real wind stick (NOAA WP-3D dropsonde, 2020-01-17), stand-in for Yuma's.
+STICK = "bundled:p3_dropsonde_20200117.csv"
+#: Fig. 5.5 / 5.6 setup: Gaussian inverse cost map at (0, 1300) m, variances 1e5 m2, wind 7 m/s
+#: towards the east (+y), uniform in altitude.
+FIG55_TARGET = (0.0, 1300.0)
+FIG55_WIND = (0.0, 7.0, 0.0)
+FIG55_FIXED_M = 625.0
+FIG55_CEP50_M = 81.0          # what the release range is calibrated to (thesis, fixed policy)
+#: Gaussian smoothing of the Fig. 5.5 / 5.6 slices [bins of the lowest slice] (ours, not the
+#: thesis's: docs/scenario.md, "2 removes most estimator noise for broad inverse-cost maps";
+#: not used where zones have sharp edges, Cases 5-10).
+FIG55_SMOOTH_BINS = 2.0
+#: Cases 3 and 4 (Fig. 5.3): release y of the two example trajectories [m] (thesis text).
+CASE3_Y, CASE4_Y = 150.0, 350.0
+#: Fig. 5.4: phi_d(z) is shown at this altitude of Case 4's drogue descent [m].
+FIG54_ALTITUDE_M = 2000.0
+#: Cases 5-8: Gaussian inverse cost map at (0, 0), the stand-in exclusion rectangle
+#: [x_min, x_max, y_min, y_max] [m].
+EXCL_TARGET = (0.0, 0.0)
+EXCL_RECT = (60.0, 140.0, -150.0, 150.0)
+#: Cases 9-10: release point (thesis), fixed comparison altitude (thesis) [m].
+MZ_RELEASE = (0.0, 1016.0)
+MZ_FIXED_M = 773.0
+#: Cases 9-10 geometry relative to the U1/U2 boundary y_b (see MULTIZONE_CHOICE) [m].
+MZ9_HALF_WIDTH_M, MZ9_LENGTH_M = 300.0, 250.0
+MZ10_HALF_WIDTH_M, MZ10_GAP_M, MZ10_U1_M, MZ10_U2_M = 250.0, 40.0, 200.0, 200.0 / 1.5
+#: Cases 1-2 (Fig. 5.1, 5.2): target, exclusion rectangle (the one of
+#: tests/acceptance/test_backprop_cases.py), altitude of the back-propagation [m].
+BP_TARGET = (1000.0, 700.0)
+BP_EXCL_RECT = (1000.0, 1400.0, 700.0, 1100.0)
+BP_ALTITUDE_M = 700.0
+
+
+@dataclass(frozen=True)
+class Sizes:
+    """How big each part of the reproduction is (:func:`sizes`)."""
+
+    quick: bool
+    workers: int | None
+    bvp_samples: int
+    backprop_samples: int
+    backprop_validation: int
+    dispersion_samples: int
+    dispersion_runs: int
+    reference_runs: int
+    reference_draws: int
+    trade_points: tuple
+    trade_runs: int
+    fig54_samples: tuple
+    exclusion_samples: int
+    exclusion_runs: int
+    multizone_samples: int
+    case9_runs: int
+    case10_runs: int
+
+
+FULL = Sizes(quick=False, workers=None, bvp_samples=500, backprop_samples=500_000,
+             backprop_validation=100_000, dispersion_samples=500_000, dispersion_runs=500,
+             reference_runs=500, reference_draws=32,
+             trade_points=tuple((n, dr) for n in (100_000, 250_000, 500_000, 1_250_000)
+                                for dr in (4.0, 8.0, 20.0, 40.0)),
+             trade_runs=500, fig54_samples=(250_000, 1_250_000),
+             exclusion_samples=500_000, exclusion_runs=500, multizone_samples=500_000,
+             case9_runs=300, case10_runs=250)
+
+#: --quick: every case, reduced N and runs (CI, under 3 minutes on 2 cores).  One worker: a
+#: spawned pool costs seconds to start, more than it saves on campaigns this small.  A campaign
+#: of the onboard optimizer costs ~6 s per chunk of up to 128 runs whatever their number (the
+#: optimizer's per-update cost), so --quick keeps one chunk per campaign and cuts campaigns
+#: instead: three trade-study points, and a 4-run reference.
+QUICK = Sizes(quick=True, workers=1, bvp_samples=60, backprop_samples=12_000,
+              backprop_validation=8_000, dispersion_samples=40_000, dispersion_runs=100,
+              reference_runs=4, reference_draws=4,
+              trade_points=((15_000, 4.0), (40_000, 4.0), (40_000, 20.0)), trade_runs=100,
+              fig54_samples=(15_000, 40_000), exclusion_samples=40_000, exclusion_runs=100,
+              multizone_samples=40_000, case9_runs=100, case10_runs=100)
+
+
+def sizes(quick: bool) -> Sizes:
+    return QUICK if quick else FULL
+
+
+def _planner(samples, components, *, purpose="inverse_cost", exclusions=(), resolution_m=4.0):
+    return {"samples": int(samples), "resolution_m": float(resolution_m),
+            "distribution": {"purpose": purpose, "components": list(components),
+                             "exclusions": [{"rectangle_m": list(r)} for r in exclusions]}}
+
+
+def _gaussian(mean):
+    return {"kind": "gaussian", "mean_m": list(mean), "covariance_m2": [[1e5, 0.0], [0.0, 1e5]]}
+
+
+def fig55_scenario(sz: Sizes, *, centre_y_m: float, half_width_m: float, samples: int,
+                   resolution_m: float = 4.0, runs: int | None = None,
+                   policies=("fixed", "optimized"), seed: int = 55) -> dict:
+    """Fig. 5.5 / 5.6: constant 7 m/s east wind, Gaussian inverse cost map at (0, 1300) m,
+    release x = 0 and y uniform over ``centre_y_m +- half_width_m``, C_d and wind magnitude
+    perturbed, fixed policy at 625 m."""
+    return {
+        "name": "fig5.5-dispersion",
+        "description": "Thesis Fig. 5.5: dispersion reduction, constant wind",
+        "wind": {"kind": "constant", "velocity_ms": list(FIG55_WIND)},
+        "release": {"altitude_m": 4000.0},
+        "transition": {"altitude_m": FIG55_FIXED_M},
+        "simulation": {"seed": seed},
+        "planner": {**_planner(samples, [_gaussian(FIG55_TARGET)], resolution_m=resolution_m),
+                    "smooth_bins": FIG55_SMOOTH_BINS},
+        "montecarlo": {"runs": int(runs or sz.dispersion_runs), "seed": seed,
+                       "release_centre": [0.0, float(centre_y_m)],
+                       "release_area_m": [0.0, 2.0 * float(half_width_m)],
+                       "perturb": ["main_drag_coefficient", "wind_magnitude_scale"],
+                       "policies": list(policies), "target_m": list(FIG55_TARGET),
+                       "workers": sz.workers, "reference_draws": sz.reference_draws},
+    }
+
+
+def exclusion_scenario(sz: Sizes, *, with_exclusion: bool, policies) -> dict:
+    """Cases 5-8: wind stick (bundled dropsonde), Gaussian inverse cost map at (0, 0), release
+    uniform over 500 m x 500 m about the CARP, all three parameters perturbed."""
+    return {
+        "name": "cases5-8-exclusion" if with_exclusion else "case6-no-exclusion",
+        "description": "Thesis Table 5.1: exclusion regions, wind stick",
+        "wind": {"kind": "profile", "file": STICK},
+        "release": {"altitude_m": 4000.0},
+        "transition": {"altitude_m": 625.0},
+        "simulation": {"seed": 58},
+        "planner": _planner(sz.exclusion_samples, [_gaussian(EXCL_TARGET)],
+                            exclusions=[EXCL_RECT] if with_exclusion else []),
+        "montecarlo": {"runs": sz.exclusion_runs, "seed": 58, "release_centre": "carp",
+                       "release_area_m": [500.0, 500.0], "policies": list(policies),
+                       "target_m": list(EXCL_TARGET), "workers": sz.workers},
+    }
+
+
+def multizone_geometry(case: int, boundary_y_m: float) -> dict:
+    """U1 and U2 rectangles [x_min, x_max, y_min, y_max] [m] about the boundary ``y_b``."""
+    b = float(boundary_y_m)
+    if case == 9:
+        w, l_ = MZ9_HALF_WIDTH_M, MZ9_LENGTH_M
+        return {"U1": (-w, w, b - l_, b), "U2": (-w, w, b, b + l_)}
+    w, g = MZ10_HALF_WIDTH_M, 0.5 * MZ10_GAP_M
+    return {"U1": (-w, w, b - g - MZ10_U1_M, b - g), "U2": (-w, w, b + g, b + g + MZ10_U2_M)}
+
+
+def multizone_scenario(sz: Sizes, case: int, boundary_y_m: float) -> dict:
+    """Cases 9-10: U1 (density level 2) and U2 (level 1) as a desired statistical distribution
+    (Eq. 36), constant 7 m/s east wind, every run released at (0, 1016) m, all three parameters
+    perturbed; the fixed comparison at 773 m."""
+    geo = multizone_geometry(case, boundary_y_m)
+    comps = [{"kind": "uniform", "rectangle_m": list(geo["U1"]), "level": 2.0},
+             {"kind": "uniform", "rectangle_m": list(geo["U2"]), "level": 1.0}]
+    return {
+        "name": f"case{case}-multizone",
+        "description": f"Thesis Case {case}: two uniform zones, probabilistic z_t* (Eq. 36)",
+        "wind": {"kind": "constant", "velocity_ms": [0.0, 7.0, 0.0]},
+        "release": {"x_m": MZ_RELEASE[0], "y_m": MZ_RELEASE[1], "altitude_m": 4000.0},
+        "transition": {"altitude_m": MZ_FIXED_M},
+        "simulation": {"seed": 90 + case},
+        "planner": _planner(sz.multizone_samples, comps, purpose="distribution"),
+        "montecarlo": {"runs": sz.case9_runs if case == 9 else sz.case10_runs,
+                       "seed": 90 + case, "release_centre": "release",
+                       "release_area_m": [0.0, 0.0], "policies": ["fixed", "optimized"],
+                       "target_m": [0.0, float(boundary_y_m)],
+                       "regions": {k: {"rectangle_m": list(v)} for k, v in geo.items()},
+                       "workers": sz.workers},
+    }
+
+
+# -- the stand-ins, as the report states them ---------------------------------------------------
+FIG55_CHOICE = (
+    "The thesis gives the Fig. 5.5 release only as 'y randomly varied according to a uniform "
+    "distribution' (x fixed).  Ours: x = 0; the centre of the y range is where the fixed 625 m "
+    "policy's nominal drop lands on the target (release y = 1300 m minus its nominal drift, "
+    "{drift:.1f} m), so the fixed policy is unbiased as in the thesis's figure; the half-width "
+    "is then calibrated by bisection on fixed-policy campaigns (the same seed and runs as the "
+    "study) until the fixed policy's 50 % CEP is the thesis's 81 m: half-width "
+    "{half_width:.1f} m, i.e. y uniform over [{y0:.1f}, {y1:.1f}] m.  Every policy then flies "
+    "these draws.  The slices are smoothed by {smooth:g} bins (`planner.smooth_bins`, ours, "
+    "not the thesis's) against estimator noise; the planner propagates all three Appendix B "
+    "uncertainties, as the thesis assumes throughout Chapter 5, although the runs perturb only "
+    "C_d and the wind magnitude.")
+REFERENCE_CHOICE = (
+    "The reference is the brute-force expected-value policy "
+    "(`airdrop.montecarlo.ExpectedValuePolicy`: every candidate z_t scored by flying {draws} "
+    "parameter draws to the ground at each decision).  {where}")
+EXCLUSION_CHOICE = (
+    "Wind: the thesis's Yuma dropsonde profile is not available; the bundled NOAA WP-3D "
+    "dropsonde profile (2020-01-17, east of Barbados, easterly trade winds of 6-8 m/s below "
+    "2 km) stands in.  Its line of control runs east-west.  The thesis does not give the "
+    "exclusion rectangle of Fig. 5.7; ours is x (north) in [{x0:g}, {x1:g}] m, y (east) in "
+    "[{y0:g}, {y1:g}] m: 80 m across the wind and 300 m along it, just north of the target and "
+    "across the line of control, so that, as in the thesis, about a tenth of the fixed "
+    "policy's impacts fall in it and an optimizer that ignores it (Case 6) pushes more impacts "
+    "into it.  Release: uniform over 500 m x 500 m about the CARP (the release point whose "
+    "nominal line of control passes through the target at mid-window); C_d, wind magnitude "
+    "and direction perturbed (Appendix B).  Case 6 flies the same draws as Cases 5, 7 and 8.")
+MULTIZONE_CHOICE = (
+    "The thesis does not give the U1/U2 geometry.  Ours is laid along the line of control from "
+    "the thesis's release point (0, 1016) m (wind 7 m/s east), about the boundary y_b = "
+    "{yb:.1f} m, the nominal impact of the thesis's fixed 773 m comparison (which split the "
+    "runs about evenly between the zones, so its impact lies near the boundary).  Case 9: U1 = "
+    "y in [y_b - {l9:g}, y_b], U2 = [y_b, y_b + {l9:g}] m (U1 upwind), both x in +-{w9:g} m (3 "
+    "sigma of the crosswind scatter); equal areas with U1 twice as dense give 2/3 and 1/3.  "
+    "Case 10: 'non-adjacent, slightly smaller' zones with the same densities and A1 = 1.5 A2 "
+    "(so 3/4 and 1/4): U1 = [y_b - {g:g} - {l1:g}, y_b - {g:g}], U2 = [y_b + {g:g}, y_b + "
+    "{g:g} + {l2:.1f}] m, x in +-{w10:g} m, a {gap:g} m gap between them.  The reachable span "
+    "of the line of control (z_t 240-1000 m) is y in [{lo:.1f}, {hi:.1f}] m.  N: the thesis "
+    "does not say; we use the Fig. 5.5 value.")
+BACKPROP_CHOICE = (
+    "Wind as the thesis: w_y = 2 m/s everywhere, a w_x = 5 m/s jet for y in [700, 800] m, as "
+    "a 3D grid.  The Case 2 exclusion rectangle is not given; ours is x in [1000, 1400], y in "
+    "[700, 1100] m (the quarter of the Gaussian north-east of its mean), as in "
+    "tests/acceptance/test_backprop_cases.py.  Drop points are drawn from phi_xy^700 bin by "
+    "bin (exact for the histogram density, instead of rejection sampling) with fresh parameter "
+    "draws, and flown to the ground under the main canopy.")
+BVP_CHOICE = (
+    "The thesis's WRF 3D field is not available; `airdrop.planner.bvp_compare.analytic_field` "
+    "(a smooth analytic field that veers 90 degrees and varies in speed by a factor 3) stands "
+    "in, so Table 3.3/3.4 numbers compare methods, not the same problem.  The wind stick is "
+    "the bundled dropsonde profile.  Times are this machine's batched numba solvers divided "
+    "by the number of samples; only ratios between our columns mean something.")
+ROADS_STATUS = "blocked: needs the scenario-creator issue (road networks)"

@@ -1,0 +1,82 @@
+"""Thesis Chapter 5, "Exclusion Regions": Cases 5-8 (Fig. 5.7-5.11, Table 5.1).
+
+Case 5: fixed 625 m; Case 6: optimized, the exclusion left out of the plan; Case 7: optimized
+with it; Case 8: optimized with it, but planned without parameter uncertainty (every sigma 0)
+while the runs are still perturbed.  Cases 5, 7 and 8 are one study (the same draws); Case 6 is
+a second study with the same seed, hence the same draws.  Hits are counted in the exclusion
+rectangle for every case.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+
+from ..distributions import Region
+from ..montecarlo import hits_in
+from ..plotting import plot_campaign
+from ..scenario import parse_scenario
+from ..study import run_study
+from .cases import EXCL_RECT, EXCL_TARGET, EXCLUSION_CHOICE, Sizes, exclusion_scenario
+from .figures import save, wind_geometry_figure
+from .exports import write_case
+from .part import Part
+
+
+def _case(campaign, name, excl) -> dict:
+    imp = campaign.impacts[name]
+    xy = np.column_stack([imp.impact_x_m.values, imp.impact_y_m.values])
+    xy = xy[np.all(np.isfinite(xy), axis=1)]
+    m = campaign.metrics[name]
+    return {"cep50_m": m["cep50_m"], "cep90_m": m["cep90_m"], "hits": int(hits_in(xy, excl)),
+            "runs": m["runs"], "cep50_ci_m": list(m["cep50_ci_m"]),
+            "mean_time_under_main_s": m.get("mean_time_under_main_s")}
+
+
+def run_exclusion(sz: Sizes, out: Path, say) -> Part:
+    t0 = time.perf_counter()
+    excl = Region.rectangle(*EXCL_RECT)
+
+    def progress(tag):
+        return lambda stage, done=None, total=None: say(f"{tag}: {stage}", done, total)
+
+    say(f"Cases 5, 7, 8: {sz.exclusion_runs} runs x fixed, optimized, no-uncertainty")
+    a = run_study(parse_scenario(exclusion_scenario(sz, with_exclusion=True,
+                                                    policies=["fixed", "optimized",
+                                                              "no_uncertainty"]), "cases 5-8"),
+                  progress=progress("Cases 5, 7, 8"))
+    say(f"Case 6: {sz.exclusion_runs} runs, optimized without the exclusion")
+    b = run_study(parse_scenario(exclusion_scenario(sz, with_exclusion=False,
+                                                    policies=["optimized"]), "case 6"),
+                  progress=progress("Case 6"))
+    write_case(a, out / "cases5-8")
+    write_case(b, out / "case6")
+    results = {"case5": _case(a.campaign, "fixed", excl),
+               "case6": _case(b.campaign, "optimized", excl),
+               "case7": _case(a.campaign, "optimized", excl),
+               "case8": _case(a.campaign, "no_uncertainty", excl)}
+    same = bool(np.array_equal(a.campaign.impacts["fixed"].release_y_m.values,
+                               b.campaign.impacts["optimized"].release_y_m.values))
+    cx, cy = a.release_centre_xy_m
+    figs = [("Fig. 5.7: wind magnitude vs altitude (left); exclusion region and line of "
+             "control (right)",
+             str(save(wind_geometry_figure(a.wind, EXCL_RECT, EXCL_TARGET, a.line_of_control,
+                                           (cx - 250.0, cx + 250.0, cy - 250.0, cy + 250.0)),
+                      out / "figures/fig5_7_wind_geometry.png").relative_to(out)))]
+    spec = ((5, a, "fixed", "fixed z_t = 625 m"), (6, b, "optimized", "optimized, exclusion "
+            "not planned"), (7, a, "optimized", "optimized with the exclusion"),
+            (8, a, "no_uncertainty", "optimized, planned without parameter uncertainty"))
+    for k, (case, st, pol, what) in enumerate(spec):
+        path = out / f"figures/fig5_{8 + k}_case{case}.png"
+        plot_campaign(st.campaign, EXCL_TARGET, path, distribution=st.distribution,
+                      exclusions=[excl], line_of_control=st.line_of_control, policies=[pol],
+                      title=f"Case {case}: {what} ({sz.exclusion_runs} runs)")
+        figs.append((f"Fig. 5.{8 + k}: Case {case}, {what}", str(path.relative_to(out))))
+    note = EXCLUSION_CHOICE.format(x0=EXCL_RECT[0], x1=EXCL_RECT[1], y0=EXCL_RECT[2],
+                                   y1=EXCL_RECT[3])
+    diag = {"release_centre_xy_m": list(a.release_centre_xy_m), "same_draws_case6": same,
+            "z_inf_m": a.z_inf_m, "warnings": list(a.warnings) + list(b.warnings)}
+    return Part("exclusion", results, figs, [note], diagnostics=diag,
+                seconds=time.perf_counter() - t0)

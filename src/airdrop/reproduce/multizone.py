@@ -1,0 +1,66 @@
+"""Thesis Chapter 5, "Probabilistic z_t* Calculation": Cases 9 and 10 (Fig. 5.12, 5.13).
+
+Two uniform zones, U1 twice as dense as U2, as a desired statistical distribution: z_t* is
+sampled from phi_d(z) (Eq. 36).  Every run is released from (0, 1016) m; the thesis's fixed
+773 m comparison flies the same draws.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+from ..plotting import plot_campaign
+from ..policy import FixedAltitude
+from ..scenario import parse_scenario
+from ..simulate import Release, simulate
+from ..study import run_study
+from ..wind import ConstantWind
+from .cases import (MULTIZONE_CHOICE, MZ9_HALF_WIDTH_M, MZ9_LENGTH_M, MZ10_GAP_M,
+                    MZ10_HALF_WIDTH_M, MZ10_U1_M, MZ10_U2_M, MZ_FIXED_M, MZ_RELEASE, Sizes,
+                    multizone_scenario)
+from .exports import write_case
+from .part import Part
+
+
+def boundary_y_m() -> float:
+    """y_b: the nominal impact of the fixed 773 m drop from the thesis's release point [m]."""
+    r = simulate(Release(*MZ_RELEASE, 4000.0), FixedAltitude(MZ_FIXED_M),
+                 ConstantWind([0.0, 7.0, 0.0]))
+    return float(r.impact_xy[0, 1])
+
+
+def run_multizone(sz: Sizes, out: Path, say) -> Part:
+    t0 = time.perf_counter()
+    yb = boundary_y_m()
+    results, figs, diag, span = {}, [], {}, None
+    for case in (9, 10):
+        runs = sz.case9_runs if case == 9 else sz.case10_runs
+        say(f"Case {case}: {runs} runs x fixed {MZ_FIXED_M:g} m, optimized (Eq. 36)")
+        st = run_study(parse_scenario(multizone_scenario(sz, case, yb), f"case {case}"),
+                       progress=lambda stage, done=None, total=None, c=case:
+                       say(f"Case {c}: {stage}", done, total))
+        write_case(st, out / f"case{case}")
+        m = st.campaign.metrics
+        o, f = m["optimized"], m["fixed"]
+        results[f"case{case}"] = {"u1": o["fraction_U1"], "u2": o["fraction_U2"],
+                                  "outside": o["fraction_outside"], "runs": o["runs"],
+                                  "fixed_u1": f["fraction_U1"], "fixed_u2": f["fraction_U2"],
+                                  "fixed_outside": f["fraction_outside"]}
+        loc = st.line_of_control
+        span = (float(loc.impact_xy_m[:, 1].min()), float(loc.impact_xy_m[:, 1].max()))
+        diag[f"case{case}"] = {"line_of_control_y_m": list(span),
+                               "regions": {k: list(r.bounds()) for k, r in st.regions.items()}}
+        path = out / f"figures/fig5_{12 + case - 9}_case{case}.png"
+        plot_campaign(st.campaign, st.target_xy_m, path, distribution=st.distribution,
+                      regions=st.regions, line_of_control=loc, policies=["fixed", "optimized"],
+                      title=f"Case {case}: U1 (level 2) and U2 (level 1), {runs} runs")
+        figs.append((f"Fig. 5.{12 + case - 9}: Case {case}, fixed {MZ_FIXED_M:g} m (left) and "
+                     "optimized with Eq. 36 (right)", str(path.relative_to(out))))
+    g = 0.5 * MZ10_GAP_M
+    note = MULTIZONE_CHOICE.format(yb=yb, l9=MZ9_LENGTH_M, w9=MZ9_HALF_WIDTH_M, g=g,
+                                   l1=MZ10_U1_M, l2=MZ10_U2_M, w10=MZ10_HALF_WIDTH_M,
+                                   gap=MZ10_GAP_M, lo=span[0], hi=span[1])
+    diag["boundary_y_m"] = yb
+    return Part("multizone", results, figs, [note], diagnostics=diag,
+                seconds=time.perf_counter() - t0)

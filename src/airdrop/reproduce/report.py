@@ -1,0 +1,382 @@
+"""The reproduction's verdicts, checks and report.md.
+
+A metric with a thesis value gets a verdict, ``better``, ``equal`` or ``worse``:
+
+* a CEP with a bootstrap interval: ``equal`` when the thesis value lies inside our 95 % interval,
+  else ``better`` (interval below it) or ``worse``;
+* a count out of runs (exclusion hits, BVP non-convergence, fraction outside the zones): the
+  same with the Wilson 95 % interval of our rate against the thesis's rate;
+* a zone fraction with an ideal value (2/3, 1/3, 3/4, 1/4): ``better`` when ours is closer to the
+  ideal than the thesis's by more than the half-width of our 95 % interval, ``equal`` within it;
+* iterations and ground miss: lower is better, ``equal`` within 5 % (or 0.01 m);
+* times (other hardware), run counts and the calibrated fixed-policy CEP get none.
+
+The checks are the issue's "Checks that must hold" and the planner issue's BVP and
+back-propagation figures; each says what it requires, what we got, and, when it fails, why as
+far as the run's own diagnostics show it.
+"""
+
+from __future__ import annotations
+
+import math
+
+from .cases import ROADS_STATUS
+from .thesis import SOURCES, THESIS, thesis_value
+
+#: Ideal fractions of Cases 9 and 10 (the desired distribution's masses).
+IDEAL = {"multizone.case9.u1": 2 / 3, "multizone.case9.u2": 1 / 3,
+         "multizone.case10.u1": 0.75, "multizone.case10.u2": 0.25}
+Z95 = 1.959964
+
+
+def wilson(k: float, n: float) -> tuple:
+    """Wilson 95 % interval of a rate k / n."""
+    if n <= 0:
+        return (0.0, 1.0)
+    p = k / n
+    d = 1 + Z95 ** 2 / n
+    c = (p + Z95 ** 2 / (2 * n)) / d
+    h = Z95 * math.sqrt(p * (1 - p) / n + Z95 ** 2 / (4 * n * n)) / d
+    return (max(0.0, c - h), min(1.0, c + h))
+
+
+def _get(tree, path):
+    node = tree
+    for part in path.split("."):
+        if not isinstance(node, dict) or part not in node:
+            return None
+        node = node[part]
+    return node
+
+
+def _leaves(tree, prefix=""):
+    for k, v in tree.items():
+        p = f"{prefix}.{k}" if prefix else k
+        if isinstance(v, dict):
+            yield from _leaves(v, p)
+        else:
+            yield p, v
+
+
+def _number(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def verdict(path: str, results: dict) -> str | None:
+    """better / equal / worse for the metric at ``path`` (None: no verdict)."""
+    ours, thesis = _get(results, path), thesis_value(path)
+    if not (_number(ours) and _number(thesis)):
+        return None
+    parent, name = path.rsplit(".", 1)
+    if name in ("runs", "seconds_per_solve") or name.startswith("fixed_"):
+        return None
+    if path == "dispersion.fixed.cep50_m":
+        return None  # calibrated to the thesis's value
+    runs = _get(results, f"{parent}.runs")
+    t_runs = thesis_value(f"{parent}.runs")
+
+    def compare_interval(lo, hi, t):
+        return "equal" if lo <= t <= hi else ("better" if hi < t else "worse")
+
+    if name in ("cep50_m", "cep90_m"):
+        ci = _get(results, f"{parent}.{name[:-2]}_ci_m")
+        if isinstance(ci, list) and len(ci) == 2:
+            return compare_interval(ci[0], ci[1], thesis)
+    if name in ("hits", "not_converged") and _number(runs) and _number(t_runs):
+        lo, hi = wilson(ours, runs)
+        return compare_interval(lo, hi, thesis / t_runs)
+    if name == "outside" and _number(runs):
+        lo, hi = wilson(ours * runs, runs)
+        return compare_interval(lo, hi, thesis)
+    if path in IDEAL and _number(runs):
+        ideal = IDEAL[path]
+        lo, hi = wilson(ours * runs, runs)
+        h = 0.5 * (hi - lo)
+        d_ours, d_thesis = abs(ours - ideal), abs(thesis - ideal)
+        return "equal" if abs(d_ours - d_thesis) <= h else ("better" if d_ours < d_thesis
+                                                            else "worse")
+    tol = max(0.05 * abs(thesis), 0.01 if name == "mean_miss_m" else 0.0)
+    return "equal" if abs(ours - thesis) <= tol else ("better" if ours < thesis else "worse")
+
+
+def verdicts(results: dict) -> dict:
+    """Dotted path -> verdict for every metric with a thesis value."""
+    out = {}
+    for path, _ in _leaves(THESIS):
+        v = verdict(path, results)
+        if v is not None:
+            out[path] = v
+    return out
+
+
+# -- checks ---------------------------------------------------------------------------------------
+def _check(name, requirement, ours, passed, why=""):
+    return {"check": name, "requirement": requirement, "ours": ours,
+            "passed": None if passed is None else bool(passed), "why": why if not passed else ""}
+
+
+def _f(v, fmt="{:.1f}"):
+    return fmt.format(v) if _number(v) else "n/a"
+
+
+def checks(results: dict, diagnostics: dict) -> list:
+    """The issue's checks on the results (meant for the full run; --quick reports them too)."""
+    out = []
+    d = results.get("dispersion", {})
+    opt, ref = d.get("optimized_on_reference_draws", {}), d.get("reference", {})
+    o50, r50 = opt.get("cep50_m"), ref.get("cep50_m")
+    if _number(o50) and _number(r50):
+        out.append(_check(
+            "Fig. 5.5: optimized vs reference", "optimized 50 % CEP within 15 % of the "
+            "reference policy's on identical draws",
+            f"{o50:.1f} m vs {r50:.1f} m ({ref.get('runs')} runs, ratio {o50 / r50:.2f})",
+            o50 <= 1.15 * r50,
+            "the slices-based optimizer lands farther from the target than the brute-force "
+            "policy on the same draws; see the nominal-drop diagnostic below"))
+    fo = d.get("optimized", {})
+    if _number(fo.get("cep50_m")):
+        ci = fo.get("cep50_ci_m") or [math.nan, math.nan]
+        out.append(_check("Fig. 5.5: optimized 50 % CEP", "<= 25 m (thesis 19 m from 50 runs)",
+                          f"{fo['cep50_m']:.1f} m (95 % CI {_f(ci[0])}-{_f(ci[1])} m, "
+                          f"{fo['runs']} runs)", fo["cep50_m"] <= 25.0,
+                          "see the along-wind bias and the nominal-drop diagnostic"))
+    e = fo.get("mean_along_wind_error_m")
+    if _number(e):
+        nom = diagnostics.get("dispersion", {}).get("nominal_drops", [])
+        why = ""
+        if nom:
+            gaps = [n["deploy_altitude_m"] - n["deploy_altitude_needed_m"] for n in nom]
+            miss = [n["along_wind_miss_m"] for n in nom]
+            why = ("even unperturbed drops land short: from three release points the optimizer "
+                   f"deployed the main {min(gaps):+.0f} to {max(gaps):+.0f} m from the altitude "
+                   "the nominal line of control needs to hit the target, missing by "
+                   f"{min(miss):+.0f} to {max(miss):+.0f} m along the wind.  The inflation "
+                   "compensation is not the cause (a fixed policy deploying at the same "
+                   "altitudes lands at the same points); the bias is in the decision, i.e. the "
+                   "arg max of phi_d(z) over the slices and the drogue prediction feeding it")
+        out.append(_check("Fig. 5.5: along-wind bias", "optimized mean along-wind error "
+                          "within +-5 m", f"{e:+.1f} m", abs(e) <= 5.0, why))
+    c7 = results.get("exclusion", {}).get("case7", {})
+    if _number(c7.get("hits")):
+        rate = c7["hits"] / c7["runs"]
+        out.append(_check("Table 5.1: Case 7", "hits <= 9 of 500 and 50 % CEP <= 153 m",
+                          f"{c7['hits']} of {c7['runs']} ({500 * rate:.1f} per 500), CEP "
+                          f"{c7['cep50_m']:.1f} m", rate <= 9 / 500 and c7["cep50_m"] <= 153.0,
+                          "the exclusion rectangle and wind profile are stand-ins (the thesis's "
+                          "are not given), so hits and CEP depend on that geometry; a run whose "
+                          "line of control crosses the rectangle from end to end cannot avoid "
+                          "it by choosing z_t"))
+    mz = results.get("multizone", {})
+    c9 = mz.get("case9", {})
+    if _number(c9.get("u1")):
+        noise = 100 * Z95 * math.sqrt(2 / 9 / max(c9["runs"], 1))
+        out.append(_check("Case 9 split", "U1 within 3 points of 2/3 and U2 of 1/3",
+                          f"U1 {c9['u1']:.1%}, U2 {c9['u2']:.1%} ({c9['runs']} runs)",
+                          abs(c9["u1"] - 2 / 3) <= 0.03 and abs(c9["u2"] - 1 / 3) <= 0.03,
+                          "sampling z_t* from phi_d (Eq. 36) matches the zones' masses only "
+                          "as well as the diffused slices at altitude resolve the zones' edges "
+                          f"(binomial noise alone: +-{noise:.1f} points)"))
+    c10 = mz.get("case10", {})
+    if _number(c10.get("outside")):
+        out.append(_check("Case 10 outside both", "<= 10 %", f"{c10['outside']:.1%} "
+                          f"({c10['runs']} runs)", c10["outside"] <= 0.10,
+                          "impacts spill over the zones' edges and into the gap: the crosswind "
+                          "scatter is not controllable and the slices blur the zones' edges"))
+    out.append(_check("Table 5.2: road median reduced by >= 71 %", "median distance to road "
+                      "reduced by >= 71 %", ROADS_STATUS, None,
+                      "the road-network builder is another issue (scenario creator)"))
+    bp = results.get("backprop", {})
+    c1 = bp.get("case1", {})
+    if _number(c1.get("mean_error_m")):
+        out.append(_check("Case 1 back-propagation", "impact mean within 10 m, covariance "
+                          "within 10 % (planner issue)", f"mean error {c1['mean_error_m']:.1f} m, "
+                          f"covariance error {c1['cov_rel_error']:.1%}",
+                          c1["mean_error_m"] <= 10.0 and c1["cov_rel_error"] <= 0.10,
+                          "finite N and validation drops; the 60 x 60 bins of phi_xy^700"))
+    c2 = bp.get("case2", {})
+    if _number(c2.get("exclusion_fraction")):
+        base = c2.get("exclusion_fraction_without_exclusion", math.nan)
+        out.append(_check("Case 2 exclusion avoided", "fraction of validation impacts inside "
+                          "the zone below a quarter of the plain Gaussian's (desired: 0; "
+                          "tests/acceptance/test_backprop_cases.py)",
+                          f"{c2['exclusion_fraction']:.2%} (plain Gaussian {_f(base, '{:.1%}')})",
+                          c2["exclusion_fraction"] < 0.25 * base,
+                          "the 60 x 60 bins blur the zone's edge (the thesis's 'fuzzy "
+                          "boundary')"))
+    b = results.get("bvp", {})
+    if b:
+        ok, got = True, []
+        for w in ("constant", "stick"):
+            for s in ("mssm", "fast"):
+                r = b.get(w, {}).get(s, {})
+                if not r:
+                    continue
+                ok &= r["not_converged"] == 0 and r["mean_iterations"] <= 2.0 \
+                    and r["mean_miss_m"] < 0.01
+                got.append(f"{w}/{s} {r['mean_iterations']:.2f} it, "
+                           f"{r['mean_miss_m']:.1e} m")
+        out.append(_check("BVP: constant wind and wind stick", "MSSM and fast solver converge in "
+                          "<= 2 iterations, miss < 0.01 m (planner issue)", "; ".join(got), ok,
+                          "see Tables 3.1-3.2 below"))
+        ssm = [b.get(w, {}).get("ssm", {}).get("mean_iterations") for w in ("constant", "stick")]
+        if all(_number(v) for v in ssm):
+            out.append(_check("BVP: SSM with lambda = 0.3", "8-9 iterations on constant wind and "
+                              "wind stick (as the thesis's)",
+                              f"{ssm[0]:.2f} and {ssm[1]:.2f}",
+                              all(8.0 <= v <= 9.0 for v in ssm), "see Tables 3.1-3.2"))
+        f3 = b.get("grid3d", {}).get("fast", {})
+        if f3:
+            rate = f3["not_converged"] / max(f3["runs"], 1)
+            out.append(_check("BVP: 3D wind, fast solver", "non-convergence < 0.1 %, mean miss "
+                              "< 0.01 m (planner issue)",
+                              f"{f3['not_converged']} of {f3['runs']} ({rate:.2%}), "
+                              f"{f3['mean_miss_m']:.1e} m",
+                              rate < 0.001 and f3["mean_miss_m"] < 0.01,
+                              "see Table 3.3 below"))
+    return out
+
+
+# -- report.md -----------------------------------------------------------------------------
+def _fmt(v):
+    if isinstance(v, bool) or v is None:
+        return "-" if v is None else str(v)
+    if isinstance(v, int):
+        return f"{v:,}"
+    if isinstance(v, float):
+        if not math.isfinite(v):
+            return "n/a"
+        a = abs(v)
+        if a != 0 and (a < 0.01 or a >= 1e5):
+            return f"{v:.2e}"
+        return f"{v:.3f}" if a < 1 else f"{v:.1f}" if a >= 10 else f"{v:.2f}"
+    if isinstance(v, list):
+        return "[" + ", ".join(_fmt(x) for x in v) + "]"
+    return str(v)
+
+
+_MARK = {"better": "better", "equal": "equal", "worse": "**worse**"}
+
+
+def _metric_table(results, verdict_map, prefix, keys=None, judged_only=False) -> list:
+    """Rows metric | thesis | ours | verdict for the leaves under ``prefix`` (only those with
+    a verdict when ``judged_only``)."""
+    node = _get(results, prefix)
+    if not isinstance(node, dict):
+        return []
+    lines = ["| metric | thesis | ours | verdict |", "|---|---:|---:|---|"]
+    for path, v in _leaves(node, prefix):
+        name = path.rsplit(".", 1)[1]
+        if keys is not None and name not in keys:
+            continue
+        if judged_only and path not in verdict_map:
+            continue
+        t = thesis_value(path)
+        lines.append(f"| `{path[len(prefix) + 1:]}` | {_fmt(t)} | {_fmt(v)} | "
+                     f"{_MARK.get(verdict_map.get(path), '')} |")
+    return lines
+
+
+def _figures(part) -> list:
+    out = []
+    for caption, path in part.figures:
+        out += [f"![{caption}]({path})", "", f"*{caption}*", ""]
+    return out
+
+
+def _sources(prefix) -> str:
+    s = [f"{k}: {v}" for k, v in SOURCES.items() if k.startswith(prefix)]
+    return "Thesis values: " + "; ".join(s) + "." if s else ""
+
+
+def render(results: dict, parts: dict, checklist: list, verdict_map: dict, meta: dict) -> str:
+    """The markdown report."""
+    quick = meta.get("quick")
+    L = ["# Thesis Chapter 5, rerun: `airdrop reproduce`", ""]
+    mode = ("**--quick** (reduced sizes, for CI: the numbers below are not the comparison; "
+            "run without --quick for it)" if quick else "full run")
+    secs = ", ".join(f"{k} {v:.0f} s" for k, v in meta.get("part_seconds", {}).items())
+    L += [f"airdrop {meta.get('version')}, {mode}; {meta.get('cpu_count')} CPU cores; "
+          f"{meta.get('seconds', 0.0):.0f} s in all ({secs}).",
+          "", "Every number below was computed by this run; `results.json` holds them with the "
+          "thesis's values beside them (`thesis`), the verdicts and the checks.  Verdicts: "
+          "*better*, *equal* or *worse* than the thesis (CEPs: the thesis value against our "
+          "95 % bootstrap interval; counts and fractions: against our Wilson 95 % interval; "
+          "see `airdrop/reproduce/report.py`).", ""]
+    L += ["## Checks", "", "| check | requirement | ours | result | why (when not met) |",
+          "|---|---|---|---|---|"]
+    for c in checklist:
+        res = {True: "met", False: "**NOT met**", None: "blocked"}[c["passed"]]
+        L.append(f"| {c['check']} | {c['requirement']} | {c['ours']} | {res} | {c['why']} |")
+    if quick:
+        L += ["", "(--quick: the checks are meant for the full run; with these sizes they show "
+              "only that every path works.)"]
+    L.append("")
+
+    p = parts.get("backprop")
+    if p:
+        L += ["## 1. PDF back-propagation: Cases 1 and 2 (Fig. 5.1, 5.2)", ""]
+        L += _metric_table(results, verdict_map, "backprop") + ["", _sources("backprop"), ""]
+        L += [f"Choices: {n}" for n in p.notes] + [""] + _figures(p)
+    p = parts.get("bvp")
+    if p:
+        L += ["## 2. BVP solvers: Tables 3.1-3.4", ""]
+        L += ["Verdicts (every number is in the tables below):", ""]
+        L += _metric_table(results, verdict_map, "bvp", judged_only=True) + [""]
+        L += p.tables + ["", f"Choices: {p.notes[0]}", ""]
+    p = parts.get("dispersion")
+    if p:
+        d = results["dispersion"]
+        L += ["## 3. Dispersion reduction: Cases 3-4, Fig. 5.3-5.6", ""]
+        for pol in ("fixed", "optimized", "reference", "optimized_on_reference_draws"):
+            if pol in d:
+                L += [f"**{pol}**", ""]
+                L += _metric_table(results, verdict_map, f"dispersion.{pol}") + [""]
+        L += [_sources("dispersion"), ""]
+        rel = d.get("release", {})
+        L += [f"Calibration: the fixed policy's 50 % CEP predicted "
+              f"{_fmt(rel.get('fixed_cep50_predicted_m'))} m for the chosen range, flown "
+              f"{_fmt(d['fixed']['cep50_m'])} m.", ""]
+        for c in ("case3", "case4"):
+            if c in d:
+                L.append(f"Case {c[-1]}: miss {d[c]['miss_m']:.1f} m, main deployed at "
+                         f"{d[c]['transition_altitude_m']:.0f} m.")
+        L += ["", "**Fig. 5.6 trade study** (optimized policy, the Fig. 5.5 draws)", "",
+              "| N | Delta r [m] | 50 % CEP [m] | 90 % CEP [m] | mean along-wind error [m] |",
+              "|---:|---:|---:|---:|---:|"]
+        for r in d.get("trade_study", []):
+            L.append(f"| {r['n']:,} | {r['dr_m']:g} | {r['cep50_m']:.1f} | {r['cep90_m']:.1f} | "
+                     f"{r['mean_along_wind_error_m']:+.1f} |")
+        nom = p.diagnostics.get("nominal_drops", [])
+        if nom:
+            L += ["", "**Diagnostic: unperturbed drops under the optimizer** (z_inf = "
+                  f"{p.diagnostics.get('z_inf_m', math.nan):.1f} m, inflation drift "
+                  f"{p.diagnostics.get('inflation_time_s', math.nan):.2f} s)", "",
+                  "| release y [m] | main deployed at [m] | needed (line of control) [m] | "
+                  "along-wind miss [m] |", "|---:|---:|---:|---:|"]
+            for n in nom:
+                L.append(f"| {n['release_y_m']:.1f} | {n['deploy_altitude_m']:.1f} | "
+                         f"{n['deploy_altitude_needed_m']:.1f} | {n['along_wind_miss_m']:+.1f} |")
+        L += [""] + [f"Choices: {n}" for n in p.notes] + [""] + _figures(p)
+    p = parts.get("exclusion")
+    if p:
+        L += ["## 4. Exclusion regions: Cases 5-8 (Fig. 5.7-5.11, Table 5.1)", ""]
+        L += _metric_table(results, verdict_map, "exclusion",
+                           keys=("cep50_m", "hits", "runs")) + ["", _sources("exclusion"), ""]
+        L += [f"Choices: {n}" for n in p.notes] + [""] + _figures(p)
+    p = parts.get("multizone")
+    if p:
+        L += ["## 5. Multiple zones, probabilistic z_t*: Cases 9 and 10 (Fig. 5.12, 5.13)", ""]
+        L += _metric_table(results, verdict_map, "multizone") + ["", _sources("multizone"), ""]
+        L += ["Ideal (the desired distribution's masses): Case 9 U1 2/3, U2 1/3; Case 10 U1 "
+              "3/4, U2 1/4.  `fixed_*`: the fixed 773 m comparison on the same draws.", ""]
+        L += [f"Choices: {n}" for n in p.notes] + [""] + _figures(p)
+    L += ["## 6. Complex drop zone on a road network: Table 5.2", "",
+          f"Not run: {ROADS_STATUS}.  `results.json` holds `roads.status`; the thesis's "
+          "values (median distance to road 56 m fixed -> 16 m optimized, mean 64 -> 24 m, max "
+          "305 -> 131 m, 300 runs, N = 2,000,000, 120 x 120 bins, WRF Salinas Valley wind) "
+          "are in `thesis.roads`.", ""]
+    L += ["## Files", "", "`results.json` (every metric, the thesis's values, verdicts, checks, "
+          "diagnostics, choices); `figures/*.png`; per Monte Carlo case, `<case>/metrics.json` "
+          "(metrics per policy and the case's scenario as `scenario_toml`, so it can be rerun "
+          "with `airdrop montecarlo`) and `<case>/impacts.csv` (every run of every policy).", ""]
+    return "\n".join(L)
