@@ -361,7 +361,6 @@ def reproduce(
     results.json with each metric beside the thesis's value."""
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
     from rich.progress import TimeElapsedColumn
-
     from rich.text import Text
 
     from .reproduce import PARTS, run
@@ -377,8 +376,7 @@ def reproduce(
         def progress(text, done=None, total=None):
             if text in PARTS or text == "writing the report":
                 bar.update(parts, description=f"part: {text}", completed=done)
-                bar.update(stage, description="", completed=0, total=None)
-            elif total is not None and total != len(PARTS):
+            elif total is not None:
                 bar.update(stage, description=text, completed=done, total=total)
             else:
                 bar.update(stage, description=text, completed=0, total=None)
