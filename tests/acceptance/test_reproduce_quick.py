@@ -166,6 +166,37 @@ def test_bad_out_is_one_line_and_exit_2(tmp_path):
     assert "Traceback" not in r.stderr
 
 
+def test_verdict_rules():
+    """The better / equal / worse rules of airdrop.reproduce.report, on made-up numbers."""
+    from airdrop.reproduce.report import verdict, wilson
+
+    def opt(cep, lo, hi):
+        return {"dispersion": {"optimized": {"cep50_m": cep, "cep50_ci_m": [lo, hi],
+                                             "runs": 500}}}
+    # a CEP: the thesis's 19 m against our bootstrap interval
+    assert verdict("dispersion.optimized.cep50_m", opt(20.0, 17.0, 23.0)) == "equal"
+    assert verdict("dispersion.optimized.cep50_m", opt(15.0, 13.0, 17.0)) == "better"
+    assert verdict("dispersion.optimized.cep50_m", opt(30.0, 26.0, 34.0)) == "worse"
+    # a count: 9 of 500 in the thesis, against the Wilson interval of our rate
+    lo, hi = wilson(9, 500)
+    assert lo < 6 / 500 < 9 / 500 < 12 / 500 < hi
+    hits = {"exclusion": {"case7": {"hits": 9, "runs": 500, "cep50_m": 150.0}}}
+    assert verdict("exclusion.case7.hits", hits) == "equal"
+    hits["exclusion"]["case7"]["hits"] = 40
+    assert verdict("exclusion.case7.hits", hits) == "worse"
+    # a zone fraction, judged by its distance to the ideal 2/3 (thesis: 67.3 %)
+    mz = {"multizone": {"case9": {"u1": 0.50, "u2": 0.5, "runs": 300}}}
+    assert verdict("multizone.case9.u1", mz) == "worse"
+    mz["multizone"]["case9"]["u1"] = 0.665
+    assert verdict("multizone.case9.u1", mz) == "equal"
+    # no verdict: run counts, times, the calibrated fixed CEP, metrics without thesis values
+    assert verdict("dispersion.fixed.cep50_m",
+                   {"dispersion": {"fixed": {"cep50_m": 81.0, "runs": 500}}}) is None
+    assert verdict("exclusion.case7.runs", hits) is None
+    assert verdict("backprop.case1.mean_error_m",
+                   {"backprop": {"case1": {"mean_error_m": 3.0}}}) is None
+
+
 @pytest.mark.slow
 def test_full_reproduction_meets_the_issue_checks(tmp_path):
     """The issue's checks on the full-size run (tens of minutes on 2 cores): Fig. 5.5
