@@ -309,9 +309,11 @@ def montecarlo(
             ("time under main [s]", "mean_time_under_main_s", "{:.1f}")]
     keys += [(k, k, "{:.1%}") for k in sorted({k for v in m.values() for k in v
                                                  if k.startswith("fraction_")})]
+    from rich.markup import escape
+
     for label, key, fmt in keys:
         if any(key in v for v in m.values()):
-            table.add_row(label, *("" if key not in v else fmt.format(v[key])
+            table.add_row(escape(label), *("" if key not in v else fmt.format(v[key])
                                    for v in m.values()))
     console.print(table)
     for w in study.warnings:
