@@ -62,6 +62,7 @@ class Sizes:
     trade_points: tuple
     trade_runs: int
     fig54_samples: tuple
+    matched_variant: bool
     exclusion_samples: int
     exclusion_runs: int
     multizone_samples: int
@@ -74,7 +75,7 @@ FULL = Sizes(quick=False, workers=None, bvp_samples=500, backprop_samples=500_00
              reference_runs=500, reference_draws=32,
              trade_points=tuple((n, dr) for n in (100_000, 250_000, 500_000, 1_250_000)
                                 for dr in (4.0, 8.0, 20.0, 40.0)),
-             trade_runs=500, fig54_samples=(250_000, 1_250_000),
+             trade_runs=500, fig54_samples=(250_000, 1_250_000), matched_variant=True,
              exclusion_samples=500_000, exclusion_runs=500, multizone_samples=500_000,
              case9_runs=300, case10_runs=250)
 
@@ -87,7 +88,8 @@ QUICK = Sizes(quick=True, workers=1, bvp_samples=60, backprop_samples=12_000,
               backprop_validation=8_000, dispersion_samples=40_000, dispersion_runs=100,
               reference_runs=4, reference_draws=4,
               trade_points=((15_000, 4.0), (40_000, 4.0), (40_000, 20.0)), trade_runs=100,
-              fig54_samples=(15_000, 40_000), exclusion_samples=40_000, exclusion_runs=100,
+              fig54_samples=(15_000, 40_000), matched_variant=False,
+              exclusion_samples=40_000, exclusion_runs=100,
               multizone_samples=40_000, case9_runs=100, case10_runs=100)
 
 
@@ -107,11 +109,17 @@ def _gaussian(mean):
 
 def fig55_scenario(sz: Sizes, *, centre_y_m: float, half_width_m: float, samples: int,
                    resolution_m: float = 4.0, runs: int | None = None,
-                   policies=("fixed", "optimized"), seed: int = 55) -> dict:
+                   policies=("fixed", "optimized"), seed: int = 55,
+                   matched_uncertainty: bool = False,
+                   smooth_bins: float = FIG55_SMOOTH_BINS) -> dict:
     """Fig. 5.5 / 5.6: constant 7 m/s east wind, Gaussian inverse cost map at (0, 1300) m,
     release x = 0 and y uniform over ``centre_y_m +- half_width_m``, C_d and wind magnitude
-    perturbed, fixed policy at 625 m."""
-    return {
+    perturbed, fixed policy at 625 m.  ``matched_uncertainty`` plans without the wind-direction
+    uncertainty, which the runs do not draw (a variant; the thesis plans with all three)."""
+    extra = ({"uncertainty": {"wind_direction_offset_rad": {
+        "distribution": "norm", "params": {"loc": 0.0, "scale": 0.0}}}}
+        if matched_uncertainty else {})
+    return {**extra,
         "name": "fig5.5-dispersion",
         "description": "Thesis Fig. 5.5: dispersion reduction, constant wind",
         "wind": {"kind": "constant", "velocity_ms": list(FIG55_WIND)},
@@ -119,7 +127,7 @@ def fig55_scenario(sz: Sizes, *, centre_y_m: float, half_width_m: float, samples
         "transition": {"altitude_m": FIG55_FIXED_M},
         "simulation": {"seed": seed},
         "planner": {**_planner(samples, [_gaussian(FIG55_TARGET)], resolution_m=resolution_m),
-                    "smooth_bins": FIG55_SMOOTH_BINS},
+                    "smooth_bins": float(smooth_bins)},
         "montecarlo": {"runs": int(runs or sz.dispersion_runs), "seed": seed,
                        "release_centre": [0.0, float(centre_y_m)],
                        "release_area_m": [0.0, 2.0 * float(half_width_m)],
@@ -193,7 +201,10 @@ FIG55_CHOICE = (
     "these draws.  The slices are smoothed by {smooth:g} bins (`planner.smooth_bins`, ours, "
     "not the thesis's) against estimator noise; the planner propagates all three Appendix B "
     "uncertainties, as the thesis assumes throughout Chapter 5, although the runs perturb only "
-    "C_d and the wind magnitude.")
+    "C_d and the wind magnitude.  The Fig. 5.6 trade study (and Fig. 5.4) uses unsmoothed "
+    "slices, as the thesis's: N and Delta r act through the slices' noise, which smoothing "
+    "would hide.  Cases 3 and 4 are released at y = 150 m and 350 m, as in the thesis, with "
+    "one draw of C_d and wind magnitude each.")
 REFERENCE_CHOICE = (
     "The reference is the brute-force expected-value policy "
     "(`airdrop.montecarlo.ExpectedValuePolicy`: every candidate z_t scored by flying {draws} "

@@ -123,7 +123,9 @@ def _examples(study, centre_y, half_width, params34):
         cases[f"case{case}"] = {
             "miss_m": float(np.hypot(float(imp.impact_x_m[k]) - FIG55_TARGET[0],
                                      float(imp.impact_y_m[k]) - FIG55_TARGET[1])),
-            "transition_altitude_m": float(imp.transition_altitude_m[k])}
+            "transition_altitude_m": float(imp.transition_altitude_m[k]),
+            "main_drag_coefficient": float(params34.main_drag_coefficient[k]),
+            "wind_magnitude_scale": float(params34.wind_magnitude_scale[k])}
     diag = []
     for i, y in enumerate(ys):
         loc = line_of_control((0.0, y), 4000.0, wind, vehicle=study.vehicle,
@@ -199,6 +201,15 @@ def run_dispersion(sz: Sizes, out: Path, say) -> Part:
                          title=f"Reference vs optimized on the same draws: {n_ref} runs")
     figs.append(("Fig. 5.5 (ours): the brute-force reference policy on the same draws as the "
                  "optimizer", str(path.relative_to(out))))
+    if sz.matched_variant:
+        say("Fig. 5.5 variant: optimized, planned without the direction uncertainty")
+        mv = _study(fig55_scenario(sz, centre_y_m=centre_y, half_width_m=hw,
+                                   samples=sz.dispersion_samples, policies=["optimized"],
+                                   matched_uncertainty=True), "Fig. 5.5 variant", say)
+        results["optimized_matched_uncertainty"] = _policy_metrics(mv.campaign.metrics["optimized"])
+        notes.append("Variant (`optimized_matched_uncertainty`, not a thesis case): the optimizer "
+                     "on slices planned for the uncertainty the runs draw (C_d and wind "
+                     "magnitude; no wind-direction uncertainty), flown on the same draws.")
     diag["z_inf_m"] = main.z_inf_m
     diag["inflation_time_s"] = main.inflation_time_s
 
@@ -213,18 +224,16 @@ def run_dispersion(sz: Sizes, out: Path, say) -> Part:
                                              title="Cases 3 and 4: optimized transition")
                      .relative_to(out))))
 
-    # Fig. 5.6: trade study (the Fig. 5.5 study is its (N, 4 m) point when the runs agree)
+    # Fig. 5.6: trade study, unsmoothed slices as the thesis's (the same draws as Fig. 5.5 when
+    # the runs agree)
     rows, configs = [], {}
     for j, (n, dr) in enumerate(sz.trade_points):
-        if n == sz.dispersion_samples and dr == 4.0 and sz.trade_runs == sz.dispersion_runs:
-            s = main
-        else:
-            say(f"Fig. 5.6 trade study {j + 1}/{len(sz.trade_points)}: N = {n:,}, "
-                f"Delta r = {dr:g} m")
-            s = _study(fig55_scenario(sz, centre_y_m=centre_y, half_width_m=hw, samples=n,
-                                      resolution_m=dr, runs=sz.trade_runs,
-                                      policies=["optimized"]),
-                       f"Fig. 5.6 N = {n:,} dr = {dr:g}", say)
+        say(f"Fig. 5.6 trade study {j + 1}/{len(sz.trade_points)}: N = {n:,}, "
+            f"Delta r = {dr:g} m")
+        s = _study(fig55_scenario(sz, centre_y_m=centre_y, half_width_m=hw, samples=n,
+                                  resolution_m=dr, runs=sz.trade_runs, policies=["optimized"],
+                                  smooth_bins=0.0),
+                   f"Fig. 5.6 N = {n:,} dr = {dr:g}", say)
         om = s.campaign.metrics["optimized"]
         rows.append({"n": int(n), "dr_m": float(dr), "cep50_m": om["cep50_m"],
                      "cep90_m": om["cep90_m"],
@@ -233,7 +242,7 @@ def run_dispersion(sz: Sizes, out: Path, say) -> Part:
         if dr == 4.0 and n in sz.fig54_samples:
             configs[n] = s.onboard["optimized"]
     results["trade_study"] = rows
-    figs.append(("Fig. 5.6: CEP vs Delta r and N (optimized)",
+    figs.append(("Fig. 5.6: CEP vs Delta r and N (optimized, unsmoothed slices)",
                  str(save(trade_study_figure(rows), out / "figures/fig5_6_trade_study.png")
                      .relative_to(out))))
 
