@@ -25,13 +25,22 @@ from .exports import write_case
 from .part import Part
 
 
-def _case(campaign, name, excl) -> dict:
+def _downwind(loc) -> np.ndarray:
+    """Unit vector from the line of control's z_t,min end to its z_t,max end: downwind."""
+    d = loc.impact_xy_m[-1] - loc.impact_xy_m[0]
+    return d / np.hypot(*d)
+
+
+def _case(campaign, name, excl, downwind) -> dict:
     imp = campaign.impacts[name]
     xy = np.column_stack([imp.impact_x_m.values, imp.impact_y_m.values])
     xy = xy[np.all(np.isfinite(xy), axis=1)]
     m = campaign.metrics[name]
+    err = xy.mean(axis=0) - np.asarray(EXCL_TARGET)
     return {"cep50_m": m["cep50_m"], "cep90_m": m["cep90_m"], "hits": int(hits_in(xy, excl)),
             "runs": m["runs"], "cep50_ci_m": list(m["cep50_ci_m"]),
+            "mean_along_wind_error_m": float(err @ downwind),
+            "mean_crosswind_error_m": float(err @ np.array([-downwind[1], downwind[0]])),
             "mean_time_under_main_s": m.get("mean_time_under_main_s")}
 
 
@@ -53,10 +62,11 @@ def run_exclusion(sz: Sizes, out: Path, say) -> Part:
                   progress=progress("Case 6"))
     write_case(a, out / "cases5-8")
     write_case(b, out / "case6")
-    results = {"case5": _case(a.campaign, "fixed", excl),
-               "case6": _case(b.campaign, "optimized", excl),
-               "case7": _case(a.campaign, "optimized", excl),
-               "case8": _case(a.campaign, "no_uncertainty", excl)}
+    down = _downwind(a.line_of_control)
+    results = {"case5": _case(a.campaign, "fixed", excl, down),
+               "case6": _case(b.campaign, "optimized", excl, down),
+               "case7": _case(a.campaign, "optimized", excl, down),
+               "case8": _case(a.campaign, "no_uncertainty", excl, down)}
     same = bool(np.array_equal(a.campaign.impacts["fixed"].release_y_m.values,
                                b.campaign.impacts["optimized"].release_y_m.values))
     cx, cy = a.release_centre_xy_m
@@ -77,6 +87,7 @@ def run_exclusion(sz: Sizes, out: Path, say) -> Part:
     note = EXCLUSION_CHOICE.format(x0=EXCL_RECT[0], x1=EXCL_RECT[1], y0=EXCL_RECT[2],
                                    y1=EXCL_RECT[3])
     diag = {"release_centre_xy_m": list(a.release_centre_xy_m), "same_draws_case6": same,
+            "downwind_unit_xy": down.tolist(),
             "z_inf_m": a.z_inf_m, "warnings": list(a.warnings) + list(b.warnings)}
     return Part("exclusion", results, figs, [note], diagnostics=diag,
                 seconds=time.perf_counter() - t0)

@@ -10,6 +10,8 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
+import numpy as np
+
 from ..plotting import plot_campaign
 from ..policy import FixedAltitude
 from ..scenario import parse_scenario
@@ -47,6 +49,18 @@ def run_multizone(sz: Sizes, out: Path, say) -> Part:
                                   "outside": o["fraction_outside"], "runs": o["runs"],
                                   "fixed_u1": f["fraction_U1"], "fixed_u2": f["fraction_U2"],
                                   "fixed_outside": f["fraction_outside"]}
+        # where the impacts outside both zones went: across the wind (beyond the zones'
+        # x extent, which no z_t can change) or along it (past the ends or into the gap)
+        imp = st.campaign.impacts["optimized"]
+        x, y = imp.impact_x_m.values, imp.impact_y_m.values
+        ok = np.isfinite(x) & np.isfinite(y)
+        x, y = x[ok], y[ok]
+        inside = np.zeros(x.size, bool)
+        for r in st.regions.values():
+            inside |= r.contains(x, y)
+        w = MZ9_HALF_WIDTH_M if case == 9 else MZ10_HALF_WIDTH_M
+        results[f"case{case}"]["outside_crosswind"] = float((~inside & (np.abs(x) > w)).mean())
+        results[f"case{case}"]["outside_along_wind"] = float((~inside & (np.abs(x) <= w)).mean())
         loc = st.line_of_control
         span = (float(loc.impact_xy_m[:, 1].min()), float(loc.impact_xy_m[:, 1].max()))
         diag[f"case{case}"] = {"line_of_control_y_m": list(span),

@@ -37,7 +37,8 @@ def wilson(k: float, n: float) -> tuple:
     d = 1 + Z95 ** 2 / n
     c = (p + Z95 ** 2 / (2 * n)) / d
     h = Z95 * math.sqrt(p * (1 - p) / n + Z95 ** 2 / (4 * n * n)) / d
-    return (max(0.0, c - h), min(1.0, c + h))
+    # exact ends for 0 and n (c - h is then 0 or c + h 1 only up to rounding)
+    return (0.0 if k <= 0 else max(0.0, c - h), 1.0 if k >= n else min(1.0, c + h))
 
 
 def _get(tree, path):
@@ -147,41 +148,76 @@ def checks(results: dict, diagnostics: dict) -> list:
         if nom:
             gaps = [n["deploy_altitude_m"] - n["deploy_altitude_needed_m"] for n in nom]
             miss = [n["along_wind_miss_m"] for n in nom]
-            why = ("even unperturbed drops land short: from three release points the optimizer "
-                   f"deployed the main {min(gaps):+.0f} to {max(gaps):+.0f} m from the altitude "
-                   "the nominal line of control needs to hit the target, missing by "
-                   f"{min(miss):+.0f} to {max(miss):+.0f} m along the wind.  The inflation "
-                   "compensation is not the cause (a fixed policy deploying at the same "
-                   "altitudes lands at the same points); the bias is in the decision, i.e. the "
-                   "arg max of phi_d(z) over the slices and the drogue prediction feeding it")
+            lo, hi = min(gaps), max(gaps)
+            why = (f"unperturbed drops miss too: from three release points the optimizer "
+                   f"deployed the main {lo:+.0f} to {hi:+.0f} m from the altitude at which the "
+                   "nominal line of control hits the target, missing by "
+                   f"{min(miss):+.0f} to {max(miss):+.0f} m along the wind (so the bias is in "
+                   "the decision: the z_t* it picks and its inflation compensation)")
+        re_, oe = ref.get("mean_along_wind_error_m"), opt.get("mean_along_wind_error_m")
+        if _number(re_) and _number(oe) and re_ * oe > 0 and abs(re_) >= 0.5 * abs(oe):
+            why += (f"{'; ' if why else ''}the brute-force expected-value reference is biased "
+                    f"the same way ({re_:+.1f} m against the optimizer's {oe:+.1f} m on the "
+                    f"same {ref.get('runs')} draws): maximizing the "
+                    "expected inverse cost when the scatter grows with the time under the main "
+                    "favours lower deployments (the thesis's own remark on Fig. 5.17)")
+        mv = d.get("optimized_matched_uncertainty", {}).get("mean_along_wind_error_m")
+        if _number(mv):
+            why += (f"{'; ' if why else ''}planned without the wind-direction uncertainty the "
+                    f"Fig. 5.5 runs do not draw (the thesis plans with all three), the "
+                    f"optimizer's mean along-wind error is {mv:+.1f} m")
         out.append(_check("Fig. 5.5: along-wind bias", "optimized mean along-wind error "
                           "within +-5 m", f"{e:+.1f} m", abs(e) <= 5.0, why))
-    c7 = results.get("exclusion", {}).get("case7", {})
+    ex = results.get("exclusion", {})
+    c7 = ex.get("case7", {})
     if _number(c7.get("hits")):
         rate = c7["hits"] / c7["runs"]
+        why = ("the exclusion rectangle and the wind profile are stand-ins (the thesis gives "
+               "neither), so hits and CEP depend on that geometry")
+        along = {c: ex.get(c, {}).get("mean_along_wind_error_m") for c in
+                 ("case5", "case6", "case7", "case8")}
+        if all(_number(v) for v in along.values()):
+            def side(v):
+                return f"{abs(v):.0f} m {'upwind' if v < 0 else 'downwind'}"
+            why += (f".  Case 7's impacts lie on average {side(along['case7'])} of the target "
+                    f"(Case 6, planned without the zone: {side(along['case6'])}; Case 8, "
+                    f"planned without uncertainty: {side(along['case8'])}): runs that must "
+                    "avoid the zone move along the wind to one of its ends, and with "
+                    "uncertainty the slices favour the upwind end (lower deployments, the "
+                    "thesis's remark on Fig. 5.17); that is what raises the CEP.  The fixed "
+                    f"policy (Case 5) is itself at {_f(ex['case5']['cep50_m'], '{:.0f}')} m "
+                    f"against the thesis's 186 m, its impacts {side(along['case5'])} of the "
+                    "target: the release box is centred on the CARP (mid-window) and the fixed "
+                    "policy deploys at 625 m")
         out.append(_check("Table 5.1: Case 7", "hits <= 9 of 500 and 50 % CEP <= 153 m",
                           f"{c7['hits']} of {c7['runs']} ({500 * rate:.1f} per 500), CEP "
                           f"{c7['cep50_m']:.1f} m", rate <= 9 / 500 and c7["cep50_m"] <= 153.0,
-                          "the exclusion rectangle and wind profile are stand-ins (the thesis's "
-                          "are not given), so hits and CEP depend on that geometry; a run whose "
-                          "line of control crosses the rectangle from end to end cannot avoid "
-                          "it by choosing z_t"))
+                          why))
     mz = results.get("multizone", {})
+
+    def spill(m):
+        if not (_number(m.get("outside_crosswind")) and _number(m.get("outside_along_wind"))):
+            return ""
+        return (f"; {m['outside']:.1%} land outside both zones: "
+                f"{m['outside_crosswind']:.1%} across the wind (beyond the zones' x extent, "
+                f"which no z_t changes), {m['outside_along_wind']:.1%} along it (past the "
+                "ends or in the gap)")
+
     c9 = mz.get("case9", {})
     if _number(c9.get("u1")):
         noise = 100 * Z95 * math.sqrt(2 / 9 / max(c9["runs"], 1))
         out.append(_check("Case 9 split", "U1 within 3 points of 2/3 and U2 of 1/3",
                           f"U1 {c9['u1']:.1%}, U2 {c9['u2']:.1%} ({c9['runs']} runs)",
                           abs(c9["u1"] - 2 / 3) <= 0.03 and abs(c9["u2"] - 1 / 3) <= 0.03,
-                          "sampling z_t* from phi_d (Eq. 36) matches the zones' masses only "
-                          "as well as the diffused slices at altitude resolve the zones' edges "
-                          f"(binomial noise alone: +-{noise:.1f} points)"))
+                          f"U1/U2 = {c9['u1'] / max(c9['u2'], 1e-9):.2f} (ideal 2): sampling "
+                          "z_t* from phi_d (Eq. 36) matches the zones' masses only as well as "
+                          "the slices, diffused at altitude, resolve the zones' edges"
+                          + spill(c9) + f" (95 % binomial noise: +-{noise:.1f} points)"))
     c10 = mz.get("case10", {})
     if _number(c10.get("outside")):
         out.append(_check("Case 10 outside both", "<= 10 %", f"{c10['outside']:.1%} "
                           f"({c10['runs']} runs)", c10["outside"] <= 0.10,
-                          "impacts spill over the zones' edges and into the gap: the crosswind "
-                          "scatter is not controllable and the slices blur the zones' edges"))
+                          "the zones are smaller and apart" + spill(c10)))
     out.append(_check("Table 5.2: road median reduced by >= 71 %", "median distance to road "
                       "reduced by >= 71 %", ROADS_STATUS, None,
                       "the road-network builder is another issue (scenario creator)"))
@@ -327,7 +363,8 @@ def render(results: dict, parts: dict, checklist: list, verdict_map: dict, meta:
     if p:
         d = results["dispersion"]
         L += ["## 3. Dispersion reduction: Cases 3-4, Fig. 5.3-5.6", ""]
-        for pol in ("fixed", "optimized", "reference", "optimized_on_reference_draws"):
+        for pol in ("fixed", "optimized", "reference", "optimized_on_reference_draws",
+                    "optimized_matched_uncertainty"):
             if pol in d:
                 L += [f"**{pol}**", ""]
                 L += _metric_table(results, verdict_map, f"dispersion.{pol}") + [""]
@@ -338,9 +375,15 @@ def render(results: dict, parts: dict, checklist: list, verdict_map: dict, meta:
               f"{_fmt(d['fixed']['cep50_m'])} m.", ""]
         for c in ("case3", "case4"):
             if c in d:
-                L.append(f"Case {c[-1]}: miss {d[c]['miss_m']:.1f} m, main deployed at "
-                         f"{d[c]['transition_altitude_m']:.0f} m.")
-        L += ["", "**Fig. 5.6 trade study** (optimized policy, the Fig. 5.5 draws)", "",
+                L.append(f"Case {c[-1]} (thesis: 'impacts very near the center'): miss "
+                         f"{d[c]['miss_m']:.1f} m, main deployed at "
+                         f"{d[c]['transition_altitude_m']:.0f} m, drawn C_d "
+                         f"{d[c].get('main_drag_coefficient', math.nan):.3f} and wind scale "
+                         f"{d[c].get('wind_magnitude_scale', math.nan):.3f} (a wind scale away "
+                         "from 1 moves the impact after the main opens, which no z_t can undo: 7 m "
+                         "per percent of scale over 100 s under the main in this 7 m/s wind).")
+        L += ["", "**Fig. 5.6 trade study** (optimized policy, the Fig. 5.5 draws, unsmoothed "
+              "slices as the thesis's)", "",
               "| N | Delta r [m] | 50 % CEP [m] | 90 % CEP [m] | mean along-wind error [m] |",
               "|---:|---:|---:|---:|---:|"]
         for r in d.get("trade_study", []):
