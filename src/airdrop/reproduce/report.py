@@ -365,6 +365,10 @@ def render(results: dict, parts: dict, checklist: list, verdict_map: dict, meta:
         L += ["## 3. Dispersion reduction: Cases 3-4, Fig. 5.3-5.6", ""]
         for pol in ("fixed", "optimized", "reference", "optimized_on_reference_draws",
                     "optimized_matched_uncertainty"):
+            if pol == "optimized_on_reference_draws" and d.get(pol) == d.get("optimized"):
+                L += ["(The reference flew the optimizer's draws: `optimized_on_reference_draws`"
+                      " is `optimized`.)", ""]
+                continue
             if pol in d:
                 L += [f"**{pol}**", ""]
                 L += _metric_table(results, verdict_map, f"dispersion.{pol}") + [""]

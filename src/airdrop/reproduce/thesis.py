@@ -43,8 +43,8 @@ THESIS = {
         "case8": {"cep50_m": 136.0, "hits": 23, "runs": 500},
     },
     "multizone": {
-        "case9": {"u1": 202 / 300, "u2": 98 / 300, "runs": 300,
-                  "fixed_u1": 158 / 300, "fixed_u2": 142 / 300},
+        "case9": {"u1": 202 / 300, "u2": 98 / 300, "outside": 0.0, "runs": 300,
+                  "fixed_u1": 158 / 300, "fixed_u2": 142 / 300, "fixed_outside": 0.0},
         "case10": {"u1": 166 / 250, "u2": 59 / 250, "outside": 25 / 250, "runs": 250,
                    "fixed_u1": 127 / 250, "fixed_u2": 48 / 250, "fixed_outside": 0.30},
     },
