@@ -172,14 +172,8 @@ class SliceTable:
         each slice, linear in altitude between the two bracketing slices; 0 outside a slice's
         extent, outside the slices' altitude range and at non-finite points.
         """
-        x, y, z = np.broadcast_arrays(np.asarray(x, float), np.asarray(y, float),
-                                      np.asarray(z, float))
-        ok = np.isfinite(x) & np.isfinite(y) & np.isfinite(z)
+        x, y, z, ok = self._finite_points(x, y, z)
         a = self._asc
-        ok &= (z >= a[0] - _TOL_M) & (z <= a[-1] + _TOL_M)
-        x = np.where(ok, x, 0.0)
-        y = np.where(ok, y, 0.0)
-        z = np.where(ok, z, a[0])
         if a.size == 1:
             lo = np.zeros(z.shape, dtype=np.intp)
             return np.where(ok, self._bilinear(self._order[lo], x, y), 0.0)
@@ -189,18 +183,22 @@ class SliceTable:
             + t * self._bilinear(self._order[k + 1], x, y)
         return np.where(ok, v, 0.0)
 
-    def density_spline(self, x, y, z):
-        """phi_xy [m-2] as a quadratic B-spline in x-y (bin values as coefficients, edge bins
-        held out to the grid's edges, zero beyond), linear in altitude between the bracketing
-        slices; 0 outside the slices' altitude range and at non-finite points."""
+    def _finite_points(self, x, y, z):
+        """Broadcast ``x, y, z``; points that are not finite or outside the slices' altitudes
+        are moved to a harmless place and flagged False in ``ok``."""
         x, y, z = np.broadcast_arrays(np.asarray(x, float), np.asarray(y, float),
                                       np.asarray(z, float))
         ok = np.isfinite(x) & np.isfinite(y) & np.isfinite(z)
         a = self._asc
         ok &= (z >= a[0] - _TOL_M) & (z <= a[-1] + _TOL_M)
-        x = np.where(ok, x, 0.0)
-        y = np.where(ok, y, 0.0)
-        z = np.where(ok, z, a[0])
+        return np.where(ok, x, 0.0), np.where(ok, y, 0.0), np.where(ok, z, a[0]), ok
+
+    def density_spline(self, x, y, z):
+        """phi_xy [m-2] as a quadratic B-spline in x-y (bin values as coefficients, edge bins
+        held out to the grid's edges, zero beyond), linear in altitude between the bracketing
+        slices; 0 outside the slices' altitude range and at non-finite points."""
+        x, y, z, ok = self._finite_points(x, y, z)
+        a = self._asc
         if a.size == 1:
             return np.where(ok, self._spline(self._order[np.zeros(z.shape, np.intp)], x, y), 0.0)
         k = np.minimum(np.maximum(np.searchsorted(a, z, side="right") - 1, 0), a.size - 2)
