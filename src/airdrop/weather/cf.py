@@ -1,0 +1,221 @@
+"""Generic CF-convention forecasts (GFS/ERA5-style netCDF, or GRIB through cfgrib) -> GridWind.
+
+Variables are found by CF ``standard_name`` first, then by common short names:
+
+* wind: ``eastward_wind`` / ``northward_wind`` (``u``, ``v``, ``ugrd``, ``vgrd``, ``U``, ``V``)
+  [m s-1], optional ``upward_air_velocity`` (``w``) [m s-1];
+* coordinates: ``latitude`` / ``longitude`` (1-D for a regular grid, or 2-D);
+* level heights, one of: ``geopotential_height`` (``gh``, ``z`` in m) [m above sea level],
+  ``geopotential`` (``z`` in m2 s-2, divided by g0 = 9.80665 m s-2), or a vertical coordinate
+  with ``standard_name = height`` (or ``positive = up`` and units m), taken as height above
+  ground;
+* for heights above sea level, the ground: ``surface_altitude`` [m], ``surface_geopotential``
+  [m2 s-2] (``orog``) or the option ``ground_elevation_m``.
+
+Winds on latitude/longitude grids are earth-relative; no rotation is applied.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import InputError
+from .checks import MAX_GROUND_GAP_M, existing_file
+from .gridding import columns_to_grid
+from .projection import to_local
+from .wrf import select_time
+
+G0 = 9.80665  # m s-2, WMO standard gravity (geopotential to geopotential height)
+
+_NAMES = {
+    "eastward_wind": ("u", "ugrd", "UGRD", "U", "u_wind", "uwnd"),
+    "northward_wind": ("v", "vgrd", "VGRD", "V", "v_wind", "vwnd"),
+    "upward_air_velocity": ("w", "W"),
+    "latitude": ("latitude", "lat"),
+    "longitude": ("longitude", "lon"),
+    "geopotential_height": ("gh", "hgt", "HGT", "zg"),
+    "geopotential": ("z", "geopotential"),
+    "surface_altitude": ("orog", "orography", "hgt_sfc", "surface_altitude"),
+    "surface_geopotential": ("z_sfc", "surface_geopotential"),
+}
+
+
+def find(ds, standard_name: str):
+    """The variable with this CF ``standard_name`` (or a common short name), else ``None``."""
+    for name, var in ds.variables.items():
+        if var.attrs.get("standard_name") == standard_name:
+            return ds[name]
+    for name in _NAMES.get(standard_name, ()):
+        if name in ds.variables:
+            var = ds[name]
+            if standard_name == "geopotential" and "m2" not in str(var.attrs.get("units", "m2")):
+                continue
+            if standard_name == "geopotential_height" and "m2" in str(var.attrs.get("units", "")):
+                continue
+            return var
+    return None
+
+
+def read_cf(path, *, time=None, origin=None, box_m=None, resolution_m=None,
+            altitude_step_m: float = 100.0, top_m=None, ground_elevation_m=None,
+            out_of_bounds: str = "error", drop_altitude_m=None,
+            max_ground_gap_m: float = MAX_GROUND_GAP_M):
+    """Read a CF netCDF u/v forecast as a 3D wind grid (see the module docstring).
+
+    Parameters are those of :func:`airdrop.weather.wrf.read_wrfout`, plus ``ground_elevation_m``
+    [m above sea level] for files whose heights are above sea level and that carry no surface
+    altitude.
+    """
+    import xarray as xr
+
+    path = existing_file(path, "CF netCDF")
+    try:
+        ds = xr.open_dataset(path)
+    except (OSError, ValueError):
+        raise InputError("wind.file", str(path), "must be a netCDF file (CF u/v)") from None
+    with ds:
+        return from_dataset(ds.load(), path.name, str(path), "cf_netcdf", time=time,
+                            origin=origin, box_m=box_m, resolution_m=resolution_m,
+                            altitude_step_m=altitude_step_m, top_m=top_m,
+                            ground_elevation_m=ground_elevation_m, out_of_bounds=out_of_bounds,
+                            drop_altitude_m=drop_altitude_m, max_ground_gap_m=max_ground_gap_m)
+
+
+def read_grib(path, *, type_of_level: str = "isobaricInhPa", **options):
+    """Read GRIB u/v on one level type through cfgrib, then as :func:`read_cf`.
+
+    Needs the optional ``cfgrib`` package (``pip install 'airdrop[grib]'``).
+    """
+    path = existing_file(path, "GRIB")
+    try:
+        import cfgrib  # noqa: F401
+    except ImportError:
+        raise InputError("wind.format", "grib", "needs the optional package cfgrib with "
+                         "eccodes (pip install 'airdrop[grib]')") from None
+    import xarray as xr
+
+    try:
+        ds = xr.open_dataset(path, engine="cfgrib", backend_kwargs={
+            "filter_by_keys": {"typeOfLevel": type_of_level}, "indexpath": ""})
+    except Exception as exc:  # cfgrib raises a variety of errors on unreadable input
+        raise InputError("wind.file", str(path), f"must be a readable GRIB file ({exc})") \
+            from None
+    with ds:
+        return from_dataset(ds.load(), path.name, str(path), "grib", **options)
+
+
+def from_dataset(ds, name, path, kind, *, time=None, origin=None, box_m=None,
+                 resolution_m=None, altitude_step_m=100.0, top_m=None, ground_elevation_m=None,
+                 out_of_bounds="error", drop_altitude_m=None, max_ground_gap_m=MAX_GROUND_GAP_M):
+    """Grid an xarray Dataset holding CF u/v (the common part of :func:`read_cf` and
+    :func:`read_grib`)."""
+    u, v = find(ds, "eastward_wind"), find(ds, "northward_wind")
+    if u is None or v is None:
+        raise InputError(f"{name}: variables", sorted(map(str, ds.data_vars))[:12],
+                         "must include eastward_wind and northward_wind (standard_name) or "
+                         "u and v")
+    lat, lon = find(ds, "latitude"), find(ds, "longitude")
+    if lat is None or lon is None:
+        raise InputError(f"{name}: coordinates", sorted(map(str, ds.coords))[:12],
+                         "must include latitude and longitude")
+    # order: ascending latitude and longitude for regular grids
+    if lat.ndim == 1 and lat.dims[0] in ds.dims:
+        ds = ds.sortby(lat.dims[0])
+    if lon.ndim == 1 and lon.dims[0] in ds.dims:
+        ds = ds.sortby(lon.dims[0])
+    u, v = find(ds, "eastward_wind"), find(ds, "northward_wind")
+    lat, lon = find(ds, "latitude"), find(ds, "longitude")
+    w = find(ds, "upward_air_velocity")
+    horiz = tuple(dict.fromkeys(lat.dims + lon.dims))
+    time_dim = next((d for d in u.dims if d in ("time", "valid_time", "Time", "t")), None)
+    when = None
+    sel = {}
+    if time_dim is not None:
+        times = ds[time_dim].values if time_dim in ds.coords else np.arange(ds.sizes[time_dim])
+        (i0, i1), f = select_time(times, time) if np.issubdtype(times.dtype, np.datetime64) \
+            else (select_time(np.arange(len(times)), time if time is not None else 0))
+        sel = {"i0": i0, "i1": i1, "f": f, "dim": time_dim}
+        t = times[i0] + (times[i1] - times[i0]) * f if f else times[i0]
+        when = str(t)
+
+    def at_time(var):
+        if var is None:
+            return None
+        if sel and sel["dim"] in var.dims:
+            a = var.isel({sel["dim"]: sel["i0"]}).values.astype(float)
+            if sel["f"]:
+                a = (1 - sel["f"]) * a + sel["f"] * var.isel({sel["dim"]: sel["i1"]}).values
+            return var.isel({sel["dim"]: 0}, drop=True).copy(data=a)
+        return var
+
+    u, v, w = at_time(u), at_time(v), at_time(w)
+    vdims = [d for d in u.dims if d not in horiz]
+    if len(vdims) != 1:
+        raise InputError(f"{name}: eastward_wind dims", list(u.dims),
+                         "must be (level, latitude, longitude) plus an optional time")
+    vdim = vdims[0]
+    order = (vdim,) + horiz
+    height_msl, height_agl = _heights(ds, at_time, vdim, order, name)
+    if height_agl is None:
+        ground = _ground(ds, at_time, horiz, name, ground_elevation_m)
+        height_agl = height_msl - ground[None]
+    height_agl = np.where(height_agl >= 0.0, height_agl, np.nan)  # only levels above ground
+    U = u.transpose(*order).values.astype(float)
+    V = v.transpose(*order).values.astype(float)
+    Wv = np.zeros_like(U) if w is None else w.transpose(*order).values.astype(float)
+    if lat.ndim == 1:
+        LAT, LON = np.meshgrid(lat.values, lon.values, indexing="ij")
+    else:
+        LAT, LON = lat.transpose(*horiz).values, lon.transpose(*horiz).values
+    LON = (LON + 180.0) % 360.0 - 180.0
+    if origin is None:
+        j, i = LAT.shape[0] // 2, LAT.shape[1] // 2
+        origin = (float(LAT[j, i]), float(LON[j, i]))
+    x, y = to_local(LAT, LON, origin)
+    if box_m is None:
+        from .gridding import default_box
+
+        box_m = default_box(x, y)
+    if resolution_m is None:
+        resolution_m = float(np.median(np.abs(np.diff(x, axis=0))))
+    nz = U.shape[0]
+    wind = np.stack([V, U, Wv], axis=-1).reshape(nz, -1, 3).transpose(1, 0, 2)
+    grid = columns_to_grid(name, x.ravel(), y.ravel(), height_agl.reshape(nz, -1).T, wind,
+                           box=box_m, resolution_m=float(resolution_m),
+                           altitude_step_m=float(altitude_step_m), top_m=top_m,
+                           out_of_bounds=out_of_bounds, drop_altitude_m=drop_altitude_m,
+                           max_ground_gap_m=max_ground_gap_m)
+    grid.source = {"kind": kind, "path": path, "time": when, "origin": tuple(origin),
+                   "box_m": tuple(float(b) for b in box_m), "levels": int(nz),
+                   "level_dim": vdim}
+    return grid
+
+
+def _heights(ds, at_time, vdim, order, name):
+    gh = at_time(find(ds, "geopotential_height"))
+    if gh is not None and vdim in gh.dims:
+        return gh.transpose(*order).values.astype(float), None
+    gp = at_time(find(ds, "geopotential"))
+    if gp is not None and vdim in gp.dims:
+        return gp.transpose(*order).values.astype(float) / G0, None
+    coord = ds[vdim] if vdim in ds.variables else None
+    if coord is not None and (coord.attrs.get("standard_name") == "height" or (
+            coord.attrs.get("positive") == "up" and str(coord.attrs.get("units")) == "m")):
+        shape = tuple(ds.sizes[d] for d in order)
+        return None, np.broadcast_to(coord.values.astype(float)[:, None, None], shape).copy()
+    raise InputError(f"{name}: level heights", vdim, "need geopotential_height, geopotential "
+                     "(standard_name) or a vertical coordinate with standard_name = height")
+
+
+def _ground(ds, at_time, horiz, name, ground_elevation_m):
+    if ground_elevation_m is not None:
+        return np.full(tuple(ds.sizes[d] for d in horiz), float(ground_elevation_m))
+    sa = at_time(find(ds, "surface_altitude"))
+    if sa is not None:
+        return sa.transpose(*horiz).values.astype(float)
+    sg = at_time(find(ds, "surface_geopotential"))
+    if sg is not None:
+        return sg.transpose(*horiz).values.astype(float) / G0
+    raise InputError(f"{name}: ground", "no surface_altitude", "heights are above sea level: "
+                     "the file needs surface_altitude or surface_geopotential, or pass "
+                     "ground_elevation_m")

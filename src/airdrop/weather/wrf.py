@@ -1,0 +1,181 @@
+"""WRF model output (``wrfout`` netCDF) -> :class:`~airdrop.wind.GridWind`.
+
+Steps, for the selected time (an index, a datetime, or a time between two outputs, linearly
+interpolated):
+
+1. destagger: ``U`` from ``west_east_stag``, ``V`` from ``south_north_stag`` and ``W`` and the
+   geopotential ``PH + PHB`` from ``bottom_top_stag`` to the mass points (mean of the two
+   neighbours);
+2. heights above ground of the mass levels: ``(PH + PHB) / g - HGT`` with g = 9.81 m s-2 (WRF's
+   constant), destaggered in the vertical;
+3. grid-relative to earth-relative winds (:mod:`airdrop.weather.projection`; zero rotation for
+   Mercator, ``MAP_PROJ = 3``);
+4. ``XLAT``/``XLONG`` to the local frame around ``origin`` (default: the grid's centre point);
+5. resampling to a regular x, y, altitude grid over ``box_m`` (:mod:`airdrop.weather.gridding`).
+"""
+
+from __future__ import annotations
+
+from datetime import datetime
+
+import numpy as np
+
+from ..errors import InputError
+from .checks import MAX_GROUND_GAP_M, existing_file, require_variables
+from .gridding import columns_to_grid, default_box
+from .projection import LATLON, earth_relative, earth_relative_cos_sin, rotation_angle, to_local
+
+G_WRF = 9.81  # m s-2, WRF's gravity constant
+WRF_VARIABLES = ("Times", "U", "V", "PH", "PHB", "HGT", "XLAT", "XLONG")
+
+
+def read_wrfout(path, *, time=None, origin=None, box_m=None, resolution_m=None,
+                altitude_step_m: float = 100.0, top_m=None, out_of_bounds: str = "error",
+                drop_altitude_m=None, max_ground_gap_m: float = MAX_GROUND_GAP_M):
+    """Read one time of a ``wrfout`` file as a 3D wind grid in the local frame.
+
+    Parameters
+    ----------
+    path : path-like
+        WRF output (netCDF) with ``U``, ``V`` (``W`` optional), ``PH``, ``PHB``, ``HGT``,
+        ``XLAT``, ``XLONG``, ``Times``.
+    time : int, str or datetime, optional
+        Output index, or a time (``"2005-08-28T13:30"``) at or between the file's times (linear
+        in time between the two neighbours); default the first output.
+    origin : (lat, lon), optional
+        Frame origin [deg]; default the grid's centre point.
+    box_m : (x_min, x_max, y_min, y_max), optional
+        Extent of the grid [m] around the origin; default the largest box inside the model
+        domain.
+    resolution_m : float, optional
+        Horizontal spacing [m]; default the model's ``DX``.
+    altitude_step_m, top_m
+        Vertical spacing and top of the grid [m above ground]; default top: the lowest column
+        top of the model (mass levels).
+    out_of_bounds, drop_altitude_m, max_ground_gap_m
+        See :func:`airdrop.weather.read_wind`.
+
+    Returns
+    -------
+    GridWind
+        With a ``source`` dict (time, origin, box, model levels, terrain range).
+    """
+    import netCDF4
+
+    path = existing_file(path, "WRF output netCDF")
+    try:
+        ds = netCDF4.Dataset(path)
+    except OSError:
+        raise InputError("wind.file", str(path), "must be a netCDF file (WRF output)") from None
+    with ds:
+        ds.set_auto_mask(False)
+        require_variables(path, WRF_VARIABLES, set(ds.variables), "WRF output")
+        times = _times(ds)
+        (i0, i1), f = select_time(times, time)
+        get = lambda name: _at_time(ds[name], i0, i1, f)  # noqa: E731
+        U, V = get("U"), get("V")
+        W = get("W") if "W" in ds.variables else None
+        zstag = (get("PH") + get("PHB")) / G_WRF
+        hgt, lat, lon = get("HGT"), get("XLAT"), get("XLONG")
+        attrs = {a: ds.getncattr(a) for a in ds.ncattrs()}
+        cos_sin = ((get("COSALPHA"), get("SINALPHA"))
+                   if {"COSALPHA", "SINALPHA"} <= set(ds.variables) else None)
+    u = 0.5 * (U[..., :-1] + U[..., 1:])
+    v = 0.5 * (V[:, :-1] + V[:, 1:])
+    w = np.zeros_like(u) if W is None else 0.5 * (W[:-1] + W[1:])
+    height = 0.5 * (zstag[:-1] + zstag[1:]) - hgt[None]
+    map_proj = int(attrs.get("MAP_PROJ", 0))
+    u_e, v_n = rotate(u, v, lon, map_proj, attrs, cos_sin)
+    if origin is None:
+        j, i = lat.shape[0] // 2, lat.shape[1] // 2
+        origin = (float(lat[j, i]), float(lon[j, i]))
+    x, y = to_local(lat, lon, origin)
+    if box_m is None:
+        box_m = default_box(x, y)
+    resolution_m = float(attrs.get("DX", 10000.0)) if resolution_m is None else resolution_m
+    nz = u.shape[0]
+    wind = np.stack([v_n, u_e, w], axis=-1).reshape(nz, -1, 3).transpose(1, 0, 2)
+    grid = columns_to_grid(path.name, x.ravel(), y.ravel(),
+                           height.reshape(nz, -1).T, wind, box=box_m,
+                           resolution_m=float(resolution_m),
+                           altitude_step_m=float(altitude_step_m), top_m=top_m,
+                           out_of_bounds=out_of_bounds, drop_altitude_m=drop_altitude_m,
+                           max_ground_gap_m=max_ground_gap_m)
+    grid.source = {"kind": "wrfout", "path": str(path), "time": _when(times, i0, i1, f),
+                   "times_in_file": [str(t) for t in times], "origin": tuple(origin),
+                   "box_m": tuple(float(b) for b in box_m), "model_levels": int(nz),
+                   "map_proj": map_proj, "terrain_m": (float(hgt.min()), float(hgt.max())),
+                   "ground_elevation_m": float(_nearest(hgt, x, y))}
+    return grid
+
+
+def rotate(u, v, lon, map_proj, attrs, cos_sin=None):
+    """Grid-relative ``(u, v)`` to earth-relative ``(u_east, v_north)`` for a WRF/WPS grid."""
+    if map_proj == LATLON or map_proj not in (1, 2, 3):
+        if cos_sin is None:
+            raise InputError("MAP_PROJ", map_proj, "needs COSALPHA and SINALPHA in the file to "
+                             "rotate winds (only 1 Lambert, 2 polar, 3 Mercator have a formula)")
+        return earth_relative_cos_sin(u, v, *cos_sin)
+    alpha = rotation_angle(lon, map_proj, float(attrs.get("TRUELAT1", 0.0)),
+                           float(attrs.get("TRUELAT2", 0.0)), float(attrs.get("STAND_LON", 0.0)))
+    return earth_relative(u, v, alpha)
+
+
+def _times(ds) -> np.ndarray:
+    raw = ds["Times"][:]
+    text = ["".join(c.decode() if isinstance(c, bytes) else str(c) for c in row).strip()
+            for row in np.atleast_2d(raw)]
+    try:
+        return np.array([np.datetime64(t.replace("_", "T")) for t in text])
+    except ValueError:
+        raise InputError("Times", text[:2], "must hold WRF times 'YYYY-MM-DD_hh:mm:ss'") from None
+
+
+def select_time(times: np.ndarray, time):
+    """Indices ``(i0, i1)`` and weight ``f`` of ``time`` among ``times`` (value = (1-f) at i0 +
+    f at i1).  ``time`` is an index, a datetime/ISO string, or ``None`` (the first)."""
+    n = len(times)
+    if time is None:
+        return (0, 0), 0.0
+    if isinstance(time, (int, np.integer)) and not isinstance(time, bool):
+        if not -n <= time < n:
+            raise InputError("time", int(time), f"must be an index in [0, {n - 1}]")
+        return (int(time) % n,) * 2, 0.0
+    try:
+        t = np.datetime64(time.isoformat() if isinstance(time, datetime) else str(time)
+                          .replace("_", "T").replace(" ", "T").rstrip("Z"))
+    except ValueError:
+        raise InputError("time", str(time), "must be an index or an ISO time like "
+                         "'2005-08-28T15:00'") from None
+    t = t.astype(times.dtype)
+    if t < times[0] or t > times[-1]:
+        raise InputError("time", str(time), f"must lie within the file's times {times[0]} to "
+                         f"{times[-1]}")
+    i1 = int(np.searchsorted(times, t))
+    if times[i1] == t:
+        return (i1, i1), 0.0
+    i0 = i1 - 1
+    f = float((t - times[i0]) / (times[i1] - times[i0]))
+    return (i0, i1), f
+
+
+def _at_time(var, i0, i1, f) -> np.ndarray:
+    a = np.asarray(var[i0], float)
+    if f == 0.0:
+        return a
+    return (1.0 - f) * a + f * np.asarray(var[i1], float)
+
+
+def _when(times, i0, i1, f) -> str:
+    t = times[i0] + (times[i1] - times[i0]) * f if f else times[i0]
+    return str(np.datetime64(t, "s"))
+
+
+def _nearest(field2d, x, y) -> float:
+    k = int(np.argmin(x.ravel() ** 2 + y.ravel() ** 2))
+    return field2d.ravel()[k]
+
+
+def is_wrfout(names, attrs) -> bool:
+    """Whether a netCDF file's variables/attributes look like WRF output."""
+    return "WRF" in str(attrs.get("TITLE", "")).upper() and {"U", "V", "PH", "PHB"} <= names
