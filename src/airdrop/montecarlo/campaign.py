@@ -6,14 +6,17 @@ uncertain parameters (Appendix B laws; parameters left out of ``perturb`` stay n
 policy flies the same releases with the same parameters.
 
 The runs are cut into fixed chunks (:data:`CHUNK_RUNS`), each flown by a fresh copy of the policy
-in one batched :func:`airdrop.simulate` call, serially or in worker processes (``spawn``, one
-numba thread each).  The chunks do not depend on the number of workers and the simulator gives
-the same numbers however many threads run it, so serial and parallel campaigns agree exactly.
+in one batched :func:`airdrop.simulate` call, serially, in worker processes of this machine
+(``spawn``, one numba thread each) or as tasks of an executor (e.g. a Dask cluster,
+:class:`airdrop.cluster.DaskExecutor`).  The chunks do not depend on the number of workers and
+the simulator gives the same numbers however many threads run it, so serial, multi-core and
+distributed campaigns agree exactly.
 """
 
 from __future__ import annotations
 
 import copy
+import inspect
 import multiprocessing
 import os
 import time
@@ -122,15 +125,52 @@ class _RunNumbers:
 
 
 def _fly(policy, wind, vehicle, atmosphere, release: Release, params: Parameters, rows,
-         sim_kw):
+         sim_kw, wind_error=None, seed=0):
     """Fly runs ``rows`` (consecutive) of the campaign with a fresh copy of ``policy`` (a
-    worker's task)."""
+    worker's task).  With an active ``wind_error`` model each drop flies its own truth wind
+    (:mod:`.wind_error`: banded grid, policies see the true coordinates)."""
     if hasattr(policy, "reset"):
         policy.reset()
     sub = Release(release.x_m[rows], release.y_m[rows], release.altitude_m)
-    r = simulate(sub, _RunNumbers(policy, rows[0]), wind, vehicle, params.take(rows),
-                 atmosphere=atmosphere, **sim_kw)
-    return r.impacts, list(r.warnings) + list(getattr(policy, "warnings", []))
+    p = params.take(rows)
+    pol = _RunNumbers(policy, rows[0])
+    if wind_error is None or not wind_error.active:
+        r = simulate(sub, pol, wind, vehicle, p, atmosphere=atmosphere, **sim_kw)
+        return r.impacts, list(r.warnings) + list(getattr(policy, "warnings", []))
+    from .wind_error import BandedPolicy, band_offsets, banded_wind
+
+    n = len(rows)
+    top = float(np.max(sub.altitude_m))
+    scale = p.wind_magnitude_scale if wind_error.on_top_of_uniform else np.ones(n)
+    offset = p.wind_direction_offset_rad if wind_error.on_top_of_uniform else np.zeros(n)
+    truth = banded_wind(wind, wind_error, scale, offset,
+                        wind_error.profiles(rows, top, seed), top)
+    shift = band_offsets(n)
+    banded = Release(sub.x_m + shift, sub.y_m, sub.altitude_m)
+    flat = Parameters(p.main_drag_coefficient, np.ones(n), np.zeros(n))
+    r = simulate(banded, BandedPolicy(pol, shift, wind_error, seed, rows[0],
+                                      1.0 / sim_kw["sensor_rate_hz"]),
+                 truth, vehicle, flat, atmosphere=atmosphere, **sim_kw)
+    ds = r.impacts
+    ds["impact_x_m"] = ds.impact_x_m - shift
+    ds["release_x_m"] = ds.release_x_m - shift
+    ds["wind_magnitude_scale"] = ("run", p.wind_magnitude_scale)
+    ds["wind_direction_offset_rad"] = ("run", p.wind_direction_offset_rad)
+    return ds, list(r.warnings) + list(getattr(policy, "warnings", []))
+
+
+def _fly_task(shared, item):
+    """One executor task, item ``(name, rows)``: ``_fly`` with a fresh copy of policy ``name``
+    (a worker keeps ``shared`` for all its tasks: the copy keeps them independent, and a task
+    run again gives the same numbers).  ``shared`` is ``(policies, arguments of _fly)``."""
+    policies, template = shared
+    name, rows = item
+    a = list(template)
+    a[0], a[_ROWS] = copy.deepcopy(policies[name]), rows
+    return _fly(*a)
+
+
+_ROWS = list(inspect.signature(_fly).parameters).index("rows")
 
 
 def _worker_init():
@@ -155,7 +195,8 @@ def run_campaign(policies: dict, wind, spec: CampaignSpec | None = None, *, targ
                  atmosphere=None, exclusions=(), regions=None, roads=None,
                  ci: bool = True, workers: int | None = 1, chunk_runs: int = CHUNK_RUNS,
                  progress=None, time_step_s: float = 0.1,
-                 sensor_rate_hz: float = 10.0) -> CampaignResult:
+                 sensor_rate_hz: float = 10.0, wind_error=None,
+                 executor=None) -> CampaignResult:
     """Fly every policy of ``policies`` (name -> TransitionPolicy) on the same draws.
 
     Parameters
@@ -181,6 +222,15 @@ def run_campaign(policies: dict, wind, spec: CampaignSpec | None = None, *, targ
         Called as ``progress(done, total)`` (runs flown over all policies) after each chunk.
     time_step_s, sensor_rate_hz : float
         Passed to :func:`airdrop.simulate`.
+    wind_error : WindErrorModel, optional
+        Truth-wind model (:mod:`airdrop.montecarlo.wind_error`): ``None`` or ``"uniform"`` is the
+        thesis's scale/offset; ``"correlated"`` adds a per-run Gaussian-process error profile
+        drawn from ``seed`` and the run number, and the model's sensor noise is added to what
+        the policies measure.
+    executor : object, optional
+        Where the chunks run instead of ``workers``: any object with ``map(fn, items, shared)``
+        returning ``fn(shared, item)`` for every item in order (e.g.
+        :class:`airdrop.cluster.DaskExecutor`).  The numbers do not depend on it.
     """
     spec = spec or CampaignSpec()
     vehicle = vehicle or Vehicle()
@@ -201,9 +251,18 @@ def run_campaign(policies: dict, wind, spec: CampaignSpec | None = None, *, targ
     t0 = time.perf_counter()
 
     def args(name, i):
-        return (policies[name], wind, vehicle, atmosphere, release, params, chunks[i], sim_kw)
+        return (policies[name], wind, vehicle, atmosphere, release, params, chunks[i], sim_kw,
+                wind_error, int(spec.seed))
 
-    if workers == 1 or len(tasks) == 1:
+    if executor is not None:
+        shared = (dict(policies), args(tasks[0][0], 0))
+        results = executor.map(_fly_task, [(name, chunks[i]) for name, i in tasks], shared)
+        for (name, i), res in zip(tasks, results):
+            out[name, i] = res
+            done += chunks[i].size
+            if progress:
+                progress(done, total)
+    elif workers == 1 or len(tasks) == 1:
         for name, i in tasks:
             p = copy.deepcopy(policies[name])
             out[name, i] = _fly(p, *args(name, i)[1:])
