@@ -18,6 +18,14 @@ class InputError(ValueError):
         self.allowed = allowed
         super().__init__(message or f"{field} = {_show(value)} is not allowed: {allowed}")
 
+    def __reduce__(self):
+        # picklable, so that an error raised in a worker process reaches the caller unchanged
+        return (_rebuild, (type(self), self.field, self.value, self.allowed, str(self)))
+
+
+def _rebuild(cls, field, value, allowed, message):
+    return cls(field, value, allowed, message=message)
+
 
 def _show(value) -> str:
     if isinstance(value, np.ndarray):

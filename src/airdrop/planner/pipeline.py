@@ -1,16 +1,41 @@
-"""The planner as one call: distribution + uncertainty + wind -> slices (thesis Fig. 3.1)."""
+"""The planner as one call: distribution + uncertainty + wind -> slices (thesis Fig. 3.1).
+
+The N samples are cut into fixed chunks of ``PlannerSettings.chunk_samples`` (the cut depends on
+N and the chunk size only, never on where or how many workers run them).  Two passes of pure
+tasks, each mapping a chunk to its result:
+
+1. draw the chunk's samples (:meth:`~airdrop.planner.joint.SampleDesign.draw`: the numbers
+   depend on the seed and the sample indices only), solve their BVPs, and descend once more to
+   find the chunk's bounding box of every slice and its largest ``log phi`` per level;
+2. with the bins laid over the combined boxes (min/max: exact in any order) and the masses
+   normalized by the sum of the chunks' masses (added in chunk order), descend again and bin the
+   chunk's probability into the slices.
+
+The histograms of the chunks are added in chunk order.  Every floating-point operation is thus
+fixed by the seed, N and the chunk size: serial, multi-threaded and distributed runs give the
+same slices bit for bit.  ``executor`` (see :func:`plan`) decides where the tasks run; by default
+they run here, one after the other, each on all numba threads.
+"""
 
 from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
 
+import numpy as np
+
 from ..distributions import ImpactDistribution
 from ..errors import InputError, positive
-from ..uncertainty import Uncertainty
+from ..uncertainty import Parameters, Uncertainty
 from .bvp import BVPResult, solve_fast
-from .joint import GroundSamples, discretize
-from .slices import Slices, compute_slices
+from .joint import Draw as _Draw
+from .joint import GroundSamples, SampleDesign, sample_design
+from .slices import (SliceLevels, Slices, bin_edges, chunk_bounds, chunk_histograms,
+                     chunk_phi_reference, finish_slices, slice_levels)
+
+#: Samples per chunk (task) by default: large enough that a task's fixed costs (Python set-up of
+#: the batched BVP, shipping its histograms back) are small against its descents.
+CHUNK_SAMPLES = 131_072
 
 
 @dataclass(frozen=True)
@@ -39,6 +64,9 @@ class PlannerSettings:
     seed : int
     max_iterations : int
         BVP shots per sample before it counts as not converged.
+    chunk_samples : int
+        Samples per chunk (see the module docstring); the slices depend on it in the last bits
+        (the order of the additions), never on the number of workers.
     """
 
     samples: int = 200_000
@@ -53,6 +81,7 @@ class PlannerSettings:
     smooth_bins: float = 0.0
     seed: int = 0
     max_iterations: int = 20
+    chunk_samples: int = CHUNK_SAMPLES
 
     def __post_init__(self):
         if int(self.samples) < 1:
@@ -65,6 +94,8 @@ class PlannerSettings:
         positive("planner.step_m", self.step_m)
         if int(self.max_iterations) < 1:
             raise InputError("planner.max_iterations", self.max_iterations, "must be >= 1")
+        if int(self.chunk_samples) < 1:
+            raise InputError("planner.chunk_samples", self.chunk_samples, "must be >= 1")
 
 
 @dataclass
@@ -78,49 +109,193 @@ class PlanResult:
     warnings: list = field(default_factory=list)
 
 
+@dataclass(frozen=True)
+class _Job:
+    """What every task of a planner run needs (shipped once to each worker)."""
+
+    design: SampleDesign
+    levels: SliceLevels
+    wind: object
+    vehicle: object
+    atmosphere: object
+    settings: PlannerSettings
+
+
+@dataclass
+class _Solved:
+    """A chunk after pass 1 (see the module docstring)."""
+
+    start: int
+    impact_xy: np.ndarray
+    parameters: Parameters
+    log_density: np.ndarray
+    weight: np.ndarray
+    bvp: BVPResult
+    bounds: np.ndarray | None
+    phi_ref: np.ndarray
+    seconds: dict
+
+
+def _solve_chunk(job: _Job, span) -> _Solved:
+    """Pass 1 on samples ``span = (start, stop)``: draw, solve the BVPs, bound the slices."""
+    s = job.settings
+    t0 = time.perf_counter()
+    d = job.design.draw(*span)
+    t1 = time.perf_counter()
+    bvp = solve_fast(d.impact_xy, d.parameters, job.wind, s.z_max_m, job.vehicle,
+                     step_m=s.step_m, atmosphere=job.atmosphere, tol_m=s.tol_m,
+                     max_iterations=s.max_iterations)
+    t2 = time.perf_counter()
+    logphi_top = np.where(bvp.converged, d.log_density - bvp.liouville_integral, -np.inf)
+    bounds = None
+    if not bvp.left_wind.any():  # else plan() reports the samples that leave the wind data
+        bounds = chunk_bounds(job.levels, bvp.start_xy, d.parameters,
+                              np.where(bvp.converged, d.weight, 0.0), job.wind,
+                              vehicle=job.vehicle, atmosphere=job.atmosphere)
+    phi_ref = chunk_phi_reference(job.levels, logphi_top, bvp.liouville_integral)
+    seconds = {"discretize": t1 - t0, "bvp": t2 - t1, "slices": time.perf_counter() - t2}
+    return _Solved(d.start, d.impact_xy, d.parameters, d.log_density, d.weight, bvp, bounds,
+                   phi_ref, seconds)
+
+
+@dataclass(frozen=True)
+class _BinJob:
+    """What every task of pass 2 needs: the common bins and the reference log-densities."""
+
+    levels: SliceLevels
+    edges: tuple
+    phi_ref: np.ndarray
+    wind: object
+    vehicle: object
+    atmosphere: object
+
+
+def _bin_chunk(job: _BinJob, chunk) -> tuple:
+    """Pass 2 on one chunk ``(start_xy, parameters, mass, logphi_top)``: its histograms."""
+    start_xy, parameters, mass, logphi_top = chunk
+    return chunk_histograms(job.levels, start_xy, parameters, mass, logphi_top, job.phi_ref,
+                            job.edges, job.wind, vehicle=job.vehicle, atmosphere=job.atmosphere)
+
+
+def chunk_spans(n: int, size: int) -> list[tuple[int, int]]:
+    """``(start, stop)`` of the fixed chunks of ``n`` samples, ``size`` each (the last may be
+    shorter)."""
+    return [(a, min(a + int(size), int(n))) for a in range(0, int(n), int(size))]
+
+
+def _local_map(fn, items, shared):
+    return (fn(shared, item) for item in items)
+
+
+def _join_bvp(parts: list[BVPResult]) -> BVPResult:
+    cat = lambda name: np.concatenate([getattr(b, name) for b in parts])  # noqa: E731
+    return BVPResult(cat("start_xy"), cat("converged"), cat("iterations"), cat("miss_m"),
+                     cat("liouville_integral"), cat("left_wind"),
+                     int(sum(b.evaluations for b in parts)), float(sum(b.seconds for b in parts)),
+                     parts[0].solver)
+
+
 def plan(distribution: ImpactDistribution, wind, *, uncertainty: Uncertainty | None = None,
          vehicle=None, atmosphere=None, settings: PlannerSettings | None = None,
-         progress=None) -> PlanResult:
-    """Run the offline planner.
+         progress=None, executor=None) -> PlanResult:
+    """Run the offline planner (see the module docstring for how the work is cut).
 
-    ``progress``, if given, is called with a short stage name before each stage.
+    Parameters
+    ----------
+    distribution : ImpactDistribution
+        The desired impact distribution.
+    wind, uncertainty, vehicle, atmosphere
+        The models the samples descend through.
+    settings : PlannerSettings
+    progress : callable, optional
+        Called with a short stage name before each stage.
+    executor : object, optional
+        Where the chunks' tasks run: any object with ``map(fn, items, shared)`` returning
+        ``fn(shared, item)`` for every item, in the order of ``items`` (e.g.
+        :class:`airdrop.cluster.DaskExecutor`).  By default they run in this process.  The
+        slices do not depend on it.
+
+    ``seconds`` holds the wall time of the run (``total``) and, per stage, the time summed over
+    the chunks' tasks (``discretize``, ``bvp``, ``slices``): equal to the wall time when the
+    chunks run here.
     """
     settings = settings or PlannerSettings()
     uncertainty = uncertainty or Uncertainty()
     say = progress or (lambda stage: None)
-    t = {}
+    run = executor.map if executor is not None else _local_map
     t0 = time.perf_counter()
     say("discretizing the ground joint PDF")
-    samples = discretize(distribution, uncertainty, settings.samples, method=settings.sampling,
-                         seed=settings.seed)
-    t["discretize"] = time.perf_counter() - t0
-    say("solving the boundary-value problems")
-    t1 = time.perf_counter()
-    bvp = solve_fast(samples.impact_xy, samples.parameters, wind, settings.z_max_m, vehicle,
-                     step_m=settings.step_m, atmosphere=atmosphere, tol_m=settings.tol_m,
-                     max_iterations=settings.max_iterations)
-    t["bvp"] = time.perf_counter() - t1
-    warnings = []
+    levels = slice_levels(settings.z_max_m, settings.z_min_m, resolution_m=settings.resolution_m,
+                          bins=settings.bins, estimator=settings.estimator,
+                          step_m=settings.step_m)
+    design = sample_design(distribution, uncertainty, settings.samples,
+                           method=settings.sampling, seed=settings.seed)
+    spans = chunk_spans(design.count, settings.chunk_samples)
+    t = {"discretize": time.perf_counter() - t0, "bvp": 0.0, "slices": 0.0}
+    job = _Job(design, levels, wind, vehicle, atmosphere, settings)
+    solved = []
+    for i, part in enumerate(run(_solve_chunk, spans, job)):
+        say(f"solving the boundary-value problems (chunk {i + 1} of {len(spans)})")
+        solved.append(part)
+        for k in ("discretize", "bvp", "slices"):
+            t[k] += part.seconds[k]
+    bvp = _join_bvp([c.bvp for c in solved])
+    n = design.count
     if bvp.left_wind.any():
         i = int(bvp.left_wind.nonzero()[0][0])
-        raise InputError(f"wind (sample {i}, target {samples.impact_xy[i].round(1).tolist()} m)",
-                         f"{int(bvp.left_wind.sum())} of {len(samples)} samples",
+        target = np.concatenate([c.impact_xy for c in solved])[i]
+        raise InputError(f"wind (sample {i}, target {target.round(1).tolist()} m)",
+                         f"{int(bvp.left_wind.sum())} of {n} samples",
                          "their trajectories leave the wind data; enlarge the wind grid or set "
                          "wind.out_of_bounds = 'clamp'")
+    total = 0.0
+    for c in solved:                     # in chunk order: the same sum wherever chunks ran
+        total += float(c.weight.sum())
+    cat = lambda name: np.concatenate([getattr(c, name) for c in solved])  # noqa: E731
+    samples = design.samples(_Draw(0, cat("impact_xy"),
+                                   Parameters(*(np.concatenate(
+                                       [getattr(c.parameters, k) for c in solved])
+                                       for k in Parameters.names())),
+                                   cat("log_density"), cat("weight")), total)
+    warnings = []
     bad = ~bvp.converged
     if bad.any():
         lost = float(samples.mass[bad].sum())
-        warnings.append(f"{int(bad.sum())} of {len(samples)} BVPs did not converge "
+        warnings.append(f"{int(bad.sum())} of {n} BVPs did not converge "
                         f"(probability {lost:.2e}); they are left out of the slices")
+    if not bvp.converged.any() or not np.isfinite(np.stack([c.phi_ref for c in solved])).any():
+        raise InputError("planner", "no converged sample", "every BVP failed; nothing to bin")
     say("back-propagating and binning the slices")
     t2 = time.perf_counter()
-    slices = compute_slices(samples, bvp, wind, settings.z_max_m, settings.z_min_m,
-                            vehicle=vehicle, atmosphere=atmosphere,
-                            resolution_m=settings.resolution_m, bins=settings.bins,
-                            estimator=settings.estimator, step_m=settings.step_m,
-                            smooth_bins=settings.smooth_bins)
-    t["slices"] = time.perf_counter() - t2
+    bounds = np.stack([c.bounds for c in solved])
+    bounds = np.stack([bounds[:, :, 0].min(axis=0), bounds[:, :, 1].max(axis=0),
+                       bounds[:, :, 2].min(axis=0), bounds[:, :, 3].max(axis=0)], axis=1)
+    edges = bin_edges(levels, bounds)
+    phi_ref = np.max(np.stack([c.phi_ref for c in solved]), axis=0)
+    mass = np.where(bvp.converged, samples.mass, 0.0)
+    chunks = []
+    for c in solved:
+        a, b = c.start, c.start + c.weight.size
+        chunks.append((c.bvp.start_xy, c.parameters, mass[a:b],
+                       np.where(c.bvp.converged, c.log_density - c.bvp.liouville_integral,
+                                -np.inf)))
+    del solved
+    hist = None
+    for i, h in enumerate(run(_bin_chunk, chunks, _BinJob(levels, edges, phi_ref, wind, vehicle,
+                                                          atmosphere))):
+        say(f"back-propagating and binning the slices (chunk {i + 1} of {len(chunks)})")
+        # added in chunk order, whatever order the tasks finished in
+        hist = h if hist is None else tuple(None if x is None else x + y
+                                            for x, y in zip(hist, h))
+    total_mass = 0.0
+    for a, b in spans:
+        total_mass += float(mass[a:b].sum())
+    slices = finish_slices(levels, edges, hist, total_mass, smooth_bins=settings.smooth_bins,
+                           attrs={"samples": n, "converged": int(bvp.converged.sum()),
+                                  "sampling": design.method})
+    t["slices"] += time.perf_counter() - t2
     t["total"] = time.perf_counter() - t0
     slices.attrs.update({"purpose": distribution.purpose, "seed": settings.seed,
-                         "not_converged": int(bad.sum())})
+                         "not_converged": int(bad.sum()),
+                         "chunk_samples": int(settings.chunk_samples)})
     return PlanResult(slices, samples, bvp, t, warnings)

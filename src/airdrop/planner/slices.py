@@ -123,11 +123,169 @@ def open_slices(path) -> Slices:
                   ds.density.values, dict(ds.attrs))
 
 
+@dataclass(frozen=True)
+class SliceLevels:
+    """The altitudes and bin counts of a slice set (validated), shared by every chunk.
+
+    Attributes
+    ----------
+    top_m, bottom_m, resolution_m : float
+        z_t,max, z_t,min and Delta r [m].
+    altitudes_m : ndarray (L,)
+        Slice altitudes from the top down [m].
+    sub : int
+        RK4 steps per slice (each ``resolution_m / sub`` high).
+    bins : (int, int)
+    estimator : str
+    """
+
+    top_m: float
+    bottom_m: float
+    resolution_m: float
+    altitudes_m: np.ndarray
+    sub: int
+    bins: tuple
+    estimator: str
+
+    @property
+    def n_slices(self) -> int:
+        return self.altitudes_m.size
+
+    @property
+    def step_m(self) -> float:
+        return self.resolution_m / self.sub
+
+
+def slice_levels(top_altitude_m: float, bottom_altitude_m: float, *, resolution_m: float = 4.0,
+                 bins=(60, 60), estimator: str = "mass", step_m: float = 4.0) -> SliceLevels:
+    """Check the slice settings and lay the levels (see :func:`compute_slices`)."""
+    if estimator not in ESTIMATORS:
+        raise InputError("planner.estimator", estimator, "must be 'mass' or 'thesis'")
+    dr = positive("planner.resolution_m", resolution_m)
+    z_top = positive("planner.z_max_m", top_altitude_m)
+    if not 0 <= bottom_altitude_m < z_top:
+        raise InputError("planner.z_min_m", bottom_altitude_m,
+                         f"must be >= 0 and < z_max_m ({z_top:g})")
+    ratio = z_top / dr
+    if abs(ratio - round(ratio)) > 1e-9:
+        raise InputError("planner.resolution_m", resolution_m,
+                         f"z_max_m ({z_top:g}) must be a whole number of slice resolutions")
+    p, q = (int(b) for b in bins)
+    if p < 1 or q < 1:
+        raise InputError("planner.bins", bins, "must be two positive integers")
+    sub = int(math.ceil(dr / positive("planner.step_m", step_m) - 1e-9))
+    n_slices = int(math.floor((z_top - bottom_altitude_m) / dr + 1e-9)) + 1
+    return SliceLevels(float(z_top), float(bottom_altitude_m), float(dr),
+                       z_top - dr * np.arange(n_slices), sub, (p, q), estimator)
+
+
+def _kernel_arrays(lv, mode, mass, logphi_top, phi_ref, x_lo, inv_dx, y_lo, inv_dy, bounds, hm,
+                   hp, hc):
+    return (mode, lv.sub, lv.n_slices, mass, logphi_top, phi_ref, x_lo, inv_dx, y_lo, inv_dy,
+            bounds, hm, hp, hc)
+
+
+def chunk_phi_reference(lv: SliceLevels, logphi_top, liouville_integral) -> np.ndarray:
+    """Per level, the largest ``log phi`` of a chunk's samples (``-inf`` where it has none): the
+    reference that keeps ``exp()`` in range; the SLE integral grows roughly linearly with the
+    altitude fallen.  The maximum over chunks is exact whatever their order."""
+    good = np.isfinite(logphi_top)
+    if not good.any():
+        return np.full(lv.n_slices, -np.inf)
+    frac = (lv.top_m - lv.altitudes_m) / lv.top_m
+    lp, li = logphi_top[good], liouville_integral[good]
+    return np.array([np.max(lp + li * f) for f in frac])
+
+
+def chunk_bounds(lv: SliceLevels, start_xy, parameters, mass, wind, *, vehicle=None,
+                 atmosphere=None) -> np.ndarray:
+    """Per level, the bounding box ``(x min, x max, y min, y max)`` of a chunk's samples with
+    positive mass, (L, 4) [m] (``+-inf`` where there are none); min and max combine exactly."""
+    z1 = np.zeros(lv.n_slices)
+    bounds = np.empty((kernel.NCHUNK, lv.n_slices, 4))
+    bounds[..., 0::2] = np.inf
+    bounds[..., 1::2] = -np.inf
+    dummy = np.zeros((1, 1, 1, 1))
+    descend_main(start_xy[:, 0], start_xy[:, 1], lv.top_m, wind, parameters=parameters,
+                 slices=_kernel_arrays(lv, kernel.MODE_BOUNDS, mass, np.zeros(mass.size), z1,
+                                       z1, z1, z1, z1, bounds, dummy, dummy, dummy),
+                 vehicle=vehicle, step_m=lv.step_m, atmosphere=atmosphere)
+    return np.stack([bounds[..., 0].min(axis=0), bounds[..., 1].max(axis=0),
+                     bounds[..., 2].min(axis=0), bounds[..., 3].max(axis=0)], axis=1)
+
+
+def bin_edges(lv: SliceLevels, bounds) -> tuple:
+    """``(x_lo, x_hi, y_lo, y_hi)`` per level from the combined bounding boxes, padded so that
+    the outermost samples fall inside."""
+    lo_x, hi_x, lo_y, hi_y = (bounds[:, c] for c in range(4))
+    pad_x = np.maximum(1e-6 * (hi_x - lo_x), 1e-3)
+    pad_y = np.maximum(1e-6 * (hi_y - lo_y), 1e-3)
+    return lo_x - pad_x, hi_x + pad_x, lo_y - pad_y, hi_y + pad_y
+
+
+def chunk_histograms(lv: SliceLevels, start_xy, parameters, mass, logphi_top, phi_ref, edges,
+                     wind, *, vehicle=None, atmosphere=None) -> tuple:
+    """A chunk's histograms on the common bins: probability mass, (L, p, q), and for the
+    ``"thesis"`` estimator the sums of ``exp(log phi - phi_ref)`` and the sample counts (else
+    ``None``).  ``logphi_top`` is ``-inf`` for samples left out."""
+    p, q = lv.bins
+    lo_x, hi_x, lo_y, hi_y = edges
+    good = np.isfinite(logphi_top)
+    dummy = np.zeros((1, 1, 1, 1))
+    hm = np.zeros((kernel.NCHUNK, lv.n_slices, p, q))
+    thesis = lv.estimator == "thesis"
+    hp = np.zeros_like(hm) if thesis else dummy
+    hc = np.zeros_like(hm) if thesis else dummy
+    descend_main(start_xy[:, 0], start_xy[:, 1], lv.top_m, wind, parameters=parameters,
+                 slices=_kernel_arrays(lv, kernel.MODE_BIN, mass, np.where(good, logphi_top, 0.0),
+                                       phi_ref, lo_x, p / (hi_x - lo_x), lo_y, q / (hi_y - lo_y),
+                                       np.zeros((kernel.NCHUNK, lv.n_slices, 4)), hm, hp, hc),
+                 vehicle=vehicle, step_m=lv.step_m, atmosphere=atmosphere)
+    return (hm.sum(axis=0), hp.sum(axis=0) if thesis else None,
+            hc.sum(axis=0) if thesis else None)
+
+
+def finish_slices(lv: SliceLevels, edges, histograms, total_mass: float, *,
+                  smooth_bins: float = 0.0, attrs=None) -> Slices:
+    """Densities from the summed histograms (see the module docstring), optionally smoothed."""
+    p, q = lv.bins
+    lo_x, hi_x, lo_y, hi_y = edges
+    hm, hp, hc = histograms
+    x_edges = lo_x[:, None] + (hi_x - lo_x)[:, None] * np.linspace(0, 1, p + 1)[None]
+    y_edges = lo_y[:, None] + (hi_y - lo_y)[:, None] * np.linspace(0, 1, q + 1)[None]
+    area = ((hi_x - lo_x) / p * (hi_y - lo_y) / q)[:, None, None]
+    if lv.estimator == "mass":
+        dens = hm / area
+    else:
+        mean = np.divide(hp, hc, out=np.zeros_like(hp), where=hc > 0)
+        norm = (mean * area).sum(axis=(1, 2), keepdims=True)
+        dens = total_mass * mean / np.where(norm > 0, norm, 1.0)
+    if smooth_bins > 0:
+        from scipy.ndimage import gaussian_filter
+
+        # the same length in metres in every slice (bins of the lowest slice): a kernel fixed in
+        # bins would be wider in the higher, wider slices and lower their peaks more, which
+        # pulls the optimizer's arg max down in altitude
+        bx, by = (hi_x - lo_x) / p, (hi_y - lo_y) / q
+        sx, sy = smooth_bins * bx[-1] / bx, smooth_bins * by[-1] / by
+        dens = np.stack([gaussian_filter(d, (a, b), mode="constant")
+                         for d, a, b in zip(dens, sx, sy)])
+        norm = (dens * area).sum(axis=(1, 2), keepdims=True)
+        dens = total_mass * dens / np.where(norm > 0, norm, 1.0)
+    base = {"estimator": lv.estimator, "z_max_m": lv.top_m, "z_min_m": lv.bottom_m,
+            "resolution_m": lv.resolution_m, "bins": f"{p}x{q}",
+            "probability_in_slices": total_mass, "smooth_bins": float(smooth_bins)}
+    return Slices(lv.altitudes_m, x_edges, y_edges, dens, {**base, **(attrs or {})})
+
+
 def compute_slices(samples: GroundSamples, bvp: BVPResult, wind, top_altitude_m: float,
                    bottom_altitude_m: float, *, vehicle=None, atmosphere=None,
                    resolution_m: float = 4.0, bins=(60, 60), estimator: str = "mass",
                    step_m: float = 4.0, smooth_bins: float = 0.0) -> Slices:
     """Back-propagate the ground joint PDF along the BVP trajectories and bin it into slices.
+
+    All samples form one chunk here; :func:`airdrop.planner.plan` runs the same steps
+    (:func:`chunk_bounds`, :func:`chunk_histograms`, :func:`finish_slices`) on fixed chunks.
 
     Parameters
     ----------
@@ -144,87 +302,17 @@ def compute_slices(samples: GroundSamples, bvp: BVPResult, wind, top_altitude_m:
         Optional Gaussian smoothing of each slice: standard deviation in bins of the lowest slice,
         the same length in metres in every slice; 0 for none.
     """
-    if estimator not in ESTIMATORS:
-        raise InputError("planner.estimator", estimator, "must be 'mass' or 'thesis'")
-    dr = positive("planner.resolution_m", resolution_m)
-    z_top = positive("planner.z_max_m", top_altitude_m)
-    if not 0 <= bottom_altitude_m < z_top:
-        raise InputError("planner.z_min_m", bottom_altitude_m,
-                         f"must be >= 0 and < z_max_m ({z_top:g})")
-    ratio = z_top / dr
-    if abs(ratio - round(ratio)) > 1e-9:
-        raise InputError("planner.resolution_m", resolution_m,
-                         f"z_max_m ({z_top:g}) must be a whole number of slice resolutions")
-    p, q = (int(b) for b in bins)
-    if p < 1 or q < 1:
-        raise InputError("planner.bins", bins, "must be two positive integers")
-    sub = int(math.ceil(dr / positive("planner.step_m", step_m) - 1e-9))
-    dh = dr / sub
-    n_slices = int(math.floor((z_top - bottom_altitude_m) / dr + 1e-9)) + 1
-    altitudes = z_top - dr * np.arange(n_slices)
-
+    lv = slice_levels(top_altitude_m, bottom_altitude_m, resolution_m=resolution_m, bins=bins,
+                      estimator=estimator, step_m=step_m)
     mass = np.where(bvp.converged, samples.mass, 0.0)
     logphi_top = np.where(bvp.converged, samples.log_density - bvp.liouville_integral, -np.inf)
-    # Reference log-density per level (only to keep exp() in range): the SLE integral grows
-    # roughly linearly with the altitude fallen.
-    frac = (z_top - altitudes) / z_top
-    good = np.isfinite(logphi_top)
-    if not good.any():
+    if not np.isfinite(logphi_top).any():
         raise InputError("planner", "no converged sample", "every BVP failed; nothing to bin")
-    phi_ref = np.array([np.max(logphi_top[good] + bvp.liouville_integral[good] * f)
-                        for f in frac])
-    kw = dict(vehicle=vehicle, step_m=dh, atmosphere=atmosphere)
-    xs, ys = bvp.start_xy[:, 0], bvp.start_xy[:, 1]
-
-    def arrays(mode, x_lo, inv_dx, y_lo, inv_dy, bounds, hm, hp, hc):
-        return (mode, sub, n_slices, mass, np.where(good, logphi_top, 0.0), phi_ref, x_lo,
-                inv_dx, y_lo, inv_dy, bounds, hm, hp, hc)
-
-    z1 = np.zeros(n_slices)
-    bounds = np.empty((kernel.NCHUNK, n_slices, 4))
-    bounds[..., 0::2] = np.inf
-    bounds[..., 1::2] = -np.inf
-    dummy = np.zeros((1, 1, 1, 1))
-    descend_main(xs, ys, z_top, wind, parameters=samples.parameters,
-                 slices=arrays(kernel.MODE_BOUNDS, z1, z1, z1, z1, bounds, dummy, dummy, dummy),
-                 **kw)
-    lo_x, hi_x = bounds[..., 0].min(axis=0), bounds[..., 1].max(axis=0)
-    lo_y, hi_y = bounds[..., 2].min(axis=0), bounds[..., 3].max(axis=0)
-    pad_x = np.maximum(1e-6 * (hi_x - lo_x), 1e-3)
-    pad_y = np.maximum(1e-6 * (hi_y - lo_y), 1e-3)
-    lo_x, hi_x, lo_y, hi_y = lo_x - pad_x, hi_x + pad_x, lo_y - pad_y, hi_y + pad_y
-    hm = np.zeros((kernel.NCHUNK, n_slices, p, q))
-    hp = np.zeros_like(hm) if estimator == "thesis" else dummy
-    hc = np.zeros_like(hm) if estimator == "thesis" else dummy
-    descend_main(xs, ys, z_top, wind, parameters=samples.parameters,
-                 slices=arrays(kernel.MODE_BIN, lo_x, p / (hi_x - lo_x), lo_y, q / (hi_y - lo_y),
-                               bounds, hm, hp, hc), **kw)
-    x_edges = lo_x[:, None] + (hi_x - lo_x)[:, None] * np.linspace(0, 1, p + 1)[None]
-    y_edges = lo_y[:, None] + (hi_y - lo_y)[:, None] * np.linspace(0, 1, q + 1)[None]
-    area = ((hi_x - lo_x) / p * (hi_y - lo_y) / q)[:, None, None]
-    total_mass = float(mass.sum())
-    if estimator == "mass":
-        dens = hm.sum(axis=0) / area
-    else:
-        s, c = hp.sum(axis=0), hc.sum(axis=0)
-        mean = np.divide(s, c, out=np.zeros_like(s), where=c > 0)
-        norm = (mean * area).sum(axis=(1, 2), keepdims=True)
-        dens = total_mass * mean / np.where(norm > 0, norm, 1.0)
-    if smooth_bins > 0:
-        from scipy.ndimage import gaussian_filter
-
-        # the same length in metres in every slice (bins of the lowest slice): a kernel fixed in
-        # bins would be wider in the higher, wider slices and lower their peaks more, which
-        # pulls the optimizer's arg max down in altitude
-        bx, by = (hi_x - lo_x) / p, (hi_y - lo_y) / q
-        sx, sy = smooth_bins * bx[-1] / bx, smooth_bins * by[-1] / by
-        dens = np.stack([gaussian_filter(d, (a, b), mode="constant")
-                         for d, a, b in zip(dens, sx, sy)])
-        norm = (dens * area).sum(axis=(1, 2), keepdims=True)
-        dens = total_mass * dens / np.where(norm > 0, norm, 1.0)
-    attrs = {"estimator": estimator, "samples": len(samples),
-             "converged": int(bvp.converged.sum()), "sampling": samples.method,
-             "z_max_m": z_top, "z_min_m": float(bottom_altitude_m), "resolution_m": dr,
-             "bins": f"{p}x{q}", "probability_in_slices": total_mass,
-             "smooth_bins": float(smooth_bins)}
-    return Slices(altitudes, x_edges, y_edges, dens, attrs)
+    phi_ref = chunk_phi_reference(lv, logphi_top, bvp.liouville_integral)
+    kw = dict(vehicle=vehicle, atmosphere=atmosphere)
+    edges = bin_edges(lv, chunk_bounds(lv, bvp.start_xy, samples.parameters, mass, wind, **kw))
+    hist = chunk_histograms(lv, bvp.start_xy, samples.parameters, mass, logphi_top, phi_ref,
+                            edges, wind, **kw)
+    return finish_slices(lv, edges, hist, float(mass.sum()), smooth_bins=smooth_bins,
+                         attrs={"samples": len(samples), "converged": int(bvp.converged.sum()),
+                                "sampling": samples.method})
