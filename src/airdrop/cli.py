@@ -395,6 +395,15 @@ def reproduce(
                   f"{(out / 'results.json').resolve()}; {doc['meta']['seconds']:.0f} s")
 
 
+from .studio.command import studio as _studio  # noqa: E402  (the web studio's command)
+
+app.command("studio")(_studio)
+
+from .weather.cli import app as _wind_app  # noqa: E402  (airdrop wind inspect)
+
+app.add_typer(_wind_app, name="wind")
+
+
 def main(argv=None):
     """Entry point: run the app, turning bad input into one line and exit status 2."""
     try:
