@@ -140,15 +140,18 @@ def selected_roads(spec: CostmapSpec, md: MapData, grid: Grid) -> list:
     return clipped
 
 
-def _region_inside(spec, md, grid):
-    if spec.roads.region is None:
-        return np.ones(grid.shape, bool), None
-    import shapely
+def _region_inside(spec, md, grid, fine: int | None = None):
+    """The road region's cell mask (or, with ``fine = k``, its mask on the k-times finer
+    geodesic image)."""
+    from .grid import ring_mask
 
+    if spec.roads.region is None:
+        return None if fine else np.ones(grid.shape, bool)
     ring = to_local(spec, md, spec.roads.region, "roads.region")
-    poly = shapely.Polygon(ring)
-    shapely.prepare(poly)
-    return polygon_mask(grid, ring), (lambda X, Y: shapely.intersects_xy(poly, X, Y))
+    if not fine:
+        return polygon_mask(grid, ring)
+    shape = (grid.shape[0] * fine, grid.shape[1] * fine)
+    return ring_mask(ring, grid.x_min, grid.y_min, grid.dx / fine, grid.dy / fine, shape)
 
 
 def road_layers(spec: CostmapSpec, md: MapData, grid: Grid) -> dict:
@@ -157,7 +160,7 @@ def road_layers(spec: CostmapSpec, md: MapData, grid: Grid) -> dict:
     r = spec.roads
     base = (id(md), tuple(r.highways), None if r.region is None else tuple(r.region),
             spec.crs, grid.key())
-    inside, inside_fine = _region_inside(spec, md, grid)
+    inside = _region_inside(spec, md, grid)
 
     def lines():
         return _cached(("lines",) + base, lambda: (md, selected_roads(spec, md, grid)))
@@ -168,8 +171,8 @@ def road_layers(spec: CostmapSpec, md: MapData, grid: Grid) -> dict:
     if r.all_roads_equal:
         return out
     net_key = ("net",) + base + (r.upsample, r.width_m)
-    net = _cached(net_key, lambda: (md, road_network_image(lines(), grid, r.upsample,
-                                                           r.width_m, inside_fine)))
+    net = _cached(net_key, lambda: (md, road_network_image(
+        lines(), grid, r.upsample, r.width_m, _region_inside(spec, md, grid, r.upsample))))
     impact = to_local(spec, md, [r.impact_point], "roads.impact_point")[0]
     gd = _cached(("gd",) + net_key[1:] + (tuple(impact),),
                  lambda: (md, geodesic_distance(net, impact)))

@@ -66,14 +66,35 @@ class Grid:
 
 
 def polygon_mask(grid: Grid, ring_xy) -> np.ndarray:
-    """Boolean (nx, ny) mask of the cells whose centre lies inside or on the polygon
-    ``ring_xy`` (``(n, 2)`` [x_north, y_east] [m])."""
-    import shapely
+    """Boolean (nx, ny) mask of the cells whose centre lies inside the polygon ``ring_xy``
+    (``(n, 2)`` [x_north, y_east] [m]); scan-line fill (:func:`ring_mask`)."""
+    return ring_mask(ring_xy, grid.x_min, grid.y_min, grid.dx, grid.dy, grid.shape)
 
-    poly = shapely.Polygon(np.asarray(ring_xy, float))
-    shapely.prepare(poly)
-    X, Y = grid.centres()
-    return shapely.intersects_xy(poly, X, Y)
+
+def ring_mask(ring_xy, x0, y0, dx, dy, shape) -> np.ndarray:
+    """Cells of a regular raster (edges from ``(x0, y0)``, sizes ``dx``, ``dy``, ``shape``)
+    whose centres lie inside the polygon ``ring_xy`` [m] (even-odd scan lines, half-open in
+    x so a centre on a vertex row is counted once)."""
+    r = np.asarray(ring_xy, float)
+    a, b = r, np.roll(r, -1, axis=0)
+    xs = x0 + (np.arange(shape[0]) + 0.5) * dx
+    ys = y0 + (np.arange(shape[1]) + 0.5) * dy
+    out = np.zeros(shape, bool)
+    lo = np.minimum(a[:, 0], b[:, 0])
+    hi = np.maximum(a[:, 0], b[:, 0])
+    ok = hi > lo
+    a, b, lo, hi = a[ok], b[ok], lo[ok], hi[ok]
+    i0 = max(int(np.searchsorted(xs, lo.min() if lo.size else 0.0)), 0)
+    i1 = int(np.searchsorted(xs, hi.max() if hi.size else 0.0))
+    for i in range(i0, i1):
+        x = xs[i]
+        hit = (lo <= x) & (x < hi)
+        if not hit.any():
+            continue
+        ah, bh = a[hit], b[hit]
+        yc = np.sort(ah[:, 1] + (x - ah[:, 0]) * (bh[:, 1] - ah[:, 1]) / (bh[:, 0] - ah[:, 0]))
+        out[i] = (np.searchsorted(yc, ys) % 2) == 1
+    return out
 
 
 def union_mask(grid: Grid, rings) -> np.ndarray:

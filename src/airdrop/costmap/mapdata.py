@@ -223,9 +223,9 @@ def _read_osm(path: Path):
             if len(run) >= 2:
                 roads.append((hw, np.asarray(run, float), tags.get("name", ""), obj.id))
         elif obj.is_area():
-            tags = {t.k: t.v for t in obj.tags}
-            if not any(k in tags for k in AREA_KEYS) or "highway" in tags:
+            if "highway" in obj.tags or not any(k in obj.tags for k in AREA_KEYS):
                 continue
+            tags = {t.k: t.v for t in obj.tags}
             for ring in obj.outer_rings():
                 coords = [(n.lon, n.lat) for n in ring if n.location.valid()]
                 if len(coords) >= 4:

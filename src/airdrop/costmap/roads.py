@@ -106,8 +106,9 @@ def road_network_image(lines_xy, grid: Grid, upsample: int = 3, width_m: float |
     """Rasterize the roads on a fine image and widen them (thesis Figs. 4.15-4.16).
 
     The polylines are sampled every half pixel and burnt in (Fig. 4.15a), dilated by one pixel
-    to join diagonal neighbours (4.15b) and widened to ``width_m`` on both sides by an
-    isotropic (Euclidean) dilation (4.15c-d: MATLAB's ``thicken`` + ``dilate``).
+    to join diagonal neighbours (4.15b; implied by the next step when ``width_m`` is at least
+    1.5 pixels) and widened to ``width_m`` on both sides by an isotropic (Euclidean) dilation
+    (4.15c-d: MATLAB's ``thicken`` + ``dilate``).
 
     Parameters
     ----------
@@ -117,8 +118,9 @@ def road_network_image(lines_xy, grid: Grid, upsample: int = 3, width_m: float |
         Odd number of pixels per cell side.
     width_m : float, optional
         Half-width of the widened roads [m]; default one cell (``max(dx, dy)``).
-    inside_fine : callable, optional
-        ``f(XF, YF) -> bool`` restricting the network (the road-network region).
+    inside_fine : bool ndarray, optional
+        Pixel mask restricting the network (the road-network region), shape
+        ``(nx * upsample, ny * upsample)``.
     """
     from skimage.morphology import dilation, isotropic_dilation
 
@@ -141,14 +143,16 @@ def road_network_image(lines_xy, grid: Grid, upsample: int = 3, width_m: float |
         b = np.floor((p[:, 1] - grid.y_min) / py).astype(int)
         ok = (a >= 0) & (a < nx) & (b >= 0) & (b < ny)
         img[a[ok], b[ok]] = True
-    img = dilation(img, np.ones((3, 3), bool))
     width = max(grid.dx, grid.dy) if width_m is None else float(width_m)
-    # isotropic dilation in pixel units of the finer axis
     pmin = min(px, py)
-    img = isotropic_dilation(img, width / pmin, spacing=(px / pmin, py / pmin))
+    radius = width / pmin
+    if radius < np.sqrt(2.0):
+        # too thin to join diagonal neighbours on its own: the one-pixel dilation first
+        img = dilation(img, np.ones((3, 3), bool))
+    # isotropic (Euclidean) dilation, in pixel units of the finer axis
+    img = isotropic_dilation(img, radius, spacing=(px / pmin, py / pmin))
     if inside_fine is not None:
-        XF, YF = np.meshgrid(xf, yf, indexing="ij")
-        img &= inside_fine(XF, YF)
+        img &= inside_fine
     return NetworkImage(img, xf, yf, px, py, k)
 
 
