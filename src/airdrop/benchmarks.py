@@ -17,6 +17,11 @@ Figures (higher is better):
     One onboard update of :class:`airdrop.onboard.OnboardOptimizer` (predict, phi_d, select;
     median over a descent) on Fig. 5.5 slices, and a 500-run closed-loop campaign from 4,000 m
     with 10 Hz updates (fixed 625 m and optimized policies on the same draws; all cores) [s].
+``studio_preview_s``, ``studio_preview_cold_s``
+    One live-preview update of ``airdrop studio``: ``POST /api/preview`` of the bundled road
+    scenario (``examples/costmap_roads.toml``, 250 x 250 cells, impact point) to a studio
+    server started in a subprocess, timed over HTTP with alpha changed each time, warm (the
+    map and the road layers cached: median of 5) and cold (the first request) [s].
 ``bvp_per_s``, ``bvp_scipy_baseline_per_s``
     BVPs solved per second by the batched solver (the planner run's BVP stage) and by a
     per-sample ``solve_ivp`` shooting solver on a few samples of the same problem.
@@ -99,7 +104,8 @@ def run(quick: bool = False, planner: bool = True) -> dict:
 
     planner = _planner_figures(quick) if planner else {}
     onboard = _onboard_figures(quick)
-    return {**planner, **onboard,
+    studio = _studio_figures()
+    return {**planner, **onboard, **studio,
         "drops_per_s": n_drops / t_drops,
         "main_descents_per_s": n_desc / t_grid,
         "main_descents_profile_per_s": n_desc / t_prof,
@@ -200,3 +206,54 @@ def _onboard_figures(quick: bool) -> dict:
             "montecarlo_cep50_optimized_m": r.metrics["optimized"]["cep50_m"],
             "montecarlo_mean_along_wind_error_m": r.metrics["optimized"]["mean_error_east_m"],
             "montecarlo_workers": default_workers()}
+
+
+def _studio_figures() -> dict:
+    """Time the studio's preview through its HTTP API (a server in a subprocess: the studio
+    sits above this module, so it is measured as the page sees it)."""
+    import json
+    import socket
+    import subprocess
+    import sys
+    import tempfile
+    import tomllib
+    import urllib.request
+    from importlib import resources
+
+    spec = tomllib.loads((resources.files("airdrop") / "examples" / "costmap_roads.toml")
+                         .read_text(encoding="utf-8"))["costmap"]
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    base = f"http://127.0.0.1:{port}"
+
+    def post(body):
+        req = urllib.request.Request(base + "/api/preview", data=json.dumps(body).encode(),
+                                     headers={"Content-Type": "application/json"})
+        t = time.perf_counter()
+        with urllib.request.urlopen(req, timeout=120) as r:
+            out = json.loads(r.read())
+        assert out["shape"] == [250, 250], out.get("detail")
+        return time.perf_counter() - t
+
+    with tempfile.TemporaryDirectory() as work:
+        proc = subprocess.Popen([sys.executable, "-m", "airdrop.cli", "studio", "--port",
+                                 str(port), "--workdir", work], stdout=subprocess.DEVNULL,
+                                stderr=subprocess.DEVNULL)
+        try:
+            t0 = time.time()
+            while True:
+                try:
+                    urllib.request.urlopen(base + "/api/config", timeout=5).read()
+                    break
+                except OSError:
+                    if proc.poll() is not None or time.time() - t0 > 120:
+                        raise RuntimeError("the studio server did not start") from None
+                    time.sleep(0.2)
+            cold = post(spec)
+            warm = [post({**spec, "roads": {**spec["roads"], "alpha": a}})
+                    for a in (0.8, 1.2, 0.9, 1.1, 1.0)]
+        finally:
+            proc.terminate()
+            proc.wait(30)
+    return {"studio_preview_s": float(np.median(warm)), "studio_preview_cold_s": cold}

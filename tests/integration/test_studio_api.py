@@ -1,0 +1,313 @@
+"""The web studio's HTTP API (airdrop.studio.create_app) through an in-process client.
+
+What is checked against something independent: the preview's PNG decodes (with Pillow, not the
+studio's encoder) to the cost map :func:`airdrop.costmap.compute_costmap` computes for the same
+table, the map endpoint holds what :func:`airdrop.costmap.load_map` reads, saved scenarios are
+read back by :func:`airdrop.scenario.load_scenario`, and every refused path or upload leaves
+the working folder as it was.
+"""
+
+from __future__ import annotations
+
+import base64
+import hashlib
+import io
+import json
+import time
+import warnings
+
+import numpy as np
+import pytest
+
+with warnings.catch_warnings():  # starlette asks for httpx2 at import; httpx works the same
+    warnings.simplefilter("ignore")
+    from fastapi.testclient import TestClient
+
+from airdrop.costmap import compute_costmap, load_map
+from airdrop.scenario import load_scenario
+from airdrop.studio import create_app
+
+# A field of the bundled Kotka extract (lon, lat) and a point on Hurukselantie (examples/
+# costmap_roads.toml), © OpenStreetMap contributors (ODbL).
+REGION = [[26.936, 60.5245], [26.956, 60.5245], [26.956, 60.5345], [26.936, 60.5345]]
+ON_ROAD = [26.9397482, 60.529977]
+SQUARE = [[26.944, 60.526], [26.948, 60.526], [26.948, 60.528], [26.944, 60.528]]
+
+
+def _files(folder):
+    return sorted(p.relative_to(folder).as_posix() for p in folder.rglob("*"))
+
+
+@pytest.fixture
+def studio(tmp_path):
+    work = tmp_path / "work"
+    work.mkdir()
+    app = create_app(work, max_upload_bytes=64 * 1024)
+    with TestClient(app) as client:
+        yield client, work
+
+
+def _spec(**kw):
+    spec = {"map": "builtin:kotka", "origin": [60.53, 26.95], "mode": "roads", "shape": [60, 50],
+            "roads": {"region": REGION, "impact_point": ON_ROAD}}
+    spec.update(kw)
+    return spec
+
+
+def _one_line(r, status, *words):
+    assert r.status_code == status, r.text
+    detail = r.json()["detail"]
+    assert isinstance(detail, str) and "\n" not in detail, detail
+    for w in words:
+        assert w in detail, detail
+    return detail
+
+
+def test_page_and_assets_are_bundled(studio):
+    client, _ = studio
+    page = client.get("/")
+    assert page.status_code == 200 and "text/html" in page.headers["content-type"]
+    html = page.text
+    for asset in ("/static/studio.js", "/static/studio.css"):
+        assert asset in html
+        r = client.get(asset)
+        assert r.status_code == 200 and len(r.text) > 1000
+        # offline: no script, style or font comes from another host
+        assert "http://" not in r.text.replace("http://www.w3.org/2000/svg", "")
+        assert "https://" not in r.text
+    assert "https://" not in html and "http://" not in html.replace(
+        "http://www.w3.org/2000/svg", "")
+    assert "© OpenStreetMap contributors (ODbL)" in html
+
+
+def test_default_map_is_the_bundled_extract(studio):
+    client, _ = studio
+    r = client.get("/api/map")
+    assert r.status_code == 200
+    body = r.json()
+    md = load_map("builtin:kotka")
+    gj = body["geojson"]
+    roads = [f for f in gj["features"] if f["geometry"]["type"] == "LineString"]
+    areas = [f for f in gj["features"] if f["geometry"]["type"] == "Polygon"]
+    assert len(roads) == len(md.roads) == body["roads"] > 100
+    assert len(areas) == len(md.areas) == body["areas"]
+    assert gj["attribution"] == body["credit"] == "© OpenStreetMap contributors (ODbL)"
+    lon = np.array([c[0] for f in roads for c in f["geometry"]["coordinates"]])
+    lat = np.array([c[1] for f in roads for c in f["geometry"]["coordinates"]])
+    w, s, e, n = body["bounds"]
+    assert lon.min() >= w - 1e-7 and lon.max() <= e + 1e-7
+    assert lat.min() >= s - 1e-7 and lat.max() <= n + 1e-7
+    assert 60.52 < body["origin"][0] < 60.54 and 26.93 < body["origin"][1] < 26.97
+    assert {f["properties"]["highway"] for f in roads} == set(md.highways)
+
+
+def _decode(png_b64):
+    from PIL import Image
+
+    img = Image.open(io.BytesIO(base64.b64decode(png_b64)))
+    assert img.mode == "RGBA"
+    return np.asarray(img)
+
+
+def test_preview_is_the_cost_map(studio):
+    client, work = studio
+    spec = _spec(exclusions=[{"polygon": SQUARE}])
+    r = client.post("/api/preview", json=spec)
+    assert r.status_code == 200, r.text
+    body = r.json()
+    cm = compute_costmap(spec, work)
+    assert body["shape"] == [60, 50]
+    assert body["hash"] == hashlib.sha1(np.ascontiguousarray(cm.values)).hexdigest()
+    img = _decode(body["png"])
+    assert img.shape == (60, 50, 4)
+    # north up: image row 0 is the northernmost row of cells; value 0 is transparent
+    np.testing.assert_array_equal(img[::-1, :, 3] == 0, cm.values <= 0)
+    assert cm.layers["exclusion"].any()
+    assert np.all(img[::-1][cm.layers["exclusion"]][:, 3] == 0)
+    # brighter colour for a higher value (inferno is monotone in lightness)
+    lum = img[..., :3].astype(float) @ [0.299, 0.587, 0.114]
+    v = cm.values[::-1]
+    lit = v > 0
+    assert np.corrcoef(v[lit], lum[lit])[0, 1] > 0.9
+    # the bounds are the grid's corners in lon/lat, around the region
+    b = body["bounds"]
+    assert b["west"] == pytest.approx(26.936, abs=2e-4)
+    assert b["east"] == pytest.approx(26.956, abs=2e-4)
+    assert b["south"] == pytest.approx(60.5245, abs=1e-4)
+    assert b["north"] == pytest.approx(60.5345, abs=1e-4)
+    # drawing another polygon changes the preview
+    r2 = client.post("/api/preview", json=_spec())
+    assert r2.json()["hash"] != body["hash"]
+
+
+def test_bad_specs_answer_one_line(studio):
+    client, work = studio
+    before = _files(work)
+    _one_line(client.post("/api/preview", json=_spec(shape=[4001, 10])), 400,
+              "costmap.shape", "4000")
+    bow_tie = [[26.94, 60.526], [26.948, 60.528], [26.948, 60.526], [26.94, 60.528]]
+    _one_line(client.post("/api/preview", json=_spec(exclusions=[{"polygon": bow_tie}])), 400,
+              "exclusions[0].polygon", "self-intersecting")
+    field = [26.9362, 60.5253]  # 240 m from the nearest road of the region
+    _one_line(client.post("/api/preview", json=_spec(roads={"region": REGION,
+                                                            "impact_point": field})),
+              400, "costmap.roads.impact_point", "road network")
+    _one_line(client.post("/api/preview", json=_spec(mode="tiles")), 400, "costmap.mode")
+    _one_line(client.post("/api/preview", json=_spec(map="/etc/passwd")), 403, "costmap.map")
+    _one_line(client.post("/api/preview", json=_spec(map="../x.osm")), 403, "costmap.map")
+    _one_line(client.post("/api/preview", content=b"[1, 2]",
+                          headers={"content-type": "application/json"}), 400, "JSON object")
+    _one_line(client.post("/api/preview", content=b"{not json",
+                          headers={"content-type": "application/json"}), 400, "JSON object")
+    assert _files(work) == before
+
+
+def _scenario(client, **costmap):
+    sc = client.get("/api/config").json()["default_scenario"]
+    sc["costmap"] = _spec(**costmap)
+    return sc
+
+
+def test_save_and_load_round_trip(studio):
+    client, work = studio
+    sc = _scenario(client, constant=[{"polygon": SQUARE, "name": "field"}])
+    sc["montecarlo"]["runs"] = 12
+    r = client.post("/api/scenario/save", json={"path": "plans/kotka.toml", "scenario": sc})
+    assert r.status_code == 200, r.text
+    assert r.json()["path"] == "plans/kotka.toml"
+    path = work / "plans" / "kotka.toml"
+    on_disk = load_scenario(path)  # the CLI's reader takes the file as it is
+    assert on_disk.montecarlo.runs == 12
+    assert on_disk.costmap.constant[0].name == "field"
+    assert [list(p) for p in on_disk.costmap.constant[0].polygon] == SQUARE
+    assert list(on_disk.costmap.roads.impact_point) == ON_ROAD
+    back = client.get("/api/scenario/load", params={"path": "plans/kotka.toml"})
+    assert back.status_code == 200, back.text
+    data = back.json()["scenario"]
+    assert data["costmap"]["constant"][0]["polygon"] == SQUARE
+    assert data["costmap"]["roads"]["region"] == REGION
+    assert data["montecarlo"]["runs"] == 12
+    # saving what was loaded gives the same file
+    text = path.read_text()
+    r = client.post("/api/scenario/save", json={"path": "plans/kotka.toml", "scenario": data})
+    assert r.status_code == 200 and path.read_text() == text
+    assert not [p for p in (work / "plans").iterdir() if p.name.startswith(".")]
+
+
+def test_map_references_follow_the_scenario_folder(studio):
+    client, work = studio
+    (work / "maps").mkdir()
+    (work / "maps" / "roads.geojson").write_text(json.dumps(_geojson()))
+    sc = _scenario(client, map="maps/roads.geojson", mode="roads",
+                   roads={"all_roads_equal": True})
+    sc["costmap"].pop("origin")
+    r = client.post("/api/scenario/save", json={"path": "a/b/s.toml", "scenario": sc})
+    assert r.status_code == 200, r.text
+    on_disk = load_scenario(work / "a" / "b" / "s.toml")
+    assert on_disk.costmap.map == "../../maps/roads.geojson"  # relative to the file
+    back = client.get("/api/scenario/load", params={"path": "a/b/s.toml"}).json()
+    assert back["scenario"]["costmap"]["map"] == "maps/roads.geojson"  # relative to workdir
+
+
+def test_paths_cannot_leave_the_working_folder(studio, tmp_path):
+    client, work = studio
+    outside = tmp_path / "outside"
+    outside.mkdir()
+    (outside / "secret.toml").write_text('name = "secret"\n')
+    (work / "link").symlink_to(outside, target_is_directory=True)
+    sc = _scenario(client)
+    before, before_out = _files(work), _files(outside)
+    for bad in (str(outside / "x.toml"), "../outside/x.toml", "a/../../x.toml",
+                "link/x.toml", "~/x.toml"):
+        _one_line(client.post("/api/scenario/save", json={"path": bad, "scenario": sc}), 403,
+                  "path", "working folder")
+    for bad in (str(outside / "secret.toml"), "../outside/secret.toml", "link/secret.toml"):
+        _one_line(client.get("/api/scenario/load", params={"path": bad}), 403, "path")
+    _one_line(client.post("/api/scenario/save", json={"path": "x.txt", "scenario": sc}), 400,
+              ".toml")
+    _one_line(client.get("/api/scenario/load", params={"path": "missing.toml"}), 400,
+              "existing scenario file")
+    bad_sc = dict(sc, vehicle={"mass_kg": -3})
+    _one_line(client.post("/api/scenario/save", json={"path": "x.toml", "scenario": bad_sc}),
+              400, "vehicle.mass_kg")
+    assert _files(work) == before and _files(outside) == before_out
+
+
+def _geojson():
+    return {"type": "FeatureCollection", "features": [
+        {"type": "Feature", "properties": {"highway": "residential", "name": "A"},
+         "geometry": {"type": "LineString",
+                      "coordinates": [[26.940, 60.528], [26.950, 60.528], [26.950, 60.532]]}},
+        {"type": "Feature", "properties": {"landuse": "forest"},
+         "geometry": {"type": "Polygon", "coordinates": [[[26.941, 60.529], [26.944, 60.529],
+                                                          [26.944, 60.531], [26.941, 60.529]]]}}]}
+
+
+def test_upload_is_validated_and_size_limited(studio):
+    client, work = studio
+    ok = json.dumps(_geojson()).encode()
+    r = client.post("/api/map", params={"name": "my roads.geojson"}, content=ok)
+    assert r.status_code == 200, r.text
+    body = r.json()
+    assert body["map"] == "maps/my_roads.geojson" and body["roads"] == 1 and body["areas"] == 1
+    assert (work / "maps" / "my_roads.geojson").read_bytes() == ok
+    # the uploaded map can be previewed at once
+    spec = {"map": body["map"], "mode": "roads", "shape": [30, 30],
+            "roads": {"all_roads_equal": True}}
+    assert client.post("/api/preview", json=spec).status_code == 200
+    before = _files(work)
+    _one_line(client.post("/api/map", params={"name": "empty.geojson"}, content=b""), 400,
+              "empty")
+    _one_line(client.post("/api/map", params={"name": "junk.osm.pbf"},
+                          content=b"\x00\x01 not a pbf" * 50), 400, "costmap.map")
+    _one_line(client.post("/api/map", params={"name": "junk.geojson"}, content=b"{\"type\": 1"),
+              400, "costmap.map")
+    _one_line(client.post("/api/map", params={"name": "big.geojson"},
+                          content=b" " * (64 * 1024 + 1)), 413, "65536")
+    _one_line(client.post("/api/map", params={"name": "script.sh"}, content=ok), 400, ".geojson")
+    # nothing half-written: no new file, no leftover temporary folder
+    assert _files(work) == before
+
+
+def test_run_plan_and_monte_carlo(studio):
+    client, work = studio
+    sc = _scenario(client, shape=[40, 40], exclusions=[{"polygon": SQUARE}])
+    sc["planner"].update(samples=3000, bins=[24, 24], resolution_m=20.0)
+    sc["montecarlo"].update(runs=12)
+    sc["simulation"] = {"time_step_s": 0.2}
+    r = client.post("/api/run", json={"scenario": sc})
+    assert r.status_code == 200, r.text
+    jid = r.json()["id"]
+    _one_line(client.post("/api/run", json={"scenario": sc}), 409, "one run at a time")
+    seen = []
+    t0 = time.time()
+    while time.time() - t0 < 300:
+        s = client.get(f"/api/run/{jid}").json()
+        seen.append(s["fraction"])
+        if s["state"] in ("done", "failed"):
+            break
+        time.sleep(0.2)
+    assert s["state"] == "done", s
+    assert s["fraction"] == 1.0 and seen == sorted(seen)
+    m = s["metrics"]
+    assert set(m) == {"fixed", "optimized"}
+    for name in m:
+        assert m[name]["runs"] == 12 and m[name]["cep50_m"] > 0
+        assert 0.0 <= m[name]["mean_costmap_value"] <= 1.0
+    folder = work / "studio-runs" / jid
+    metrics_file = json.loads((folder / "metrics.json").read_text())
+    assert metrics_file["metrics"]["fixed"]["cep50_m"] == pytest.approx(m["fixed"]["cep50_m"])
+    # the run flew the cost map the preview shows
+    from airdrop.costmap import read_costmap
+
+    flown = read_costmap(folder / "costmap.nc")
+    preview = client.post("/api/preview", json=sc["costmap"]).json()
+    assert hashlib.sha1(np.ascontiguousarray(flown.values)).hexdigest() == preview["hash"]
+    assert "campaign" in s["files"] and "costmap" in s["files"]
+    for url in s["files"].values():
+        f = client.get(url)
+        assert f.status_code == 200 and len(f.content) > 100
+    assert client.get(s["files"]["campaign"]).content[:8] == b"\x89PNG\r\n\x1a\n"
+    _one_line(client.get(f"/api/run/{jid}/files/scenario.toml"), 404, "not written")
+    assert client.get(f"/api/run/{jid}/files/..%2F..%2Fmetrics.json").status_code == 404
+    _one_line(client.get("/api/run/nope"), 404, "no such run")

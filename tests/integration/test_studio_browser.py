@@ -1,0 +1,151 @@
+"""The web studio in a real headless browser (Debian's chromium through its chromedriver).
+
+The test starts the studio with uvicorn on a free loopback port, then drives the page with
+Selenium 4: draw a polygon by clicking on the map, see the cost-map preview change, save the
+scenario, reload the page, load the file back and find the polygon again.  Skipped only when
+``/usr/bin/chromium`` is missing (CI installs it, see ``.ci/run``).
+"""
+
+from __future__ import annotations
+
+import socket
+import threading
+import time
+from pathlib import Path
+
+import pytest
+
+CHROMIUM = Path("/usr/bin/chromium")
+CHROMEDRIVER = Path("/usr/bin/chromedriver")
+
+pytestmark = pytest.mark.skipif(
+    not CHROMIUM.exists() or not CHROMEDRIVER.exists(),
+    reason="needs Debian's chromium and chromium-driver (/usr/bin/chromium, /usr/bin/chromedriver;"
+           " apt-get install chromium chromium-driver)")
+
+
+@pytest.fixture
+def server(tmp_path):
+    """The studio on 127.0.0.1:<free port>, serving a fresh working folder."""
+    import uvicorn
+
+    from airdrop.studio import create_app
+
+    work = tmp_path / "work"
+    work.mkdir()
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    srv = uvicorn.Server(uvicorn.Config(create_app(work), host="127.0.0.1", port=port,
+                                        log_level="warning", lifespan="off"))
+    th = threading.Thread(target=srv.run, name="studio-test-server", daemon=True)
+    th.start()
+    t0 = time.time()
+    while not srv.started:
+        assert th.is_alive() and time.time() - t0 < 30, "the studio server did not start"
+        time.sleep(0.05)
+    yield f"http://127.0.0.1:{port}", work
+    srv.should_exit = True
+    th.join(10)
+
+
+@pytest.fixture
+def browser(tmp_path):
+    from selenium import webdriver
+    from selenium.webdriver.chrome.service import Service
+
+    opts = webdriver.ChromeOptions()
+    opts.binary_location = str(CHROMIUM)
+    for a in ("--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage",
+              "--disable-background-networking", "--disable-component-update",
+              "--disable-sync", "--no-first-run", "--window-size=1280,900",
+              f"--user-data-dir={tmp_path / 'chromium-profile'}"):
+        opts.add_argument(a)
+    # an explicit driver: selenium-manager must not download anything
+    driver = webdriver.Chrome(service=Service(str(CHROMEDRIVER)), options=opts)
+    driver.set_page_load_timeout(30)
+    yield driver
+    driver.quit()
+
+
+def _wait(driver, cond, what, timeout=30.0):
+    t0 = time.time()
+    while time.time() - t0 < timeout:
+        v = cond(driver)
+        if v:
+            return v
+        time.sleep(0.1)
+    status = driver.find_element("id", "preview-status").text
+    raise AssertionError(f"timed out waiting for {what} (preview status: {status!r})")
+
+
+def _preview_hash(driver):
+    return driver.find_element("id", "preview-image").get_attribute("data-hash")
+
+
+def _ready(driver):
+    _wait(driver, lambda d: d.execute_script("return document.body.dataset.ready") == "1",
+          "the page to start")
+    return _wait(driver, _preview_hash, "the first preview")
+
+
+def test_draw_preview_save_reload(server, browser):
+    from selenium.webdriver.common.action_chains import ActionChains
+    from selenium.webdriver.support.ui import Select
+
+    from airdrop.scenario import load_scenario
+
+    url, work = server
+    d = browser
+    d.get(url + "/")
+    first = _ready(d)
+    assert "OpenStreetMap contributors (ODbL)" in d.find_element("id", "credit").text
+    roads = d.find_elements("css selector", "#layer-roads path")
+    assert roads, "the bundled map's roads are drawn"
+    href0 = d.find_element("id", "preview-image").get_attribute("href")
+    assert href0.startswith("data:image/png;base64,")
+
+    # draw an exclusion square in the middle of the map
+    d.find_element("id", "tool-draw").click()
+    Select(d.find_element("id", "level")).select_by_value("exclusion")
+    svg = d.find_element("id", "map")
+    corners = [(-70, -50), (70, -50), (70, 50), (-70, 50)]
+    for dx, dy in corners:
+        ActionChains(d).move_to_element_with_offset(svg, dx, dy).click().perform()
+    assert len(d.find_elements("css selector", "#screen .draft-vertex")) == 4
+    d.find_element("id", "btn-finish").click()
+    shapes = d.find_elements("css selector", "#layer-shapes polygon")
+    assert len(shapes) == 1 and shapes[0].get_attribute("data-level") == "exclusion"
+    points = shapes[0].get_attribute("points")
+    assert len(points.split()) == 4
+
+    # the preview follows: another cost map (the square is cut out of it)
+    drawn = _wait(d, lambda d: (h := _preview_hash(d)) != first and h, "the preview to change")
+    assert d.find_element("id", "preview-image").get_attribute("href") != href0
+
+    # save into a subfolder of the working folder
+    path = d.find_element("id", "scenario-path")
+    path.clear()
+    path.send_keys("browser/kotka.toml")
+    d.find_element("id", "btn-save").click()
+    _wait(d, lambda d: "saved" in d.find_element("id", "file-status").text, "the save")
+    sc = load_scenario(work / "browser" / "kotka.toml")
+    assert len(sc.costmap.exclusions) == 1 and len(sc.costmap.exclusions[0].polygon) == 4
+
+    # a fresh page knows nothing of the square ...
+    d.refresh()
+    assert _ready(d) == first
+    assert not d.find_elements("css selector", "#layer-shapes polygon")
+    # ... until the file is loaded
+    path = d.find_element("id", "scenario-path")
+    path.clear()
+    path.send_keys("browser/kotka.toml")
+    d.find_element("id", "btn-load").click()
+    _wait(d, lambda d: "loaded" in d.find_element("id", "file-status").text, "the load")
+    shapes = d.find_elements("css selector", "#layer-shapes polygon")
+    assert len(shapes) == 1 and shapes[0].get_attribute("data-level") == "exclusion"
+    assert shapes[0].get_attribute("points") == points
+    items = d.find_elements("css selector", "#shape-list li")
+    assert [i.get_attribute("data-level") for i in items] == ["exclusion"]
+    # and the preview is the drawn one again
+    _wait(d, lambda d: _preview_hash(d) == drawn, "the loaded scenario's preview")
