@@ -325,6 +325,22 @@ def montecarlo(
                                                                     paths.values()))
 
 
+@app.command("costmap")
+def costmap_cmd(
+    spec: Path = typer.Argument(..., help="TOML file with a [costmap] table (docs/costmap.md)"),
+    out: Path = typer.Option(..., "-o", "--out", help="cost map to write (.nc)"),
+    plot: Optional[Path] = typer.Option(None, help="figure of the cost map (.png)"),
+    panels: Optional[Path] = typer.Option(None, help="figure of M, R, G and J (.png)"),
+):
+    """Compute a cost map (thesis Ch. 4: drawn zones or a road network) and write netCDF."""
+    from .costmap.command import run_costmap
+
+    cm, written = run_costmap(spec, out, plot, panels)
+    console.print(f"cost map {cm.values.shape[0]} x {cm.values.shape[1]} ({cm.spec.mode} mode), "
+                  f"origin {cm.origin[0]:.6f}, {cm.origin[1]:.6f}: "
+                  + ", ".join(str(p) for p in written.values()))
+
+
 @app.command()
 def schema():
     """Print the JSON Schema of scenario files."""

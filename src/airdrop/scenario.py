@@ -20,6 +20,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 
 from . import atmosphere as atm
 from . import uncertainty as unc
+from .costmap.spec import CostmapSpec, parse_costmap
 from .errors import InputError
 from .policy import FixedAltitude
 from .simulate import Release
@@ -195,23 +196,57 @@ class RasterSpec(_Model):
         return Raster.read(resolve_path(self.file, base), self.x_m, self.y_m)
 
 
+class CostmapComponentSpec(_Model):
+    kind: Literal["costmap"]
+    file: str | None = Field(None, description="cost map from `airdrop costmap` (.nc); omit "
+                             "to compute the scenario's [costmap] section")
+    weight: float = Field(1.0, gt=0, description="multiplies the density")
+
+    def build(self, base: Path, costmap: CostmapSpec | None = None, site=None):
+        """The cost map as a :class:`~airdrop.distributions.Raster` (values as density)."""
+        from .costmap import compute_costmap, read_costmap
+        from .distributions import Raster
+
+        if self.file is not None:
+            cm = read_costmap(resolve_path(self.file, base))
+        elif costmap is None:
+            raise InputError("planner.distribution.components", "costmap",
+                             "kind = 'costmap' without file needs a [costmap] section")
+        else:
+            cm = compute_costmap(costmap, base,
+                                 origin=site if costmap.origin is None else None)
+        if site is not None and max(abs(cm.origin[0] - site[0]),
+                                    abs(cm.origin[1] - site[1])) > 1e-9:
+            raise InputError("costmap.origin", list(cm.origin), f"must equal [site] "
+                             f"{list(site)} (or be left out): one frame for map and drop")
+        return Raster(cm.x, cm.y, cm.values), cm
+
+
 class ImpactDistributionSpec(_Model):
     purpose: Literal["inverse_cost", "distribution"] = Field(
         "inverse_cost", description="inverse cost map (arg max, Eq. 35) or desired statistical "
         "distribution (sampling, Eq. 36)")
-    components: list[GaussianSpec | UniformSpec | RasterSpec] = Field(
+    components: list[GaussianSpec | UniformSpec | RasterSpec | CostmapComponentSpec] = Field(
         default_factory=lambda: [GaussianSpec(kind="gaussian", mean_m=(0.0, 0.0))],
         description="summed: a weighted union")
     exclusions: list[RegionSpec] = Field(default_factory=list,
                                          description="regions forced to zero density")
 
-    def build(self, base: Path):
-        from .distributions import ImpactDistribution
+    def build(self, base: Path, costmap: CostmapSpec | None = None, site=None):
+        """The distribution; ``costmap`` and ``site`` (``(lat, lon)``) serve components of
+        kind 'costmap', whose exclusion polygons join ``exclusions``."""
+        from .distributions import ImpactDistribution, Region
 
-        comps = [c.build(base) if isinstance(c, RasterSpec) else c.build()
-                 for c in self.components]
-        return ImpactDistribution(comps, [c.weight for c in self.components],
-                                  [r.build() for r in self.exclusions], self.purpose)
+        comps, excl = [], [r.build() for r in self.exclusions]
+        for c in self.components:
+            if isinstance(c, CostmapComponentSpec):
+                raster, cm = c.build(base, costmap, site)
+                comps.append(raster)
+                excl += [Region(r) for r in cm.exclusion_rings()]
+            else:
+                comps.append(c.build(base) if isinstance(c, RasterSpec) else c.build())
+        return ImpactDistribution(comps, [c.weight for c in self.components], excl,
+                                  self.purpose)
 
 
 class PlannerSpec(_Model):
@@ -340,6 +375,9 @@ class Scenario(_Model):
     onboard: OnboardSpec = OnboardSpec()
     montecarlo: MonteCarloSpec = MonteCarloSpec()
     site: SiteSpec = SiteSpec()
+    costmap: CostmapSpec | None = Field(None, description="cost map (thesis Ch. 4; "
+                                        "docs/costmap.md), used by components of kind "
+                                        "'costmap'; its frame origin is [site]'s")
 
     @model_validator(mode="after")
     def _transition_below_release(self):
@@ -349,7 +387,24 @@ class Scenario(_Model):
                 f"<= release.altitude_m ({self.release.altitude_m:g})")
         return self
 
+    @model_validator(mode="after")
+    def _costmap_present(self):
+        for i, c in enumerate(self.planner.distribution.components):
+            if c.kind == "costmap" and c.file is None and self.costmap is None:
+                raise ValueError(f"planner.distribution.components[{i}]: kind = 'costmap' "
+                                 "without file needs a [costmap] section")
+        return self
+
     # -- building ------------------------------------------------------------------------------
+    def build_distribution(self, base: Path | None = None):
+        """The desired impact distribution of ``[planner.distribution]`` (cost-map components
+        computed from ``[costmap]`` in the frame of ``[site]``)."""
+        base = Path(".") if base is None else base
+        s = self.site
+        site = ((s.latitude_deg, s.longitude_deg)
+                if s.latitude_deg is not None and s.longitude_deg is not None else None)
+        return self.planner.distribution.build(base, self.costmap, site)
+
     def build_release(self) -> Release:
         r, n = self.release, self.simulation.runs
         if n > 1 and any(self.release.spread_m):
@@ -390,7 +445,7 @@ class Scenario(_Model):
         vehicle = self.vehicle.build()
         ps = self.planner
         settings = self.planner_settings()
-        result = plan(ps.distribution.build(base), self.wind.build(base),
+        result = plan(self.build_distribution(base), self.wind.build(base),
                       uncertainty=self.uncertainty.build(vehicle.main.drag_coefficient),
                       vehicle=vehicle, atmosphere=self.atmosphere.build(), settings=settings,
                       progress=progress)
@@ -423,6 +478,8 @@ def resolve_path(name: str, base: Path) -> Path:
 def parse_scenario(data: dict, source: str = "scenario") -> Scenario:
     """Validate a dict (parsed TOML) into a :class:`Scenario`; bad input raises
     :class:`~airdrop.errors.InputError` naming the first offending field."""
+    if isinstance(data, dict) and isinstance(data.get("costmap"), dict):
+        parse_costmap(data["costmap"], source)  # its own one-line messages ([i] indices)
     try:
         return Scenario.model_validate(data)
     except ValidationError as exc:

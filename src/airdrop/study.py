@@ -117,7 +117,7 @@ def run_study(sc: Scenario, base: Path | None = None, *, progress=None) -> Monte
     atmosphere = sc.atmosphere.build()
     wind = sc.wind.build(base)
     uncertainty = sc.uncertainty.build(vehicle.main.drag_coefficient)
-    distribution = ps.distribution.build(base)
+    distribution = sc.build_distribution(base)
     window = dict(z_min_m=ps.z_min_m, z_max_m=ps.z_max_m)
 
     say("calibrating the inflation compensation")

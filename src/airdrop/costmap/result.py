@@ -57,6 +57,16 @@ class CostMap:
         return (self.x[0] - dx / 2, self.x[-1] + dx / 2, self.y[0] - dy / 2,
                 self.y[-1] + dy / 2)
 
+    def exclusion_rings(self) -> list:
+        """The exclusion polygons (exclusion regions and exclusion-level zones) as (n, 2)
+        ``[x_north, y_east]`` [m] rings in this cost map's frame."""
+        from .geo import LocalFrame
+
+        frame = LocalFrame(self.origin)
+        rings = [r.polygon for r in self.spec.exclusions]
+        rings += [z.polygon for z in self.spec.zones if z.level == "exclusion"]
+        return [frame.from_crs(r, self.spec.crs, "costmap.exclusions") for r in rings]
+
     def to_dataset(self):
         """An xarray Dataset: ``cost(x_m, y_m)`` with the origin and parameters as attributes."""
         import xarray as xr
