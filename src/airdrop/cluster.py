@@ -1,0 +1,161 @@
+"""Scale-out on Dask (``dask.distributed``): the planner's sample chunks and the Monte Carlo
+chunks of runs as tasks on a cluster.
+
+:class:`DaskExecutor` is the executor that :func:`airdrop.planner.plan` and
+:func:`airdrop.montecarlo.run_campaign` accept: ``map(fn, items, shared)`` returns
+``fn(shared, item)`` for every item, in the order of ``items``.  ``shared`` (the wind, the
+vehicle, the sample design or the policies: what every task needs) is scattered once to every
+worker; each item becomes one task.  The tasks are pure functions of their inputs (a chunk's
+random draws derive from the seed and the chunk's indices), so a task that Dask runs again after
+its worker died returns the same numbers, and results are combined by the caller in item order:
+the same seed gives the same slices and the same campaign metrics, bit for bit, in this process,
+in local worker processes and on any cluster.
+
+Connect to a running scheduler with :meth:`DaskExecutor.connect` (``--scheduler ADDRESS``) or
+start a :class:`~distributed.LocalCluster` of worker processes on this machine with
+:meth:`DaskExecutor.local` (``--workers N``).  See docs/cluster.md for multi-node clusters.
+"""
+
+from __future__ import annotations
+
+from contextlib import contextmanager
+
+from .errors import InputError
+
+#: Seconds to wait for a scheduler to answer.
+CONNECT_TIMEOUT_S = 10.0
+
+
+def _task(item, *, fn, shared, numba_threads):
+    """One task on a worker: ``fn(shared, item)`` on ``numba_threads`` numba threads.
+
+    The numba kernels hold the GIL, so a worker's threads would run them one at a time: each
+    task uses ``numba_threads`` (default 1; one worker process per core, ``--nthreads 1``).
+    """
+    if numba_threads:
+        import numba
+
+        numba.set_num_threads(max(1, min(int(numba_threads), numba.config.NUMBA_NUM_THREADS)))
+    return fn(shared, item)
+
+
+class DaskExecutor:
+    """Run chunk tasks on a Dask cluster (see the module docstring).
+
+    Parameters
+    ----------
+    client : distributed.Client
+        A connected client.
+    numba_threads : int
+        numba threads each task uses on its worker (1: one task per core; raise it for workers
+        with one thread and several cores each).
+    cluster : optional
+        A cluster this executor started and closes with the client.
+    """
+
+    def __init__(self, client, *, numba_threads: int = 1, cluster=None):
+        if int(numba_threads) < 1:
+            raise InputError("numba_threads", numba_threads, "must be >= 1")
+        self.client = client
+        self.numba_threads = int(numba_threads)
+        self._cluster = cluster
+
+    @classmethod
+    def connect(cls, address: str, *, numba_threads: int = 1,
+                timeout_s: float = CONNECT_TIMEOUT_S) -> "DaskExecutor":
+        """Connect to the running scheduler at ``address`` (e.g. ``tcp://10.0.0.5:8786``)."""
+        from distributed import Client
+
+        if not isinstance(address, str) or not address.strip():
+            raise InputError("--scheduler", address, "must be a scheduler address such as "
+                             "tcp://HOST:8786")
+        try:
+            client = Client(address.strip(), timeout=timeout_s, set_as_default=False)
+        except (OSError, ValueError) as exc:
+            raise InputError("--scheduler", address, f"no Dask scheduler answered there within "
+                             f"{timeout_s:g} s ({type(exc).__name__})") from None
+        return cls(client, numba_threads=numba_threads)
+
+    @classmethod
+    def local(cls, workers: int, *, numba_threads: int = 1, **cluster_kw) -> "DaskExecutor":
+        """Start a :class:`~distributed.LocalCluster` of ``workers`` worker processes (one
+        thread each) on the loopback interface, without a dashboard, and connect to it."""
+        from distributed import Client, LocalCluster
+
+        if isinstance(workers, bool) or int(workers) < 1:
+            raise InputError("--workers", workers, "must be an integer >= 1")
+        kw = dict(n_workers=int(workers), threads_per_worker=1, processes=True,
+                  host="127.0.0.1", dashboard_address=None)
+        kw.update(cluster_kw)
+        cluster = LocalCluster(**kw)
+        try:
+            client = Client(cluster, set_as_default=False)
+        except BaseException:
+            cluster.close()
+            raise
+        return cls(client, numba_threads=numba_threads, cluster=cluster)
+
+    def map(self, fn, items, shared=None):
+        """``fn(shared, item)`` for every item, as an iterator in the order of ``items``.
+
+        ``fn`` must be importable on the workers (a module-level function of ``airdrop``) and
+        pure: Dask runs a task again when its worker dies, and the caller combines the results
+        in item order.  The tasks are submitted when iteration starts; results are gathered one
+        at a time (later tasks keep running meanwhile) and released once returned.  An error in
+        a task is raised here.
+        """
+        items = list(items)
+        if not items:
+            return
+        [data] = self.client.scatter([shared], broadcast=True, hash=False)
+        futures = self.client.map(_task, items, fn=fn, shared=data,
+                                  numba_threads=self.numba_threads, pure=False)
+        try:
+            for i in range(len(futures)):
+                result = futures[i].result()
+                futures[i].release()
+                yield result
+        finally:
+            self.client.cancel([f for f in futures if f.status == "pending"])
+            data.release()
+
+    @property
+    def workers(self) -> int:
+        """Workers connected now."""
+        return len(self.client.scheduler_info(n_workers=-1)["workers"])
+
+    def close(self):
+        """Close the client and the cluster this executor started (if any)."""
+        self.client.close()
+        if self._cluster is not None:
+            self._cluster.close()
+            self._cluster = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    def __repr__(self):
+        where = "local cluster" if self._cluster is not None else self.client.scheduler.address
+        return f"DaskExecutor({where}, numba_threads={self.numba_threads})"
+
+
+@contextmanager
+def executor_from_options(scheduler: str | None = None, workers: int | None = None,
+                          numba_threads: int = 1):
+    """The executor the ``--scheduler`` / ``--workers`` options ask for, closed on exit:
+    ``None`` (the single-machine path) when neither is given."""
+    if scheduler is not None and workers is not None:
+        raise InputError("--workers", workers, "cannot be combined with --scheduler (the "
+                         "cluster at the scheduler has its own workers)")
+    if scheduler is None and workers is None:
+        yield None
+        return
+    ex = (DaskExecutor.connect(scheduler, numba_threads=numba_threads) if scheduler is not None
+          else DaskExecutor.local(workers, numba_threads=numba_threads))
+    try:
+        yield ex
+    finally:
+        ex.close()
