@@ -180,7 +180,7 @@ def from_dataset(ds, name, path, kind, *, time=None, origin=None, box_m=None,
         resolution_m = float(np.median(np.abs(np.diff(x, axis=0))))
     nz = U.shape[0]
     wind = np.stack([V, U, Wv], axis=-1).reshape(nz, -1, 3).transpose(1, 0, 2)
-    grid = columns_to_grid(name, x.ravel(), y.ravel(), height_agl.reshape(nz, -1).T, wind,
+    grid = columns_to_grid(name, x, y, height_agl.reshape(nz, -1).T, wind,
                            box=box_m, resolution_m=float(resolution_m),
                            altitude_step_m=float(altitude_step_m), top_m=top_m,
                            out_of_bounds=out_of_bounds, drop_altitude_m=drop_altitude_m,

@@ -26,6 +26,10 @@ from .profiles import profile_from_samples
 #: ``WindEquilTime`` for this kind of drop).
 WIND_SETTLE_S = 10.0
 
+#: Altitudes this far above the launch altitude are discarded as glitches [m] (the D-file's GPS
+#: altitude jumps to 23,874 m once in the sample drop).
+LAUNCH_MARGIN_M = 300.0
+
 # D-file columns (whitespace separated) and the values that mean "missing"
 _D_COLUMNS = {"date": 3, "time": 4, "pressure_hpa": 5, "wdir_deg": 8, "wspd_ms": 9,
               "vvel_ms": 10, "lon_deg": 11, "lat_deg": 12, "geo_alt_m": 13, "gps_alt_m": 19}
@@ -35,7 +39,7 @@ _D_MISSING = {"pressure_hpa": 9999.0, "wdir_deg": 999.0, "wspd_ms": 999.0, "vvel
 
 def read_aspen_netcdf(path, *, altitude_variable: str = "alt", ground_elevation_m=None,
                       out_of_bounds: str = "error", drop_altitude_m=None,
-                      max_ground_gap_m: float = MAX_GROUND_GAP_M, resolution_m: float = 0.0):
+                      max_ground_gap_m: float = MAX_GROUND_GAP_M, bin_m: float = 0.0):
     """Read an ASPEN-processed dropsonde netCDF file into a wind profile.
 
     Parameters
@@ -46,7 +50,7 @@ def read_aspen_netcdf(path, *, altitude_variable: str = "alt", ground_elevation_
         Geopotential (default) or GPS altitude.
     ground_elevation_m : float, optional
         Surface elevation [m above sea level]; default the file's ``SfcAltitude`` (else 0).
-    resolution_m : float
+    bin_m : float
         Average samples in altitude bins this deep [m]; 0 keeps every altitude (repeated
         altitudes are averaged).
     out_of_bounds, drop_altitude_m, max_ground_gap_m
@@ -92,19 +96,20 @@ def read_aspen_netcdf(path, *, altitude_variable: str = "alt", ground_elevation_
     return profile_from_samples(path.name, h, north, east, w, source=source,
                                 track=_track(t, lat, lon, h), out_of_bounds=out_of_bounds,
                                 drop_altitude_m=drop_altitude_m,
-                                max_ground_gap_m=max_ground_gap_m, resolution_m=resolution_m)
+                                max_ground_gap_m=max_ground_gap_m, bin_m=bin_m)
 
 
 def read_dfile(path, *, altitude_column: str = "geopotential", ground_elevation_m: float = 0.0,
                wind_settle_s: float = WIND_SETTLE_S, out_of_bounds: str = "error",
                drop_altitude_m=None, max_ground_gap_m: float = MAX_GROUND_GAP_M,
-               resolution_m: float = 0.0):
+               bin_m: float = 0.0):
     """Read a raw AVAPS D-file (text) into a wind profile.
 
     Only sonde records (``S..``) after the launch record ``A00`` are used; the aircraft's
     ``P..`` records before launch are dropped, and so are winds of the first ``wind_settle_s``
     seconds after launch, which still carry the aircraft's motion (over 150 m s-1 in the sample
-    drop).  Missing values (9999, 999, 99999 by column) become NaN.
+    drop).  Missing values (9999, 999, 99999 by column) become NaN, and so do altitudes more
+    than ``LAUNCH_MARGIN_M`` above the launch record's altitude (GPS glitches).
 
     Parameters
     ----------
@@ -116,7 +121,7 @@ def read_dfile(path, *, altitude_column: str = "geopotential", ground_elevation_
         Surface elevation [m above sea level] (0 over the ocean).
     wind_settle_s : float
         Seconds after launch whose winds are discarded [s].
-    out_of_bounds, drop_altitude_m, max_ground_gap_m, resolution_m
+    out_of_bounds, drop_altitude_m, max_ground_gap_m, bin_m
         As for :func:`read_aspen_netcdf`.
     """
     path = existing_file(path, "AVAPS D-file")
@@ -151,6 +156,10 @@ def read_dfile(path, *, altitude_column: str = "geopotential", ground_elevation_
         cols[name] = a
     t = _seconds_since(launch, rows)
     alt = cols["geo_alt_m" if altitude_column == "geopotential" else "gps_alt_m"]
+    top = max(_float_or(launch[_D_COLUMNS["geo_alt_m"]], np.nan),
+              _float_or(launch[_D_COLUMNS["gps_alt_m"]], np.nan))
+    if np.isfinite(top) and top < _D_MISSING["gps_alt_m"]:  # a falling sonde cannot climb
+        alt[alt > top + LAUNCH_MARGIN_M] = np.nan            # far above launch: GPS glitches
     h = _altitude_in_time(t, alt) - float(ground_elevation_m)
     spd, d = cols["wspd_ms"], np.deg2rad(cols["wdir_deg"])
     u_east, v_north = -spd * np.sin(d), -spd * np.cos(d)
@@ -164,7 +173,7 @@ def read_dfile(path, *, altitude_column: str = "geopotential", ground_elevation_
     return profile_from_samples(path.name, h, north, east, None, source=source,
                                 track=_track(t, cols["lat_deg"], cols["lon_deg"], h),
                                 out_of_bounds=out_of_bounds, drop_altitude_m=drop_altitude_m,
-                                max_ground_gap_m=max_ground_gap_m, resolution_m=resolution_m)
+                                max_ground_gap_m=max_ground_gap_m, bin_m=bin_m)
 
 
 def _altitude_in_time(t, alt):

@@ -8,9 +8,10 @@ resampling is linear in both steps:
    valid level the lowest level's wind is held (as :class:`~airdrop.wind.WindProfile` does);
    above the column's top the value is missing, so the requested top must lie below every
    column's top;
-2. horizontally, linear (barycentric) interpolation on the Delaunay triangulation of the
-   column positions, at the nodes of the requested x, y grid; nodes outside the data's
-   footprint are an error.
+2. horizontally, linear (barycentric) interpolation on triangles of the column positions (for
+   a model grid: each grid cell split along its diagonal; for scattered columns: their Delaunay
+   triangulation), at the nodes of the requested x, y grid; nodes outside the data's footprint,
+   or in a triangle touching a column without data, are an error.
 """
 
 from __future__ import annotations
@@ -50,8 +51,9 @@ def columns_to_grid(name, x, y, height_m, wind, *, box, resolution_m: float,
     ----------
     name : str
         Source named in error messages.
-    x, y : ndarray, shape (ncol,)
-        Column positions in the local frame (north, east) [m].
+    x, y : ndarray, shape (nj, ni) or (ncol,)
+        Column positions in the local frame (north, east) [m]: a structured model grid
+        (interpolated on its cells' triangles) or scattered points (Delaunay triangulation).
     height_m : ndarray, shape (ncol, nlev)
         Level heights above ground [m]; NaN marks a level not to use (below the terrain,
         missing).
@@ -65,14 +67,13 @@ def columns_to_grid(name, x, y, height_m, wind, *, box, resolution_m: float,
         Highest altitude of the grid [m]; default the lowest column top (rounded down to the
         step).
     """
-    from scipy.interpolate import LinearNDInterpolator
-
+    shape = np.shape(x)
+    x, y = np.ravel(x), np.ravel(y)
     ok = np.isfinite(height_m) & np.all(np.isfinite(wind), axis=-1)
     some_valid(name, ok)
     used = ok.any(axis=1)
-    x, y, height_m, wind, ok = x[used], y[used], height_m[used], wind[used], ok[used]
-    lowest = np.where(ok, height_m, np.inf).min(axis=1)
-    tops = np.where(ok, height_m, -np.inf).max(axis=1)
+    lowest = np.where(ok, height_m, np.inf).min(axis=1)[used]
+    tops = np.where(ok, height_m, -np.inf).max(axis=1)[used]
     column_top = float(tops.min())
     altitude_reach(name, float(lowest.max()), column_top, drop_altitude_m, max_ground_gap_m)
     if top_m is None:
@@ -84,8 +85,8 @@ def columns_to_grid(name, x, y, height_m, wind, *, box, resolution_m: float,
     if h_axis.size < 2:
         raise InputError("altitude_step_m", altitude_step_m, f"must be < the data's top "
                          f"({top_m:.0f} m)")
-    prof = np.empty((x.size, h_axis.size, 3))
-    for i in range(x.size):
+    prof = np.full((x.size, h_axis.size, 3), np.nan)
+    for i in np.flatnonzero(used):
         z = height_m[i, ok[i]]
         order = np.argsort(z)
         for c in range(3):
@@ -99,8 +100,12 @@ def columns_to_grid(name, x, y, height_m, wind, *, box, resolution_m: float,
         raise InputError("resolution_m", resolution_m, f"must be smaller than the box "
                          f"({x1 - x0:.0f} m x {y1 - y0:.0f} m)")
     X, Y = np.meshgrid(xa, ya, indexing="ij")
-    interp = LinearNDInterpolator(np.column_stack([x, y]), prof.reshape(x.size, -1))
-    out = interp(X.ravel(), Y.ravel())
+    query = np.column_stack([X.ravel(), Y.ravel()])
+    if len(shape) == 2:
+        out = _structured_linear(x.reshape(shape), y.reshape(shape), prof.reshape(x.size, -1),
+                                 query)
+    else:
+        out = _barycentric(np.column_stack([x, y]), prof.reshape(x.size, -1), query)
     if not np.all(np.isfinite(out)):
         raise InputError("box_m", [x0, x1, y0, y1],
                          f"reaches outside the data of {name} (x {x.min():.0f} to "
@@ -108,3 +113,73 @@ def columns_to_grid(name, x, y, height_m, wind, *, box, resolution_m: float,
                          "origin); choose a smaller box or another origin")
     out = out.reshape(xa.size, ya.size, h_axis.size, 3)
     return GridWind(xa, ya, h_axis, out[..., 0], out[..., 1], out[..., 2], out_of_bounds)
+
+
+def _structured_linear(X2, Y2, values, query):
+    """Linear interpolation on a structured 2-D grid of points, NaN outside it.
+
+    Each grid cell ``(j, i)-(j+1, i+1)`` is split into the triangles ``00-01-11`` and
+    ``00-11-10``; a query point takes the barycentric mean of the triangle that holds it.  The
+    cell is searched among the four around the nearest grid point (a k-d tree query), so the
+    cost does not depend on how the query points lie in the grid.
+
+    Parameters
+    ----------
+    X2, Y2 : ndarray, shape (nj, ni)
+        Grid point positions [m].
+    values : ndarray, shape (nj * ni, nv)
+        Values at the grid points (row-major).
+    query : ndarray, shape (nq, 2)
+        Points ``(x, y)`` to interpolate at [m].
+    """
+    from scipy.spatial import cKDTree
+
+    nj, ni = X2.shape
+    pts = np.column_stack([X2.ravel(), Y2.ravel()])
+    _, near = cKDTree(pts).query(query)
+    j0, i0 = np.divmod(near, ni)
+    best_w = np.full(len(query), -np.inf)
+    best_w3 = np.zeros((len(query), 3))
+    best_idx = np.zeros((len(query), 3), dtype=np.int64)
+    for dj in (-1, 0):
+        for di in (-1, 0):
+            j = np.clip(j0 + dj, 0, nj - 2)
+            i = np.clip(i0 + di, 0, ni - 2)
+            k00, k01 = j * ni + i, j * ni + i + 1
+            k10, k11 = k00 + ni, k01 + ni
+            for tri in ((k00, k01, k11), (k00, k11, k10)):
+                a, b, c = (pts[t] for t in tri)
+                v0, v1, v2 = b - a, c - a, query - a
+                det = v0[:, 0] * v1[:, 1] - v1[:, 0] * v0[:, 1]
+                with np.errstate(divide="ignore", invalid="ignore"):
+                    l1 = (v2[:, 0] * v1[:, 1] - v1[:, 0] * v2[:, 1]) / det
+                    l2 = (v0[:, 0] * v2[:, 1] - v2[:, 0] * v0[:, 1]) / det
+                w3 = np.column_stack([1.0 - l1 - l2, l1, l2])
+                wmin = np.where(np.isfinite(w3).all(axis=1), w3.min(axis=1), -np.inf)
+                better = wmin > best_w
+                best_w = np.where(better, wmin, best_w)
+                best_w3[better] = w3[better]
+                best_idx[better] = np.column_stack(tri)[better]
+    out = np.einsum("nk,nkv->nv", best_w3, values[best_idx])
+    out[best_w < -1e-9] = np.nan
+    return out
+
+
+def _barycentric(points, values, query):
+    """Linear interpolation on the Delaunay triangulation of scattered ``points`` (NaN outside).
+
+    The same as :class:`scipy.interpolate.LinearNDInterpolator`, whose evaluation is very slow
+    for many value columns (13 s for 961 nodes x 168 values in a test here).
+    """
+    from scipy.spatial import Delaunay
+
+    tri = Delaunay(points)
+    simplex = tri.find_simplex(query, bruteforce=True)
+    inside = simplex >= 0
+    s = np.where(inside, simplex, 0)
+    T = tri.transform[s]
+    b = np.einsum("nij,nj->ni", T[:, :2], query - T[:, 2])
+    weights = np.column_stack([b, 1.0 - b.sum(axis=1)])
+    out = np.einsum("nk,nkv->nv", weights, values[tri.simplices[s]])
+    out[~inside] = np.nan
+    return out

@@ -64,7 +64,7 @@ def read_met_em(path, *, origin=None, box_m=None, resolution_m=None,
     resolution_m = float(attrs.get("DX", 1000.0)) if resolution_m is None else resolution_m
     nz = u.shape[0]
     wind = np.stack([v_n, u_e, np.zeros_like(u)], axis=-1).reshape(nz, -1, 3).transpose(1, 0, 2)
-    grid = columns_to_grid(path.name, x.ravel(), y.ravel(), height.reshape(nz, -1).T, wind,
+    grid = columns_to_grid(path.name, x, y, height.reshape(nz, -1).T, wind,
                            box=box_m, resolution_m=float(resolution_m),
                            altitude_step_m=float(altitude_step_m), top_m=top_m,
                            out_of_bounds=out_of_bounds, drop_altitude_m=drop_altitude_m,

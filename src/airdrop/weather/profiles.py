@@ -36,7 +36,7 @@ class MeasuredProfile(WindProfile):
 def profile_from_samples(name, altitude_m, north_ms, east_ms, up_ms=None, *, source=None,
                          track=None, out_of_bounds="error", drop_altitude_m=None,
                          max_ground_gap_m=MAX_GROUND_GAP_M,
-                         resolution_m: float = 0.0) -> MeasuredProfile:
+                         bin_m: float = 0.0) -> MeasuredProfile:
     """Build a profile from scattered samples.
 
     Parameters
@@ -48,7 +48,7 @@ def profile_from_samples(name, altitude_m, north_ms, east_ms, up_ms=None, *, sou
     up_ms : array_like, optional
         Vertical wind [m s-1]; a missing value there counts as zero (the sonde measures its
         fall, not the air's vertical motion, reliably).
-    resolution_m : float
+    bin_m : float
         Average the samples in altitude bins this deep [m] (0: only identical altitudes).
     drop_altitude_m, max_ground_gap_m
         See :func:`airdrop.weather.checks.altitude_reach`.
@@ -60,9 +60,9 @@ def profile_from_samples(name, altitude_m, north_ms, east_ms, up_ms=None, *, sou
     ok = np.isfinite(h) & np.isfinite(n) & np.isfinite(e)
     some_valid(name, ok)
     h, n, e, u = h[ok], n[ok], e[ok], u[ok]
-    key = np.round(h / resolution_m) * resolution_m if resolution_m > 0 else h
+    key = np.round(h / bin_m) * bin_m if bin_m > 0 else h
     levels, inverse, counts = np.unique(key, return_inverse=True, return_counts=True)
-    if resolution_m > 0:  # the level is the mean altitude of the bin's samples
+    if bin_m > 0:  # the level is the mean altitude of the bin's samples
         levels = np.bincount(inverse, h) / counts
     mean = [np.bincount(inverse, c) / counts for c in (n, e, u)]
     altitude_reach(name, float(levels[0]), float(levels[-1]), drop_altitude_m, max_ground_gap_m)

@@ -81,4 +81,5 @@ def is_wyoming(path) -> bool:
     """Whether a text file holds a Wyoming-style ``PRES HGHT ... SKNT`` header."""
     with open(path, "rb") as fh:
         head = fh.read(4096).decode("ascii", "replace")
-    return "PRES" in head and "HGHT" in head and "SKNT" in head
+    return any(ln.split()[:2] == ["PRES", "HGHT"] and "SKNT" in ln.split()
+               for ln in head.splitlines())

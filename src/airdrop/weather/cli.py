@@ -1,0 +1,67 @@
+"""``airdrop wind ...``: the command-line face of :mod:`airdrop.weather` (a typer sub-app that
+:mod:`airdrop.cli` registers)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Optional
+
+import typer
+
+from ..errors import InputError
+
+app = typer.Typer(add_completion=False, no_args_is_help=True,
+                  help="Read and inspect wind data files (dropsondes, soundings, WRF, ...).")
+
+
+def _time(text):
+    if text is None:
+        return None
+    return int(text) if text.lstrip("-").isdigit() else text
+
+
+def _origin(text):
+    if text is None:
+        return None
+    try:
+        lat, lon = (float(v) for v in text.split(","))
+    except ValueError:
+        raise InputError("--origin", text, "must be LAT,LON in degrees, e.g. 22.8,-90.5") \
+            from None
+    return lat, lon
+
+
+@app.command("inspect")
+def inspect_cmd(
+    file: Path = typer.Argument(..., help="wind file (see docs/weather.md for the formats)"),
+    kind: str = typer.Option("auto", help="reader: auto, dropsonde, dfile, wyoming, csv, "
+                             "wrfout, met_em, cf, grib, grid"),
+    plot: Optional[Path] = typer.Option(None, help="write the profile or a horizontal slice "
+                                        "(.png)"),
+    time: Optional[str] = typer.Option(None, help="gridded data: output index or ISO time"),
+    origin: Optional[str] = typer.Option(None, help="gridded data: frame origin LAT,LON [deg]"),
+    resolution: Optional[float] = typer.Option(None, help="gridded data: horizontal spacing "
+                                               "[m]"),
+    altitude: Optional[float] = typer.Option(None, help="altitude of the plotted slice [m]"),
+):
+    """Print what a wind file holds (kind, levels, altitude range, extent, min/max speed)."""
+    from rich.console import Console
+    from rich.table import Table
+    from rich.text import Text
+
+    from . import read_wind
+    from .summary import describe, plot_wind
+
+    if plot is not None and plot.suffix != ".png":
+        raise InputError("--plot", str(plot), "must end in .png")
+    field = read_wind(file, kind, time=_time(time), origin=_origin(origin),
+                      resolution_m=resolution)
+    table = Table(title=f"{file.name}")
+    table.add_column("quantity")
+    table.add_column("value")
+    for row in describe(field):
+        table.add_row(*(Text(c) for c in row))
+    Console().print(table)
+    if plot is not None:
+        plot_wind(field, plot, altitude, title=None)
+        Console().print(f"figure written to {plot}")
