@@ -269,19 +269,17 @@ def test_upload_is_validated_and_size_limited(studio):
     assert _files(work) == before
 
 
-def test_run_plan_and_monte_carlo(studio):
-    client, work = studio
+def _run(client, work, policies, runs):
     sc = _scenario(client, shape=[40, 40], exclusions=[{"polygon": SQUARE}])
     sc["planner"].update(samples=3000, bins=[24, 24], resolution_m=20.0)
-    sc["montecarlo"].update(runs=12)
-    sc["simulation"] = {"time_step_s": 0.2}
+    sc["montecarlo"].update(runs=runs, policies=policies)
     r = client.post("/api/run", json={"scenario": sc})
     assert r.status_code == 200, r.text
     jid = r.json()["id"]
     _one_line(client.post("/api/run", json={"scenario": sc}), 409, "one run at a time")
     seen = []
     t0 = time.time()
-    while time.time() - t0 < 300:
+    while time.time() - t0 < 600:
         s = client.get(f"/api/run/{jid}").json()
         seen.append(s["fraction"])
         if s["state"] in ("done", "failed"):
@@ -290,20 +288,33 @@ def test_run_plan_and_monte_carlo(studio):
     assert s["state"] == "done", s
     assert s["fraction"] == 1.0 and seen == sorted(seen)
     m = s["metrics"]
-    assert set(m) == {"fixed", "optimized"}
-    for name in m:
-        assert m[name]["runs"] == 12 and m[name]["cep50_m"] > 0
-        assert 0.0 <= m[name]["mean_costmap_value"] <= 1.0
+    assert set(m) == set(policies)
     folder = work / "studio-runs" / jid
-    metrics_file = json.loads((folder / "metrics.json").read_text())
-    assert metrics_file["metrics"]["fixed"]["cep50_m"] == pytest.approx(m["fixed"]["cep50_m"])
+    on_disk = json.loads((folder / "metrics.json").read_text())["metrics"]
+    for name in m:
+        assert m[name]["runs"] == runs and m[name]["cep50_m"] > 0
+        assert m[name]["cep50_m"] == pytest.approx(on_disk[name]["cep50_m"])
+        assert m[name]["exclusion_hits"] == on_disk[name]["exclusion_hits"]
+        assert "road_median_m" in m[name]  # road mode: the roads went to the metrics
     # the run flew the cost map the preview shows
     from airdrop.costmap import read_costmap
+    from airdrop.distributions import Raster
 
     flown = read_costmap(folder / "costmap.nc")
     preview = client.post("/api/preview", json=sc["costmap"]).json()
     assert hashlib.sha1(np.ascontiguousarray(flown.values)).hexdigest() == preview["hash"]
-    assert "campaign" in s["files"] and "costmap" in s["files"]
+    # the mean cost-map value at the impacts, recomputed from the impacts file
+    import csv
+
+    rows = list(csv.DictReader((folder / "impacts.csv").open()))
+    raster = Raster(flown.x, flown.y, flown.values)
+    for name in m:
+        xy = np.array([[float(r["impact_x_m"]), float(r["impact_y_m"])] for r in rows
+                       if r["policy"] == name])
+        assert len(xy) == runs
+        assert m[name]["mean_costmap_value"] == pytest.approx(
+            float(raster.density(xy[:, 0], xy[:, 1]).mean()), rel=1e-9)
+    assert {"campaign", "costmap", "summary", "metrics"} <= set(s["files"])
     for url in s["files"].values():
         f = client.get(url)
         assert f.status_code == 200 and len(f.content) > 100
@@ -311,3 +322,19 @@ def test_run_plan_and_monte_carlo(studio):
     _one_line(client.get(f"/api/run/{jid}/files/scenario.toml"), 404, "not written")
     assert client.get(f"/api/run/{jid}/files/..%2F..%2Fmetrics.json").status_code == 404
     _one_line(client.get("/api/run/nope"), 404, "no such run")
+    return m
+
+
+def test_run_monte_carlo_fixed_policy(studio):
+    """A tiny run (8 drops, no planning): cost map -> CARP -> campaign -> files."""
+    client, work = studio
+    _run(client, work, ["fixed"], 8)
+
+
+@pytest.mark.slow
+def test_run_plan_and_monte_carlo(studio):
+    """Plan + fixed and optimized policies on the same draws (about a minute on 2 cores): the
+    optimizer lands where the cost map is higher."""
+    client, work = studio
+    m = _run(client, work, ["fixed", "optimized"], 12)
+    assert m["optimized"]["mean_costmap_value"] > m["fixed"]["mean_costmap_value"]

@@ -75,8 +75,9 @@ def _wait(driver, cond, what, timeout=30.0):
         if v:
             return v
         time.sleep(0.1)
-    status = driver.find_element("id", "preview-status").text
-    raise AssertionError(f"timed out waiting for {what} (preview status: {status!r})")
+    status = {k: driver.find_element("id", k).text
+              for k in ("preview-status", "file-status", "map-status")}
+    raise AssertionError(f"timed out waiting for {what} (status lines: {status})")
 
 
 def _preview_hash(driver):

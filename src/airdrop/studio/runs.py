@@ -24,7 +24,7 @@ from .maps import MapStore
 
 #: Sizes of the studio's default scenario: a run finishes in tens of seconds on two cores.
 STUDIO_SAMPLES = 20_000
-STUDIO_RUNS = 40
+STUDIO_RUNS = 20
 STUDIO_BINS = (40, 40)
 
 
