@@ -73,14 +73,28 @@ class AtmosphereSpec(_Model):
 
 
 class WindSpec(_Model):
-    kind: Literal["constant", "profile", "grid"] = Field(
-        "constant", description="constant wind, altitude profile (CSV) or 3D grid (netCDF)")
+    kind: Literal["constant", "profile", "grid", "file"] = Field(
+        "constant", description="constant wind, altitude profile (CSV), 3D grid (netCDF), or "
+        "'file': any weather file airdrop.weather reads (dropsonde, sounding, wrfout, ...)")
     velocity_ms: tuple[float, float, float] = Field(
         (0.0, 0.0, 0.0), description="[north, east, up] for kind = 'constant' [m s-1]")
     file: str | None = Field(None, description="profile CSV or grid netCDF; 'bundled:NAME' "
                              "for a file shipped with airdrop")
     out_of_bounds: Literal["error", "clamp"] = Field(
         "error", description="points outside the data: error, or hold the edge value")
+    format: str = Field("auto", description="kind = 'file': reader (auto, dropsonde, dfile, "
+                        "wyoming, csv, wrfout, met_em, cf, grib, grid; docs/weather.md)")
+    time: int | str | None = Field(None, description="kind = 'file', gridded data: output "
+                                   "index or ISO time (linear between outputs)")
+    origin: tuple[float, float] | None = Field(
+        None, description="kind = 'file', gridded data: [latitude, longitude] of the frame "
+        "origin [deg]; default the model grid's centre")
+    box_m: tuple[float, float, float, float] | None = Field(
+        None, description="kind = 'file', gridded data: [x_min, x_max, y_min, y_max] [m]")
+    resolution_m: float | None = Field(None, gt=0, description="kind = 'file', gridded data: "
+                                       "horizontal spacing [m]; default the model's")
+    altitude_step_m: float = Field(100.0, gt=0, description="kind = 'file', gridded data: "
+                                   "vertical spacing [m]")
 
     @model_validator(mode="after")
     def _needs_file(self):
@@ -88,10 +102,25 @@ class WindSpec(_Model):
             raise ValueError(f"wind.file is required for wind.kind = '{self.kind}'")
         return self
 
-    def build(self, base: Path) -> WindField:
+    def build(self, base: Path, drop_altitude_m: float | None = None) -> WindField:
         if self.kind == "constant":
             return ConstantWind(self.velocity_ms)
         path = resolve_path(self.file, base)
+        if self.kind == "file":
+            from .weather import read_wind
+
+            gridded = {"time": self.time, "origin": self.origin, "box_m": self.box_m,
+                       "resolution_m": self.resolution_m,
+                       "altitude_step_m": self.altitude_step_m}
+            fmt = self.format
+            if fmt == "auto":
+                from .weather import detect_kind
+
+                fmt = detect_kind(path)
+            if fmt not in ("wrfout", "met_em", "cf", "grib"):
+                gridded = {k: v for k, v in gridded.items() if k != "altitude_step_m"}
+            return read_wind(path, fmt, out_of_bounds=self.out_of_bounds,
+                             drop_altitude_m=drop_altitude_m, **gridded)
         if self.kind == "profile":
             return WindProfile.read_csv(path, self.out_of_bounds)
         return GridWind.open_netcdf(path, self.out_of_bounds)
@@ -428,7 +457,8 @@ class Scenario(_Model):
         base = Path(".") if base is None else base
         vehicle = self.vehicle.build()
         result = simulate(self.build_release(), FixedAltitude(self.transition.altitude_m),
-                          self.wind.build(base), vehicle, self.build_parameters(vehicle),
+                          self.wind.build(base, self.release.altitude_m), vehicle,
+                          self.build_parameters(vehicle),
                           atmosphere=self.atmosphere.build(),
                           time_step_s=self.simulation.time_step_s,
                           sensor_rate_hz=self.transition.sensor_rate_hz,
