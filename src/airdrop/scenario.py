@@ -344,7 +344,27 @@ class OnboardSpec(_Model):
 
 
 PERTURBABLE = ("main_drag_coefficient", "wind_magnitude_scale", "wind_direction_offset_rad")
-POLICIES = ("fixed", "optimized", "reference", "no_uncertainty")
+POLICIES = ("fixed", "optimized", "reference", "no_uncertainty", "learning", "learning_prior")
+
+
+class WindErrorSpec(_Model):
+    model: Literal["uniform", "correlated"] = Field(
+        "correlated", description='truth wind: "uniform" = the thesis\'s scale/offset only; '
+        '"correlated" adds per-run u/v error profiles, Gaussian processes in altitude with the '
+        "exponential kernel sigma^2 exp(-|dh|/L) (docs/learning.md)")
+    sigma_mps: float = Field(1.0, ge=0, le=50, description="std of each error component "
+                             "[m s-1]")
+    length_m: float = Field(1000.0, ge=10, le=1e6, description="correlation length L [m]")
+    on_top_of_uniform: bool = Field(True, description="keep the uniform scale/offset too")
+    sensor_velocity_noise_mps: float = Field(0.0, ge=0, le=20, description="white noise on "
+                                             "each measured velocity component [m s-1]")
+    sensor_position_noise_m: float = Field(0.0, ge=0, le=1000, description="white noise on "
+                                           "each measured position component [m]")
+
+    def build(self):
+        from .montecarlo.wind_error import WindErrorModel
+
+        return WindErrorModel(**self.model_dump())
 
 
 class MonteCarloSpec(_Model):
@@ -376,6 +396,10 @@ class MonteCarloSpec(_Model):
                                 "all cores (the numbers do not depend on it)")
     reference_draws: int = Field(64, ge=1, le=10_000, description="parameter draws per "
                                  "candidate of the reference policy")
+    wind_error: WindErrorSpec | None = Field(None, description="truth-wind error model; "
+                                             "default the thesis's uniform scale/offset")
+    learning_draws: int = Field(64, ge=1, le=4096, description="posterior draws per decision "
+                                "of the learning policy")
 
     @model_validator(mode="after")
     def _checks(self):

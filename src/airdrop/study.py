@@ -148,7 +148,7 @@ def run_study(sc: Scenario, base: Path | None = None, *, progress=None) -> Monte
 
     slices = {}
     wants = set(mc.policies)
-    if wants & {"optimized"}:
+    if wants & {"optimized", "learning", "learning_prior"}:
         t1 = time.perf_counter()
         if ob.slices is not None:
             say("reading the slices")
@@ -179,6 +179,7 @@ def run_study(sc: Scenario, base: Path | None = None, *, progress=None) -> Monte
         update_interval_s=1.0 / sc.transition.sensor_rate_hz, ground_elevation_m=ground)
         for name, s in slices.items()}
 
+    wind_error = mc.wind_error.build() if mc.wind_error is not None else None
     policies = {}
     for name in mc.policies:
         if name == "fixed":
@@ -191,6 +192,12 @@ def run_study(sc: Scenario, base: Path | None = None, *, progress=None) -> Monte
                 uncertainty=uncertainty, draws=mc.reference_draws, z_inf_m=z_inf, seed=mc.seed,
                 time_step_s=sc.simulation.time_step_s,
                 sensor_rate_hz=sc.transition.sensor_rate_hz, **window)
+        elif name in ("learning", "learning_prior"):
+            from .montecarlo.learning import learning_policy
+
+            policies[name] = learning_policy(
+                configs["optimized"], distribution, vehicle, uncertainty, mc.perturb,
+                wind_error, estimate=name == "learning", draws=mc.learning_draws, seed=mc.seed)
         else:
             policies[name] = OnboardPolicy(configs[name])
 
@@ -207,7 +214,8 @@ def run_study(sc: Scenario, base: Path | None = None, *, progress=None) -> Monte
         atmosphere=atmosphere, exclusions=distribution.exclusions, regions=regions or None,
         roads=roads or None, workers=mc.workers,
         progress=lambda done, total: say("flying", done, total),
-        time_step_s=sc.simulation.time_step_s, sensor_rate_hz=sc.transition.sensor_rate_hz)
+        time_step_s=sc.simulation.time_step_s, sensor_rate_hz=sc.transition.sensor_rate_hz,
+        wind_error=wind_error)
     seconds["campaign"] = time.perf_counter() - t1
     seconds["total"] = time.perf_counter() - t0
     for name, ws in campaign.warnings.items():

@@ -1,0 +1,73 @@
+"""Build the learning transition policy (:mod:`airdrop.onboard.learning`) for a campaign: its
+prior is the campaign's own error model, its ground map the planner's desired distribution."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..distributions import ImpactDistribution
+from ..onboard import DrogueParams, OnboardConfig
+from ..onboard.estimator import EstimatorConfig
+from ..onboard.learning import GroundMap, LearningConfig, LearningPolicy
+from ..uncertainty import Uncertainty
+from ..vehicle import Vehicle
+
+#: Measurement noise the filter assumes when the campaign's sensors are perfect [m s-1].
+MIN_VELOCITY_NOISE_MPS = 0.05
+
+
+def _std(law) -> float:
+    return float(law.frozen().std())
+
+
+def ground_map(distribution: ImpactDistribution, step_m: float = 5.0) -> GroundMap:
+    """phi_PI on a grid over the distribution's support box (plus one step)."""
+    x0, x1, y0, y1 = distribution.bounds()
+    return GroundMap.from_function(distribution.pdf, (x0 - step_m, x1 + step_m),
+                                   (y0 - step_m, y1 + step_m), step_m)
+
+
+def learning_config(base: OnboardConfig, distribution: ImpactDistribution, vehicle: Vehicle,
+                    uncertainty: Uncertainty, perturb, wind_error=None, *,
+                    estimate: bool = True, draws: int = 64, seed: int = 0) -> LearningConfig:
+    """A :class:`LearningConfig` whose prior matches what the campaign draws.
+
+    Parameters
+    ----------
+    base : OnboardConfig
+        The thesis optimizer's config (fallback, window, z_inf, forecast wind).
+    distribution : ImpactDistribution
+    vehicle : Vehicle
+    uncertainty : Uncertainty
+        The campaign's laws; only the parameters in ``perturb`` are uncertain to the policy.
+    perturb : sequence of str
+    wind_error : WindErrorModel, optional
+        The truth model: its ``sigma_mps``/``length_m`` (correlated), whether the uniform part is
+        kept, and its sensor noise.
+    """
+    perturb = set(perturb)
+    uniform = wind_error is None or wind_error.on_top_of_uniform
+    correlated = wind_error is not None and wind_error.adds_profile
+    noise = max(MIN_VELOCITY_NOISE_MPS,
+                wind_error.sensor_velocity_noise_mps if wind_error is not None else 0.0)
+    est = EstimatorConfig(
+        sigma_scale=_std(uncertainty.wind_magnitude_scale)
+        if uniform and "wind_magnitude_scale" in perturb else 0.0,
+        sigma_direction_rad=_std(uncertainty.wind_direction_offset_rad)
+        if uniform and "wind_direction_offset_rad" in perturb else 0.0,
+        sigma_mps=wind_error.sigma_mps if correlated else 0.0,
+        length_m=wind_error.length_m if correlated else 1000.0,
+        velocity_noise_mps=noise)
+    main = DrogueParams(vehicle.mass_kg, vehicle.main.drag_coefficient, vehicle.main.radius_m,
+                        0.0)
+    sigma_cd = _std(uncertainty.main_drag_coefficient) if "main_drag_coefficient" in perturb \
+        else 0.0
+    top = float(np.clip(base.max_altitude_m, base.z_max_m + base.z_inf_m + 100.0, 12000.0))
+    return LearningConfig(base, ground_map(distribution), main, sigma_cd, est,
+                          estimate=estimate, draws=draws, grid_top_m=min(top, 8000.0),
+                          seed=seed)
+
+
+def learning_policy(*args, **kwargs) -> LearningPolicy:
+    """:class:`LearningPolicy` on :func:`learning_config` (same arguments)."""
+    return LearningPolicy(learning_config(*args, **kwargs))
