@@ -29,6 +29,7 @@ from pathlib import Path
 from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import FileResponse, JSONResponse
+from starlette.concurrency import run_in_threadpool
 
 from .. import io
 from ..errors import InputError
@@ -149,7 +150,7 @@ def create_app(workdir: Path, *, tiles: str | None = None,
                     f.write(chunk)
             if size == 0:
                 raise InputError("map upload", fname, "must not be empty")
-            maps.validate(part)  # raises InputError: nothing is kept
+            await run_in_threadpool(maps.validate, part)  # InputError: nothing is kept
             target = folder / fname
             os.replace(part, target)
         ref = relative_name(workdir, target)
@@ -159,7 +160,7 @@ def create_app(workdir: Path, *, tiles: str | None = None,
     @app.post("/api/preview")
     async def preview(request: Request):
         data = await _json_object(request, "costmap")
-        return render_preview(data, maps)
+        return await run_in_threadpool(render_preview, data, maps)
 
     @app.post("/api/scenario/save")
     async def save_scenario(request: Request):

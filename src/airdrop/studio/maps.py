@@ -20,6 +20,11 @@ MAP_SUFFIXES = (".osm", ".osm.bz2", ".osm.gz", ".osm.pbf", ".pbf", ".geojson", "
                 ".zip")
 
 
+#: Serializes map reading and cost-map computation across the server's threads (the library's
+#: caches are plain dicts shared by every request and the run thread).
+COMPUTE_LOCK = threading.RLock()
+
+
 class UploadTooLarge(InputError):
     """An upload over the size limit (HTTP 413)."""
 
@@ -56,12 +61,15 @@ class MapStore:
 
     def load(self, ref: str, origin=None):
         """:class:`~airdrop.costmap.MapData` of ``ref`` (parsed once, then cached)."""
-        return load_map(self.path(ref), origin)
+        path = self.path(ref)
+        with COMPUTE_LOCK:
+            return load_map(path, origin)
 
     def validate(self, path: Path) -> None:
         """Read ``path`` as a map; raises :class:`InputError` if it is empty, unreadable or
         holds no roads and no areas."""
-        load_map(Path(path))
+        with COMPUTE_LOCK:
+            load_map(Path(path))
 
     def forget(self, ref: str) -> None:
         with self._lock:

@@ -15,7 +15,7 @@ import numpy as np
 
 from ..costmap import compute_costmap, parse_costmap
 from ..costmap.geo import LocalFrame
-from .maps import MapStore
+from .maps import COMPUTE_LOCK, MapStore
 from .png import colour, encode_png
 
 
@@ -43,7 +43,8 @@ def render_preview(data: dict, maps: MapStore) -> dict:
     spec = parse_costmap(data)
     path = maps.path(spec.map)          # builtin or inside the working folder, never outside
     spec = spec.model_copy(update={"map": str(path)})
-    cm = compute_costmap(spec, maps.workdir)
+    with COMPUTE_LOCK:
+        cm = compute_costmap(spec, maps.workdir)
     values = np.asarray(cm.values, float)
     png = encode_png(colour(values[::-1, :]))  # row 0 of the image = the northernmost cells
     return {"png": base64.b64encode(png).decode("ascii"), "bounds": overlay_bounds(cm),

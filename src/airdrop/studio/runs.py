@@ -20,7 +20,7 @@ from ..outputs import _jsonable, write_study
 from ..scenario import (ImpactDistributionSpec, RasterSpec, RegionSpec, Scenario,
                         parse_scenario)
 from ..study import run_study
-from .maps import MapStore
+from .maps import COMPUTE_LOCK, MapStore
 
 #: Sizes of the studio's default scenario: a run finishes in tens of seconds on two cores.
 STUDIO_SAMPLES = 20_000
@@ -91,7 +91,8 @@ def study_scenario(sc: Scenario, costmap, costmap_file: Path) -> Scenario:
         from ..costmap import load_map
 
         x0, x1, y0, y1 = costmap.extent
-        md = load_map(spec.map, costmap.origin)
+        with COMPUTE_LOCK:
+            md = load_map(spec.map, costmap.origin)
         roads = []
         for r in md.select_roads(spec.roads.highways):
             xy = np.asarray(r.xy, float)
@@ -137,7 +138,8 @@ def run_scenario(sc: Scenario, workdir: Path, folder: Path, maps: MapStore, prog
     progress("costmap")
     spec = _costmap_table(sc)
     spec = spec.model_copy(update={"map": str(maps.path(spec.map))})
-    costmap = compute_costmap(spec, workdir)
+    with COMPUTE_LOCK:
+        costmap = compute_costmap(spec, workdir)
     nc = costmap.to_netcdf(folder / "costmap.nc")
     plot_costmap(costmap, folder / "costmap.png", title=f"{sc.name}: cost map")
     run = study_scenario(sc.model_copy(update={"costmap": spec}), costmap, nc)
