@@ -22,6 +22,11 @@ Figures (higher is better):
     scenario (``examples/costmap_roads.toml``, 250 x 250 cells, impact point) to a studio
     server started in a subprocess, timed over HTTP with alpha changed each time, warm (the
     map and the road layers cached: median of 5) and cold (the first request) [s].
+``wrf_read_s``
+    Reading the bundled WRF Katrina sample (``wrfout``) and resampling it, with a time between
+    two outputs (13:30 UTC, so two outputs are read and blended), onto the 2 km grid over
+    60 km x 60 km x 0-5,500 m of ``examples/wrf_katrina.toml`` (31 x 31 x 56 nodes) [s]; the
+    budget is 5 s.
 ``bvp_per_s``, ``bvp_scipy_baseline_per_s``
     BVPs solved per second by the batched solver (the planner run's BVP stage) and by a
     per-sample ``solve_ivp`` shooting solver on a few samples of the same problem.
@@ -109,6 +114,7 @@ def run(quick: bool = False, planner: bool = True) -> dict:
         "drops_per_s": n_drops / t_drops,
         "main_descents_per_s": n_desc / t_grid,
         "main_descents_profile_per_s": n_desc / t_prof,
+        "wrf_read_s": _wrf_read_s(repeat),
         "context": {
             "quick": quick, "drops": n_drops, "descents": n_desc,
             "numba_threads": numba.get_num_threads(), "cpu_count": os.cpu_count(),
@@ -257,3 +263,12 @@ def _studio_figures() -> dict:
             proc.terminate()
             proc.wait(30)
     return {"studio_preview_s": float(np.median(warm)), "studio_preview_cold_s": cold}
+
+
+def _wrf_read_s(repeat: int) -> float:
+    from .weather import read_wrfout
+
+    path = resolve_path("bundled:mercator_sample_wrfout.nc", None)
+    return _best(lambda: read_wrfout(path, time="2005-08-28T13:30", origin=(22.8, -90.5),
+                                     box_m=(-30000.0, 30000.0, -30000.0, 30000.0),
+                                     resolution_m=2000.0), repeat)
