@@ -22,7 +22,7 @@ def _point_segment(px, py, ax, ay, bx, by):
     return np.sqrt(ex * ex + ey * ey)
 
 
-@nb.njit(cache=True, parallel=True)
+@nb.njit(cache=True)
 def grid_segment_distance(xs, ys, seg, tile):
     """Distance [m] from every grid point ``(xs[i], ys[j])`` to the nearest segment.
 
@@ -48,7 +48,7 @@ def grid_segment_distance(xs, ys, seg, tile):
     hi_y = np.maximum(seg[:, 1], seg[:, 3])
     tx = (nx + tile - 1) // tile
     ty = (ny + tile - 1) // tile
-    for t in nb.prange(tx * ty):
+    for t in range(tx * ty):
         i0 = (t // ty) * tile
         j0 = (t % ty) * tile
         i1 = min(i0 + tile, nx)
