@@ -17,6 +17,11 @@ Figures (higher is better):
     One onboard update of :class:`airdrop.onboard.OnboardOptimizer` (predict, phi_d, select;
     median over a descent) on Fig. 5.5 slices, and a 500-run closed-loop campaign from 4,000 m
     with 10 Hz updates (fixed 625 m and optimized policies on the same draws; all cores) [s].
+``costmap_roads_250_s``, ``costmap_reweight_250_s``
+    Road-network cost map (thesis Ch. 4) on a 250 x 250 grid from the bundled OpenStreetMap
+    extract (``examples/costmap_roads.toml``): reading the .osm.pbf, distance matrix, road
+    network image, geodesic distance, masks [s]; and the same map re-weighted (new alpha,
+    delta) with the components cached, as the studio's preview does [s].
 ``studio_preview_s``, ``studio_preview_cold_s``
     One live-preview update of ``airdrop studio``: ``POST /api/preview`` of the bundled road
     scenario (``examples/costmap_roads.toml``, 250 x 250 cells, impact point) to a studio
@@ -110,7 +115,8 @@ def run(quick: bool = False, planner: bool = True) -> dict:
     planner = _planner_figures(quick) if planner else {}
     onboard = _onboard_figures(quick)
     studio = _studio_figures()
-    return {**planner, **onboard, **studio,
+    costmap = _costmap_figures(repeat)
+    return {**planner, **onboard, **studio, **costmap,
         "drops_per_s": n_drops / t_drops,
         "main_descents_per_s": n_desc / t_grid,
         "main_descents_profile_per_s": n_desc / t_prof,
@@ -212,6 +218,31 @@ def _onboard_figures(quick: bool) -> dict:
             "montecarlo_cep50_optimized_m": r.metrics["optimized"]["cep50_m"],
             "montecarlo_mean_along_wind_error_m": r.metrics["optimized"]["mean_error_east_m"],
             "montecarlo_workers": default_workers()}
+
+
+def _costmap_figures(repeat: int) -> dict:
+    """Road-network cost map of the bundled extract (``examples/costmap_roads.toml``, 250 x
+    250): from the parsed spec to the final array, reading the OSM file and recomputing every
+    component (caches cleared each time); and the re-weighting that the studio's preview does
+    once the components are cached."""
+    from importlib import resources
+
+    from .costmap import clear_cache, compute_costmap, load_costmap_spec
+    from .costmap import mapdata
+
+    path = resources.files("airdrop") / "examples" / "costmap_roads.toml"
+    spec = load_costmap_spec(path)
+
+    def cold():
+        clear_cache()
+        mapdata._CACHE.clear()
+        compute_costmap(spec)
+
+    t_cold = _best(cold, repeat)
+    compute_costmap(spec)
+    roads = spec.roads.model_copy(update={"alpha": 0.5, "delta": 2.0})
+    t_warm = _best(lambda: compute_costmap(spec.model_copy(update={"roads": roads})), repeat)
+    return {"costmap_roads_250_s": t_cold, "costmap_reweight_250_s": t_warm}
 
 
 def _studio_figures() -> dict:
