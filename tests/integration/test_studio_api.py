@@ -165,6 +165,9 @@ def test_bad_specs_answer_one_line(studio):
 def _scenario(client, **costmap):
     sc = client.get("/api/config").json()["default_scenario"]
     sc["costmap"] = _spec(**costmap)
+    if "origin" in sc["costmap"]:  # one frame for map and drop, as the page sends it
+        lat, lon = sc["costmap"]["origin"]
+        sc["site"] = {"latitude_deg": lat, "longitude_deg": lon}
     return sc
 
 
@@ -285,7 +288,7 @@ def _run(client, work, policies, runs):
         if s["state"] in ("done", "failed"):
             break
         time.sleep(0.2)
-    assert s["state"] == "done", s
+    assert s["state"] == "done", s["error"]
     assert s["fraction"] == 1.0 and seen == sorted(seen)
     m = s["metrics"]
     assert set(m) == set(policies)
@@ -306,7 +309,7 @@ def _run(client, work, policies, runs):
     # the mean cost-map value at the impacts, recomputed from the impacts file
     import csv
 
-    rows = list(csv.DictReader((folder / "impacts.csv").open()))
+    rows = list(csv.DictReader(io.StringIO((folder / "impacts.csv").read_text())))
     raster = Raster(flown.x, flown.y, flown.values)
     for name in m:
         xy = np.array([[float(r["impact_x_m"]), float(r["impact_y_m"])] for r in rows

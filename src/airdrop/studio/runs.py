@@ -17,8 +17,7 @@ import numpy as np
 from ..costmap import compute_costmap, parse_costmap, plot_costmap
 from ..costmap.geo import LocalFrame
 from ..outputs import _jsonable, write_study
-from ..scenario import (ImpactDistributionSpec, RasterSpec, RegionSpec, Scenario,
-                        parse_scenario)
+from ..scenario import CostmapComponentSpec, RegionSpec, Scenario, parse_scenario
 from ..study import run_study
 from .maps import COMPUTE_LOCK, MapStore
 
@@ -44,12 +43,13 @@ def default_scenario(default_map: str, maps: MapStore) -> Scenario:
     cm = default_costmap(default_map, maps)
     data = {"name": "studio", "description": "made with airdrop studio",
             "wind": {"kind": "constant", "velocity_ms": [0.0, 5.0, 0.0]},
-            "planner": {"samples": STUDIO_SAMPLES, "bins": list(STUDIO_BINS)},
+            "planner": {"samples": STUDIO_SAMPLES, "bins": list(STUDIO_BINS),
+                        "distribution": {"purpose": "inverse_cost",
+                                         "components": [{"kind": "costmap"}]}},
             "montecarlo": {"runs": STUDIO_RUNS, "workers": 1, "policies": ["fixed", "optimized"],
                            "release_area_m": [200.0, 200.0]},
-            "site": {"latitude_deg": cm["origin"][0], "longitude_deg": cm["origin"][1]}}
-    if "costmap" in Scenario.model_fields:
-        data["costmap"] = cm
+            "site": {"latitude_deg": cm["origin"][0], "longitude_deg": cm["origin"][1]},
+            "costmap": cm}
     return parse_scenario(data, "studio defaults")
 
 
@@ -66,19 +66,21 @@ def _costmap_table(sc: Scenario):
 def study_scenario(sc: Scenario, costmap, costmap_file: Path) -> Scenario:
     """``sc`` with the computed cost map as the planner's desired distribution.
 
-    The cost map becomes a raster component (inverse cost, Eq. (35)); its exclusion polygons
-    become the distribution's exclusions (forced to zero and counted as hits); in road mode
-    the selected roads become ``montecarlo.roads_m`` (distance-to-road metrics) and, when an
-    impact point is set, the CEPs are centred on it; the constant-probability regions are
-    reported as target regions.
+    Components of kind ``"costmap"`` read ``costmap_file`` (the same values the scenario's
+    ``[costmap]`` gives; their exclusion polygons join the distribution's exclusions, forced to
+    zero and counted as hits); a scenario without such a component gets one in place of its
+    components.  In road mode the selected roads become ``montecarlo.roads_m`` (distance-to-
+    road metrics) and, with an impact point, the CEPs are centred on it; constant-probability
+    regions are reported as target regions.
     """
     spec = costmap.spec
     frame = LocalFrame(costmap.origin)
-    excl = [RegionSpec(polygon_m=[tuple(p) for p in frame.from_crs(z.polygon, spec.crs)])
-            for z in list(spec.exclusions) + [z for z in spec.zones if z.level == "exclusion"]]
-    dist = ImpactDistributionSpec(purpose="inverse_cost",
-                                  components=[RasterSpec(kind="raster", file=str(costmap_file))],
-                                  exclusions=excl)
+    dist = sc.planner.distribution
+    comp = CostmapComponentSpec(kind="costmap", file=str(costmap_file))
+    comps = [comp if c.kind == "costmap" and c.file is None else c for c in dist.components]
+    if not any(c.kind == "costmap" for c in comps):
+        comps = [comp]
+    dist = dist.model_copy(update={"components": comps})
     mc = {}
     regions = {f"constant_{i + 1}": RegionSpec(polygon_m=[tuple(p) for p in
                                                           frame.from_crs(z.polygon, spec.crs)])
@@ -104,7 +106,7 @@ def study_scenario(sc: Scenario, costmap, costmap_file: Path) -> Scenario:
     update = {"planner": sc.planner.model_copy(update={"distribution": dist})}
     if mc:
         update["montecarlo"] = sc.montecarlo.model_copy(update=mc)
-    if sc.site.latitude_deg is None:
+    if sc.site.latitude_deg is None or sc.site.longitude_deg is None:
         update["site"] = sc.site.model_copy(update={"latitude_deg": costmap.origin[0],
                                                     "longitude_deg": costmap.origin[1]})
     return sc.model_copy(update=update)
