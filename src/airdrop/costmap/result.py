@@ -15,7 +15,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..io import write_dataset
-from .spec import CostmapSpec
+from .spec import CostmapSpec, parse_costmap
 
 
 @dataclass(frozen=True)
@@ -123,9 +123,12 @@ def read_costmap(path) -> CostMap:
     if "cost" not in ds or any(k not in ds.attrs for k in need):
         raise InputError("costmap file", str(path), "must be a cost map from `airdrop "
                          "costmap` (variable cost, origin and spec attributes)")
-    spec = CostmapSpec.model_validate(json.loads(ds.attrs["spec_json"]))
+    try:
+        spec = parse_costmap(json.loads(ds.attrs["spec_json"]), path.name)
+    except json.JSONDecodeError:
+        raise InputError("costmap file", str(path), "has an unreadable spec_json") from None
     imp = ((float(ds.attrs["impact_x_m"]), float(ds.attrs["impact_y_m"]))
            if "impact_x_m" in ds.attrs else None)
     return CostMap(ds.x_m.values, ds.y_m.values, ds.cost.transpose("x_m", "y_m").values,
-                   (float(ds.attrs["origin_latitude_deg"]), float(ds.attrs["origin_longitude_deg"])),
-                   spec, {}, imp)
+                   (float(ds.attrs["origin_latitude_deg"]),
+                    float(ds.attrs["origin_longitude_deg"])), spec, {}, imp)

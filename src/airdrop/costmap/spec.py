@@ -11,7 +11,6 @@ Bad input raises :class:`~airdrop.errors.InputError` with one line naming the fi
 
 from __future__ import annotations
 
-import math
 import tomllib
 from pathlib import Path
 from typing import Literal
@@ -281,10 +280,3 @@ def load_costmap_spec(path) -> CostmapSpec:
         raise InputError("costmap spec file", str(path), "must hold a [costmap] table")
     return parse_costmap(data["costmap"], path.name)
 
-
-def finite_pair(field: str, v) -> Coord:
-    """``v`` as a finite float pair (inner helper for programmatic callers)."""
-    a, b = (float(v[0]), float(v[1]))
-    if not (math.isfinite(a) and math.isfinite(b)):
-        raise InputError(field, v, "must be two finite numbers")
-    return a, b
