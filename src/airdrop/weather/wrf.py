@@ -1,7 +1,8 @@
 """WRF model output (``wrfout`` netCDF) -> :class:`~airdrop.wind.GridWind`.
 
-Steps, for the selected time (an index, a datetime, or a time between two outputs, linearly
-interpolated):
+Steps, for the selected output (an index or a datetime; a time between two outputs is the
+linear blend, at each point of the resampled grid, of the two outputs resampled separately, so
+that a moving nest, like the Katrina sample's, which follows the storm, is handled right):
 
 1. destagger: ``U`` from ``west_east_stag``, ``V`` from ``south_north_stag`` and ``W`` and the
    geopotential ``PH + PHB`` from ``bottom_top_stag`` to the mass points (mean of the two
@@ -21,6 +22,7 @@ from datetime import datetime
 import numpy as np
 
 from ..errors import InputError
+from ..wind import GridWind
 from .checks import MAX_GROUND_GAP_M, existing_file, require_variables
 from .gridding import columns_to_grid, default_box
 from .projection import LATLON, earth_relative, earth_relative_cos_sin, rotation_angle, to_local
@@ -72,41 +74,63 @@ def read_wrfout(path, *, time=None, origin=None, box_m=None, resolution_m=None,
         require_variables(path, WRF_VARIABLES, set(ds.variables), "WRF output")
         times = _times(ds)
         (i0, i1), f = select_time(times, time)
-        get = lambda name: _at_time(ds[name], i0, i1, f)  # noqa: E731
-        U, V = get("U"), get("V")
-        W = get("W") if "W" in ds.variables else None
-        zstag = (get("PH") + get("PHB")) / G_WRF
-        hgt, lat, lon = get("HGT"), get("XLAT"), get("XLONG")
         attrs = {a: ds.getncattr(a) for a in ds.ncattrs()}
-        cos_sin = ((get("COSALPHA"), get("SINALPHA"))
-                   if {"COSALPHA", "SINALPHA"} <= set(ds.variables) else None)
-    u = 0.5 * (U[..., :-1] + U[..., 1:])
-    v = 0.5 * (V[:, :-1] + V[:, 1:])
-    w = np.zeros_like(u) if W is None else 0.5 * (W[:-1] + W[1:])
-    height = 0.5 * (zstag[:-1] + zstag[1:]) - hgt[None]
-    map_proj = int(attrs.get("MAP_PROJ", 0))
-    u_e, v_n = rotate(u, v, lon, map_proj, attrs, cos_sin)
+        cols = [_columns(ds, i, attrs) for i in ((i0,) if f == 0.0 else (i0, i1))]
+    lat, lon, hgt = cols[0]["lat"], cols[0]["lon"], cols[0]["hgt"]
     if origin is None:
         j, i = lat.shape[0] // 2, lat.shape[1] // 2
         origin = (float(lat[j, i]), float(lon[j, i]))
-    x, y = to_local(lat, lon, origin)
+    xy = [to_local(c["lat"], c["lon"], origin) for c in cols]
     if box_m is None:
-        box_m = default_box(x, y)
+        boxes = [default_box(x, y) for x, y in xy]   # a moving nest: the common part
+        box_m = (max(b[0] for b in boxes), min(b[1] for b in boxes),
+                 max(b[2] for b in boxes), min(b[3] for b in boxes))
     resolution_m = float(attrs.get("DX", 10000.0)) if resolution_m is None else resolution_m
-    nz = u.shape[0]
-    wind = np.stack([v_n, u_e, w], axis=-1).reshape(nz, -1, 3).transpose(1, 0, 2)
-    grid = columns_to_grid(path.name, x, y,
-                           height.reshape(nz, -1).T, wind, box=box_m,
-                           resolution_m=float(resolution_m),
-                           altitude_step_m=float(altitude_step_m), top_m=top_m,
-                           out_of_bounds=out_of_bounds, drop_altitude_m=drop_altitude_m,
-                           max_ground_gap_m=max_ground_gap_m)
+    grids = []
+    for c, (x, y) in zip(cols, xy):
+        kw = dict(box=box_m, resolution_m=float(resolution_m),
+                  altitude_step_m=float(altitude_step_m), top_m=top_m,
+                  out_of_bounds=out_of_bounds, drop_altitude_m=drop_altitude_m,
+                  max_ground_gap_m=max_ground_gap_m)
+        grids.append(columns_to_grid(path.name, x, y, c["height"], c["wind"], **kw))
+        top_m = grids[0].altitude_m[-1]  # the second time on the first time's levels
+    grid = grids[0]
+    if len(grids) == 2:  # linear in time at fixed points (the nest may move between outputs)
+        blend = (1.0 - f) * grids[0].velocity_ms + f * grids[1].velocity_ms
+        grid = GridWind(grid.x_m, grid.y_m, grid.altitude_m, blend[..., 0], blend[..., 1],
+                        blend[..., 2], out_of_bounds)
     grid.source = {"kind": "wrfout", "path": str(path), "time": _when(times, i0, i1, f),
                    "times_in_file": [str(t) for t in times], "origin": tuple(origin),
-                   "box_m": tuple(float(b) for b in box_m), "model_levels": int(nz),
-                   "map_proj": map_proj, "terrain_m": (float(hgt.min()), float(hgt.max())),
-                   "ground_elevation_m": float(_nearest(hgt, x, y))}
+                   "box_m": tuple(float(b) for b in box_m),
+                   "model_levels": int(cols[0]["height"].shape[1]),
+                   "map_proj": int(attrs.get("MAP_PROJ", 0)),
+                   "terrain_m": (float(hgt.min()), float(hgt.max())),
+                   "ground_elevation_m": float(_nearest(hgt, *xy[0]))}
     return grid
+
+
+def _columns(ds, index, attrs) -> dict:
+    """One output's model columns: positions, mass-level heights above ground and
+    earth-relative ``(north, east, up)`` winds, shapes ``(ncol, nz)`` and ``(ncol, nz, 3)``."""
+    get = lambda name: np.asarray(ds[name][index], float)  # noqa: E731
+    U, V = get("U"), get("V")
+    u = 0.5 * (U[..., :-1] + U[..., 1:])
+    v = 0.5 * (V[:, :-1] + V[:, 1:])
+    if "W" in ds.variables:
+        W = get("W")
+        w = 0.5 * (W[:-1] + W[1:])
+    else:
+        w = np.zeros_like(u)
+    zstag = (get("PH") + get("PHB")) / G_WRF
+    hgt, lat, lon = get("HGT"), get("XLAT"), get("XLONG")
+    height = 0.5 * (zstag[:-1] + zstag[1:]) - hgt[None]
+    cos_sin = ((get("COSALPHA"), get("SINALPHA"))
+               if {"COSALPHA", "SINALPHA"} <= set(ds.variables) else None)
+    u_e, v_n = rotate(u, v, lon, int(attrs.get("MAP_PROJ", 0)), attrs, cos_sin)
+    nz = u.shape[0]
+    wind = np.stack([v_n, u_e, w], axis=-1).reshape(nz, -1, 3).transpose(1, 0, 2)
+    return {"lat": lat, "lon": lon, "hgt": hgt, "height": height.reshape(nz, -1).T,
+            "wind": wind}
 
 
 def rotate(u, v, lon, map_proj, attrs, cos_sin=None):
