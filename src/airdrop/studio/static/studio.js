@@ -29,7 +29,29 @@ const state = {
   previewSeq: 0,
   previewTimer: null,
   runTimer: null,
+  roadLines: [],        // {highway, pts: [[u, v], ...]} in world units, for snapping
 };
+
+// Snap distance of the impact-point tool [screen pixels].
+const SNAP_PX = 15;
+
+// the nearest point of a selected road to world point (u, v), within SNAP_PX, else null
+function snapToRoad(u, v) {
+  const cm = state.base && state.base.costmap;
+  const classes = cm && cm.roads && cm.roads.highways ? new Set(cm.roads.highways) : null;
+  let best = null, bestD = SNAP_PX / state.view.s;
+  for (const r of state.roadLines) {
+    if (classes && !classes.has(r.highway)) continue;
+    for (let k = 0; k + 1 < r.pts.length; k++) {
+      const [a, b] = r.pts[k], [c, d] = r.pts[k + 1];
+      const dx = c - a, dy = d - b, L = dx * dx + dy * dy;
+      const t = L > 0 ? Math.max(0, Math.min(1, ((u - a) * dx + (v - b) * dy) / L)) : 0;
+      const px = a + t * dx, py = b + t * dy, dist = Math.hypot(u - px, v - py);
+      if (dist < bestD) { bestD = dist; best = [px, py]; }
+    }
+  }
+  return best;
+}
 
 // ---------------------------------------------------------------- projection
 let K = R_EARTH, M0 = 0, LON0 = 0;
@@ -136,6 +158,7 @@ function drawMap(geojson) {
   const areas = $("layer-areas"), roads = $("layer-roads");
   areas.replaceChildren();
   roads.replaceChildren();
+  state.roadLines = [];
   const areaD = {}, roadD = {};
   let minU = Infinity, minV = Infinity, maxU = -Infinity, maxV = -Infinity;
   const grow = (ring) => ring.forEach(([lon, lat]) => {
@@ -149,7 +172,10 @@ function drawMap(geojson) {
     if (g.type === "LineString" || g.type === "MultiLineString") {
       const lines = g.type === "LineString" ? [g.coordinates] : g.coordinates;
       const c = roadClass(p.highway);
-      lines.forEach((l) => { roadD[c] = (roadD[c] || "") + ringPath(l); grow(l); });
+      lines.forEach((l) => {
+        roadD[c] = (roadD[c] || "") + ringPath(l); grow(l);
+        state.roadLines.push({ highway: String(p.highway || "road"), pts: l.map(([lon, lat]) => project(lon, lat)) });
+      });
     } else if (g.type === "Polygon" || g.type === "MultiPolygon") {
       const polys = g.type === "Polygon" ? [g.coordinates] : g.coordinates;
       const c = areaClass(p);
@@ -363,7 +389,8 @@ function setupPointer() {
       if (d.target.dataset && d.target.dataset.draft === "0" && state.draft.length >= 3) finishDraft();
       else { state.draft.push(ll); drawScreen(); }
     } else if (state.tool === "point") {
-      state.impact = ll;
+      const snapped = snapToRoad(...project(...ll));
+      state.impact = snapped ? unproject(...snapped) : ll;
       drawShapes();
       schedulePreview();
     } else {
@@ -506,8 +533,10 @@ async function uploadMap() {
   } catch (e) { status("map-status", e.message, true); }
 }
 
-function showMap(r) {
-  if (r.origin) setOrigin(r.origin[0], r.origin[1]);
+function showMap(r, origin) {
+  // the frame origin: a loaded scenario's own, else the map's centre
+  const o = origin || r.origin;
+  if (o) setOrigin(o[0], o[1]);
   state.mapName = r.name;
   $("map-name").textContent = r.name;
   drawMap(r.geojson);
@@ -515,9 +544,9 @@ function showMap(r) {
   drawShapes();
 }
 
-async function loadMapRef(ref) {
+async function loadMapRef(ref, origin) {
   const r = await api("GET", "/api/map?map=" + encodeURIComponent(ref));
-  showMap(r);
+  showMap(r, origin);
 }
 
 async function saveScenario() {
@@ -531,7 +560,8 @@ async function loadScenario() {
   try {
     const r = await api("GET", "/api/scenario/load?path=" + encodeURIComponent($("scenario-path").value));
     fromScenario(r.scenario);
-    await loadMapRef(state.mapRef);
+    const cm = r.scenario.costmap || {};
+    await loadMapRef(state.mapRef, cm.origin);
     status("file-status", `loaded ${r.path}`);
     schedulePreview();
   } catch (e) { status("file-status", e.message, true); }
@@ -639,7 +669,7 @@ async function start() {
   setupPointer();
   state.config = await api("GET", "/api/config");
   fromScenario(state.config.default_scenario);
-  try { await loadMapRef(state.mapRef); } catch (e) { status("map-status", e.message, true); }
+  try { await loadMapRef(state.mapRef, state.origin); } catch (e) { status("map-status", e.message, true); }
   document.body.dataset.ready = "1";
   schedulePreview();
 }
