@@ -18,6 +18,7 @@ arrays.
 
 from __future__ import annotations
 
+import threading
 from collections import OrderedDict
 
 import numpy as np
@@ -34,20 +35,26 @@ _CACHE: OrderedDict = OrderedDict()
 _CACHE_SIZE = 16
 
 
+_LOCK = threading.Lock()  # the studio computes from several request threads
+
+
 def _cached(key, make):
-    if key in _CACHE:
-        _CACHE.move_to_end(key)
-        return _CACHE[key][1]
-    md, value = make()
-    _CACHE[key] = (md, value)  # keep the map alive so id() in the key stays unique
-    while len(_CACHE) > _CACHE_SIZE:
-        _CACHE.popitem(last=False)
+    with _LOCK:
+        if key in _CACHE:
+            _CACHE.move_to_end(key)
+            return _CACHE[key][1]
+    md, value = make()  # outside the lock: two threads may compute the same piece once each
+    with _LOCK:
+        _CACHE[key] = (md, value)  # keep the map alive so id() in the key stays unique
+        while len(_CACHE) > _CACHE_SIZE:
+            _CACHE.popitem(last=False)
     return value
 
 
 def clear_cache() -> None:
     """Forget cached distance matrices and geodesic distances."""
-    _CACHE.clear()
+    with _LOCK:
+        _CACHE.clear()
 
 
 def spec_map(spec: CostmapSpec, base_dir=None, origin=None) -> MapData:
@@ -155,8 +162,9 @@ def _region_inside(spec, md, grid, fine: int | None = None):
 
 
 def road_layers(spec: CostmapSpec, md: MapData, grid: Grid) -> dict:
-    """Road-mode components: ``distance_m`` (M), ``road_cost`` (R), ``geodesic_cost`` (G,
-    absent with ``all_roads_equal``), ``inside`` (the region mask)."""
+    """Road-mode components: ``distance_m`` (M), ``road_cost`` (R), ``geodesic_cost`` (G)
+    and ``geodesic_distance_m`` (at the cell centres; NaN off the network) -- both absent with
+    ``all_roads_equal`` -- and ``inside`` (the region mask)."""
     r = spec.roads
     base = (id(md), tuple(r.highways), None if r.region is None else tuple(r.region),
             spec.crs, grid.key())
@@ -177,6 +185,8 @@ def road_layers(spec: CostmapSpec, md: MapData, grid: Grid) -> dict:
     gd = _cached(("gd",) + net_key[1:] + (tuple(impact),),
                  lambda: (md, geodesic_distance(net, impact)))
     out["geodesic_cost"] = geodesic_cost(gd, net, r.exponent)
+    k = r.upsample
+    out["geodesic_distance_m"] = gd[k // 2::k, k // 2::k]  # at the cell centres (Fig. 4.17)
     out["impact_xy"] = (float(impact[0]), float(impact[1]))
     return out
 
@@ -240,6 +250,7 @@ def compute_costmap(spec, base_dir=None, *, origin=None, map_data: MapData | Non
                       combined=values.copy(), inside=parts["inside"])
         if G is not None:
             layers["geodesic_cost"] = G
+            layers["geodesic_distance_m"] = parts["geodesic_distance_m"]
         impact = parts.get("impact_xy")
         values[excl] = 0.0
     values[const & ~excl] = 1.0

@@ -17,6 +17,7 @@ origin), so the studio can recompute cost maps without re-reading the map.
 
 from __future__ import annotations
 
+import threading
 from collections import OrderedDict
 from dataclasses import dataclass, field
 from importlib import resources
@@ -132,6 +133,7 @@ def resolve_map_path(name: str, base_dir=None) -> Path:
 
 _CACHE: OrderedDict = OrderedDict()
 _CACHE_SIZE = 8
+_LOCK = threading.Lock()
 
 
 def load_map(path, origin=None) -> MapData:
@@ -157,9 +159,10 @@ def load_map(path, origin=None) -> MapData:
     st = p.stat()
     key = (str(p.resolve()), st.st_size, st.st_mtime_ns,
            None if origin is None else (float(origin[0]), float(origin[1])))
-    if key in _CACHE:
-        _CACHE.move_to_end(key)
-        return _CACHE[key]
+    with _LOCK:
+        if key in _CACHE:
+            _CACHE.move_to_end(key)
+            return _CACHE[key]
     if st.st_size == 0:
         raise InputError("costmap.map", str(path), "is an empty file")
     name = p.name.lower()
@@ -174,9 +177,10 @@ def load_map(path, origin=None) -> MapData:
     if not roads and not areas:
         raise InputError("costmap.map", str(path), "holds no roads and no areas")
     md = _build(roads, areas, origin, str(p), is_osm)
-    _CACHE[key] = md
-    while len(_CACHE) > _CACHE_SIZE:
-        _CACHE.popitem(last=False)
+    with _LOCK:
+        _CACHE[key] = md
+        while len(_CACHE) > _CACHE_SIZE:
+            _CACHE.popitem(last=False)
     return md
 
 

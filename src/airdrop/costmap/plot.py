@@ -20,6 +20,8 @@ from .mapdata import OSM_CREDIT  # noqa: E402
 _ZONE_COLOURS = {"high": "red", "medium": "gold", "low": "green", "exclusion": "black"}
 _LAYER_TITLES = {"distance_m": "minimum distance to a road M [m] (Fig. 4.12)",
                  "road_cost": "road cost R (Fig. 4.13)",
+                 "geodesic_distance_m": "geodesic distance from A along the roads [m] "
+                                        "(Fig. 4.17)",
                  "geodesic_cost": "geodesic cost G (Fig. 4.18)",
                  "combined": "J = alpha R^gamma + beta G^delta, before the masks",
                  "cost": "final cost map (Fig. 4.20)"}
@@ -30,7 +32,7 @@ def _outline(ax, ring_xy, colour, label=None, lw=1.4, ls="-"):
     ax.plot(r[:, 1], r[:, 0], color=colour, lw=lw, ls=ls, label=label)
 
 
-def _overlay(ax, costmap, map_data, roads_alpha=0.6):
+def _overlay(ax, costmap, map_data, roads_alpha=0.35):
     from .compute import to_local
 
     spec = costmap.spec
@@ -40,9 +42,12 @@ def _overlay(ax, costmap, map_data, roads_alpha=0.6):
             on = keep is None or r.highway in keep
             ax.plot(r.xy[:, 1], r.xy[:, 0], color="white" if on else "0.7",
                     lw=0.9 if on else 0.4, alpha=roads_alpha if on else 0.4)
+        seen = set()
         for i, z in enumerate(spec.zones):
+            label = None if z.level in seen else f"{z.level} zone"
+            seen.add(z.level)
             _outline(ax, to_local(spec, map_data, z.polygon, f"zones[{i}]"),
-                     _ZONE_COLOURS[z.level], None)
+                     _ZONE_COLOURS[z.level], label)
         for i, z in enumerate(spec.constant):
             _outline(ax, to_local(spec, map_data, z.polygon, f"constant[{i}]"), "red",
                      "constant probability" if i == 0 else None, lw=1.8)
@@ -125,8 +130,8 @@ def plot_costmap(costmap, path, map_data=None, layer: str = "cost", title: str |
 
 
 def plot_costmap_panels(costmap, path, map_data=None):
-    """One PNG with M, R, G and the final cost side by side (Figs. 4.12, 4.13, 4.18, 4.20)
-    and an oblique 3-D view of the final cost (Fig. 4.21)."""
+    """One PNG with M, R, the geodesic distance, G and the final cost side by side (Figs.
+    4.12, 4.13, 4.17, 4.18, 4.20) and an oblique 3-D view of the final cost (Fig. 4.21)."""
     from pathlib import Path
 
     from matplotlib.figure import Figure
@@ -134,12 +139,16 @@ def plot_costmap_panels(costmap, path, map_data=None):
     path = Path(path)
     if path.suffix.lower() != ".png":
         raise InputError("--plot", str(path), "must end in .png")
-    names = [k for k in ("distance_m", "road_cost", "geodesic_cost") if k in costmap.layers]
+    names = [k for k in ("distance_m", "road_cost", "geodesic_distance_m", "geodesic_cost")
+             if k in costmap.layers]
     names.append("cost")
-    fig = Figure(figsize=(4.2 * (len(names) + 1), 4.2))
+    n = len(names) + 1
+    cols = min(n, 3)
+    rows = (n + cols - 1) // cols
+    fig = Figure(figsize=(4.6 * cols, 4.2 * rows))
     x0, x1, y0, y1 = costmap.extent
     for k, name in enumerate(names):
-        ax = fig.add_subplot(1, len(names) + 1, k + 1)
+        ax = fig.add_subplot(rows, cols, k + 1)
         data = costmap.values if name == "cost" else costmap.layers[name]
         im = ax.imshow(data, origin="lower", extent=(y0, y1, x0, x1), cmap="viridis",
                        interpolation="nearest")
@@ -150,7 +159,7 @@ def plot_costmap_panels(costmap, path, map_data=None):
         ax.set_title(_LAYER_TITLES[name], fontsize=8)
         ax.set_xlabel("east y [m]", fontsize=8)
         ax.set_ylabel("north x [m]", fontsize=8)
-    ax = fig.add_subplot(1, len(names) + 1, len(names) + 1, projection="3d")
+    ax = fig.add_subplot(rows, cols, n, projection="3d")
     step = max(1, max(costmap.values.shape) // 100)
     Y, X = np.meshgrid(costmap.y[::step], costmap.x[::step])
     ax.plot_surface(Y, X, costmap.values[::step, ::step], cmap="viridis", linewidth=0)
