@@ -35,7 +35,7 @@ from .slices import (SliceLevels, Slices, bin_edges, chunk_bounds, chunk_histogr
 
 #: Samples per chunk (task) by default: large enough that a task's fixed costs (Python set-up of
 #: the batched BVP, shipping its histograms back) are small against its descents.
-CHUNK_SAMPLES = 131_072
+CHUNK_SAMPLES = 65_536
 
 
 @dataclass(frozen=True)
