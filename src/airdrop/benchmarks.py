@@ -13,6 +13,11 @@ Figures (higher is better):
     The whole planner (N = 2,000,000, 3D grid wind, z_t 240-1,000 m, 120 x 120 bins,
     4 m slices): wall time and peak resident memory of a fresh process (``--quick``: N = 200,000,
     keys ``planner_200k_grid3d_s`` and ``planner_200k_peak_mb``).
+``planner_2m_dask2_s``, ``planner_2m_local_s``, ``planner_2m_dask2_overhead_pct``
+    The same planner run on a 2-worker Dask ``LocalCluster`` (one thread per worker, loopback)
+    and, in the same process just before, on the default single-machine path (numba threads on
+    every core); the overhead is ``dask / local - 1`` in percent (``--quick``: N = 200,000, keys
+    ``planner_200k_...``).  Both after a warm-up run (numba kernels loaded in every worker).
 ``onboard_update_ms``, ``montecarlo_500_s``
     One onboard update of :class:`airdrop.onboard.OnboardOptimizer` (predict, phi_d, select;
     median over a descent) on Fig. 5.5 slices, and a 500-run closed-loop campaign from 4,000 m
@@ -112,7 +117,7 @@ def run(quick: bool = False, planner: bool = True) -> dict:
                    repeat)
     import numba
 
-    planner = _planner_figures(quick) if planner else {}
+    planner = {**_planner_figures(quick), **_dask_figures(quick)} if planner else {}
     onboard = _onboard_figures(quick)
     studio = _studio_figures()
     costmap = _costmap_figures(repeat)
@@ -149,6 +154,47 @@ print(json.dumps({"wall_s": wall, "peak_mb": peak, "bvp_s": r.seconds["bvp"],
                   "not_converged": int((~r.bvp.converged).sum()),
                   "mean_iterations": float(r.bvp.iterations.mean())}))
 """
+
+
+_DASK_SCRIPT = r"""
+import json, sys, time
+from airdrop.benchmarks import _grid_wind
+from airdrop.cluster import DaskExecutor
+from airdrop.distributions import Gaussian, ImpactDistribution
+from airdrop.planner import PlannerSettings, plan
+n = int(sys.argv[1])
+wind = _grid_wind(None)
+dist = ImpactDistribution([Gaussian((0.0, 0.0), ((1e5, 0.0), (0.0, 1e5)))])
+full = PlannerSettings(samples=n, bins=(120, 120))
+small = PlannerSettings(samples=4000, bins=(120, 120), chunk_samples=1000)
+with DaskExecutor.local(2) as ex:
+    plan(dist, wind, settings=small)                 # compile / load the kernels here
+    plan(dist, wind, settings=small, executor=ex)    # ... and in every worker
+    t = time.perf_counter()
+    a = plan(dist, wind, settings=full)
+    local = time.perf_counter() - t
+    t = time.perf_counter()
+    b = plan(dist, wind, settings=full, executor=ex)
+    dask = time.perf_counter() - t
+same = bool((a.slices.density == b.slices.density).all())
+print(json.dumps({"local_s": local, "dask_s": dask, "identical": same}))
+"""
+
+
+def _dask_figures(quick: bool, n: int | None = None) -> dict:
+    """The planner on a 2-worker Dask LocalCluster against the local path (module docstring)."""
+    import json
+    import subprocess
+    import sys
+
+    n = n or (200_000 if quick else 2_000_000)
+    out = subprocess.run([sys.executable, "-c", _DASK_SCRIPT, str(n)], capture_output=True,
+                         text=True, check=True)
+    fig = json.loads(out.stdout.strip().splitlines()[-1])
+    tag = {200_000: "200k", 2_000_000: "2m"}.get(n, str(n))
+    return {f"planner_{tag}_dask2_s": fig["dask_s"], f"planner_{tag}_local_s": fig["local_s"],
+            f"planner_{tag}_dask2_overhead_pct": 100.0 * (fig["dask_s"] / fig["local_s"] - 1.0),
+            f"planner_{tag}_dask2_identical": fig["identical"]}
 
 
 def _planner_figures(quick: bool) -> dict:

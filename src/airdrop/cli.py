@@ -20,6 +20,9 @@ app = typer.Typer(add_completion=False, no_args_is_help=True,
                   help="Plan unguided HALO cargo airdrops under uncertainty.")
 console = Console()
 err_console = Console(stderr=True)
+SCHEDULER_HELP = ("run the chunks as tasks on the Dask cluster of this scheduler (tcp://HOST:8786; "
+                  "see docs/cluster.md)")
+WORKERS_HELP = "run the chunks on a local Dask cluster of N worker processes"
 
 
 @app.command()
@@ -158,6 +161,8 @@ def plan(
         None, help="also write the slices as the onboard module's numpy-only table (.npz)"),
     samples: Optional[int] = typer.Option(None, min=1, help="override planner.samples"),
     seed: Optional[int] = typer.Option(None, min=0, help="override simulation.seed"),
+    scheduler: Optional[str] = typer.Option(None, help=SCHEDULER_HELP),
+    workers: Optional[int] = typer.Option(None, min=1, help=WORKERS_HELP),
 ):
     """Run the offline planner: desired distribution -> BVPs -> SLE -> x-y slices (netCDF)."""
     from rich.progress import Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
@@ -173,11 +178,15 @@ def plan(
         sc = sc.model_copy(update={"planner": sc.planner.model_copy(update={"samples": samples})})
     if seed is not None:
         sc = sc.model_copy(update={"simulation": sc.simulation.model_copy(update={"seed": seed})})
-    with Progress(SpinnerColumn(), TextColumn("{task.description}"), TimeElapsedColumn(),
-                  console=console, transient=True) as bar:
+    from .cluster import executor_from_options
+
+    with executor_from_options(scheduler, workers) as executor, \
+            Progress(SpinnerColumn(), TextColumn("{task.description}"), TimeElapsedColumn(),
+                     console=console, transient=True) as bar:
         task = bar.add_task("planning", total=None)
         result = sc.plan(scenario.resolve().parent,
-                         progress=lambda stage: bar.update(task, description=stage))
+                         progress=lambda stage: bar.update(task, description=stage),
+                         executor=executor)
     result.slices.save(out)
     if onboard is not None:
         from .onboard import SliceTable
@@ -255,8 +264,10 @@ def montecarlo(
                              help="directory for the tables, exports and figures"),
     runs: Optional[int] = typer.Option(None, min=1, help="override montecarlo.runs"),
     seed: Optional[int] = typer.Option(None, min=0, help="override montecarlo.seed"),
-    workers: Optional[int] = typer.Option(None, min=1, help="override montecarlo.workers "
-                                          "(default: all cores)"),
+    scheduler: Optional[str] = typer.Option(None, help=SCHEDULER_HELP),
+    workers: Optional[int] = typer.Option(None, min=1, help=WORKERS_HELP + "; without it "
+                                          "and --scheduler, montecarlo.workers processes of "
+                                          "this machine (default: all cores)"),
     slices: Optional[Path] = typer.Option(None, help="slices from `airdrop plan` (.nc) instead "
                                           "of planning them now (overrides onboard.slices)"),
     samples: Optional[int] = typer.Option(None, min=1, help="override planner.samples"),
@@ -276,8 +287,7 @@ def montecarlo(
     if out.exists() and not out.is_dir():
         raise InputError("--out", str(out), "must be a directory (or not exist yet)")
     sc = load_scenario(scenario)
-    mc = {k: v for k, v in (("runs", runs), ("seed", seed), ("workers", workers))
-          if v is not None}
+    mc = {k: v for k, v in (("runs", runs), ("seed", seed)) if v is not None}
     if mc:
         sc = sc.model_copy(update={"montecarlo": sc.montecarlo.model_copy(update=mc)})
     if slices is not None:
@@ -293,7 +303,11 @@ def montecarlo(
         def progress(stage, done=None, total=None):
             bar.update(task, description=stage, completed=done or 0, total=total)
 
-        study = run_study(sc, scenario.resolve().parent, progress=progress)
+        from .cluster import executor_from_options
+
+        with executor_from_options(scheduler, workers) as executor:
+            study = run_study(sc, scenario.resolve().parent, progress=progress,
+                              executor=executor)
     with console.status("writing tables and figures ..."):
         paths = write_study(study, out, figures=figures)
     m = study.campaign.metrics

@@ -491,8 +491,9 @@ class Scenario(_Model):
         result.impacts.attrs["scenario_name"] = self.name
         return result
 
-    def plan(self, base: Path | None = None, progress=None):
-        """Build everything and run the offline planner (:func:`airdrop.planner.plan`)."""
+    def plan(self, base: Path | None = None, progress=None, executor=None):
+        """Build everything and run the offline planner (:func:`airdrop.planner.plan`;
+        ``executor``: where its chunks run, e.g. :class:`airdrop.cluster.DaskExecutor`)."""
         from .planner import plan
 
         base = Path(".") if base is None else base
@@ -502,7 +503,7 @@ class Scenario(_Model):
         result = plan(self.build_distribution(base), self.wind.build(base),
                       uncertainty=self.uncertainty.build(vehicle.main.drag_coefficient),
                       vehicle=vehicle, atmosphere=self.atmosphere.build(), settings=settings,
-                      progress=progress)
+                      progress=progress, executor=executor)
         result.slices.attrs["scenario"] = self.to_toml()
         result.slices.attrs["scenario_name"] = self.name
         return result

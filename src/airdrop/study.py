@@ -96,7 +96,8 @@ def _drogue(vehicle) -> DrogueParams:
                         d.apparent_mass_coefficient)
 
 
-def run_study(sc: Scenario, base: Path | None = None, *, progress=None) -> MonteCarloStudy:
+def run_study(sc: Scenario, base: Path | None = None, *, progress=None,
+              executor=None) -> MonteCarloStudy:
     """Run the scenario's ``[montecarlo]`` study.
 
     Parameters
@@ -107,6 +108,10 @@ def run_study(sc: Scenario, base: Path | None = None, *, progress=None) -> Monte
     progress : callable, optional
         ``progress(stage, done, total)``: a stage name with ``done``/``total`` runs flown while
         flying (``None`` before).
+    executor : optional
+        Where the planner's and the campaign's chunks run (e.g.
+        :class:`airdrop.cluster.DaskExecutor`); by default this machine (the campaign on
+        ``[montecarlo] workers`` processes).  The numbers do not depend on it.
     """
     base = Path(".") if base is None else base
     say = progress or (lambda stage, done=None, total=None: None)
@@ -154,7 +159,8 @@ def run_study(sc: Scenario, base: Path | None = None, *, progress=None) -> Monte
             say("reading the slices")
             slices["optimized"] = open_slices(resolve_path(ob.slices, base))
         else:
-            result = sc.plan(base, progress=lambda stage: say(f"planning: {stage}"))
+            result = sc.plan(base, progress=lambda stage: say(f"planning: {stage}"),
+                             executor=executor)
             warnings += result.warnings
             slices["optimized"] = result.slices
         seconds["plan"] = time.perf_counter() - t1
@@ -164,7 +170,8 @@ def run_study(sc: Scenario, base: Path | None = None, *, progress=None) -> Monte
         result = plan(distribution, wind,
                       uncertainty=Uncertainty.none(vehicle.main.drag_coefficient),
                       vehicle=vehicle, atmosphere=atmosphere, settings=sc.planner_settings(),
-                      progress=lambda stage: say(f"planning without uncertainty: {stage}"))
+                      progress=lambda stage: say(f"planning without uncertainty: {stage}"),
+                      executor=executor)
         warnings += result.warnings
         slices["no_uncertainty"] = result.slices
         seconds["plan_no_uncertainty"] = time.perf_counter() - t1
@@ -212,7 +219,7 @@ def run_study(sc: Scenario, base: Path | None = None, *, progress=None) -> Monte
     campaign: CampaignResult = run_campaign(
         policies, wind, spec, target_xy=target, vehicle=vehicle, uncertainty=uncertainty,
         atmosphere=atmosphere, exclusions=distribution.exclusions, regions=regions or None,
-        roads=roads or None, workers=mc.workers,
+        roads=roads or None, workers=mc.workers, executor=executor,
         progress=lambda done, total: say("flying", done, total),
         time_step_s=sc.simulation.time_step_s, sensor_rate_hz=sc.transition.sensor_rate_hz,
         wind_error=wind_error)
