@@ -80,6 +80,19 @@ def test_page_and_assets_are_bundled(studio):
     assert "© OpenStreetMap contributors (ODbL)" in html
 
 
+def test_command_refuses_bad_options(tmp_path, capsys):
+    from airdrop.cli import main
+
+    for args, words in ((["--workdir", str(tmp_path / "nope")], "--workdir"),
+                        (["--workdir", str(tmp_path), "--tiles", "https://x.org/t.png"],
+                         "{z}")):
+        with pytest.raises(SystemExit) as exc:
+            main(["studio", *args])
+        assert exc.value.code == 2
+        err = capsys.readouterr().err.strip()
+        assert err.startswith("error: --") and words in err and "\n" not in err
+
+
 def test_default_map_is_the_bundled_extract(studio):
     client, _ = studio
     r = client.get("/api/map")

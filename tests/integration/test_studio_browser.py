@@ -8,6 +8,7 @@ scenario, reload the page, load the file back and find the polygon again.  Skipp
 
 from __future__ import annotations
 
+import json
 import socket
 import threading
 import time
@@ -90,7 +91,7 @@ def _ready(driver):
     return _wait(driver, _preview_hash, "the first preview")
 
 
-def test_draw_preview_save_reload(server, browser):
+def test_draw_preview_save_reload(server, browser, tmp_path):
     from selenium.webdriver.common.action_chains import ActionChains
     from selenium.webdriver.support.ui import Select
 
@@ -150,3 +151,20 @@ def test_draw_preview_save_reload(server, browser):
     assert [i.get_attribute("data-level") for i in items] == ["exclusion"]
     # and the preview is the drawn one again
     _wait(d, lambda d: _preview_hash(d) == drawn, "the loaded scenario's preview")
+
+    # a map file chosen in the page is uploaded into the working folder and drawn
+    gj = tmp_path / "two roads.geojson"
+    gj.write_text(json.dumps({"type": "FeatureCollection", "features": [
+        {"type": "Feature", "properties": {"highway": "primary"}, "geometry": {
+            "type": "LineString", "coordinates": [[26.940, 60.528], [26.950, 60.528]]}},
+        {"type": "Feature", "properties": {"highway": "track"}, "geometry": {
+            "type": "LineString", "coordinates": [[26.945, 60.526], [26.945, 60.531]]}}]}))
+    d.find_element("id", "map-file").send_keys(str(gj))
+    d.find_element("id", "btn-upload").click()
+    _wait(d, lambda d: "2 features read" in d.find_element("id", "map-status").text,
+          "the upload")
+    assert d.find_element("id", "map-name").text == "two_roads.geojson"
+    assert (work / "maps" / "two_roads.geojson").read_text() == gj.read_text()
+    classes = {p.get_attribute("data-layer")
+               for p in d.find_elements("css selector", "#layer-roads path[data-layer]")}
+    assert classes == {"road-major", "road-track"}

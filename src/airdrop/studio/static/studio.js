@@ -103,7 +103,7 @@ function el(tag, attrs, parent) {
 // ---------------------------------------------------------------- HTTP
 async function api(method, url, body) {
   const opts = { method, headers: {} };
-  if (body instanceof FormData) opts.body = body;
+  if (body instanceof Blob) opts.body = body;   // a file: sent as it is
   else if (body !== undefined) {
     opts.headers["Content-Type"] = "application/json";
     opts.body = JSON.stringify(body);
@@ -521,11 +521,14 @@ async function preview() {
 async function uploadMap() {
   const f = $("map-file").files[0];
   if (!f) { status("map-status", "choose a file first", true); return; }
-  const fd = new FormData();
-  fd.append("file", f);
+  const limit = state.config.max_upload_bytes;
+  if (f.size > limit) {
+    status("map-status", `map upload = ${f.size} bytes is not allowed: must be at most ${limit} bytes`, true);
+    return;
+  }
   status("map-status", "uploading ...");
   try {
-    const r = await api("POST", "/api/map", fd);
+    const r = await api("POST", "/api/map?name=" + encodeURIComponent(f.name), f);
     state.mapRef = r.map;
     showMap(r);
     status("map-status", `${r.features} features read`);
