@@ -1,6 +1,6 @@
 """The planner reads a cost map: a scenario whose impact distribution is the bundled road cost
 map (``[costmap]`` + ``{ kind = "costmap" }``) plans slices whose ground samples follow the map
-(none in the exclusion, all on the grid, more near the roads than 100 m away)."""
+(none in the exclusion, all in the road region, more of them near the roads than the area is)."""
 
 from importlib import resources
 from pathlib import Path
@@ -44,3 +44,16 @@ def test_planner_samples_follow_the_costmap(tmp_path):
     assert not shapely.contains(excl, pts).any()
     assert shapely.contains(region.buffer(5.0), pts).all()
     assert r.slices.density.sum() > 0
+    # drawn from the map: closer to the roads than points spread evenly over the region
+    from airdrop.costmap import compute_costmap, spec_map
+
+    cm = compute_costmap(sc.costmap, tmp_path, origin=(60.53, 26.95))
+    inside = cm.layers["inside"] & ~cm.layers["exclusion"] & ~cm.layers["constant"]
+    md = spec_map(sc.costmap, tmp_path, cm.origin)
+    roads = shapely.MultiLineString([shapely.LineString(r.xy) for r in md.select_roads(
+        sc.costmap.roads.highways)])
+    const = shapely.Polygon(f.from_crs(sc.costmap.constant[0].polygon, "lonlat"))
+    free = pts[~shapely.contains(const, pts)]
+    near_samples = np.mean(shapely.distance(roads, free) < 15.0)
+    near_area = np.mean(cm.layers["distance_m"][inside] < 15.0)
+    assert near_samples > near_area + 0.05, (near_samples, near_area)
