@@ -25,9 +25,9 @@ Below the altitudes flown the posterior extrapolates with the same kernel:
 
 Vectorized over drops (6 x 6 matrices per drop): one update costs a fixed few dozen numpy calls
 whatever the descent so far.  Faults: a row with non-finite or implausible sensors, a time step
-out of order or too long, or an innovation beyond the chi-square gate is not assimilated and
-restarts the drop's count of consecutive good updates; :meth:`trusted` asks for
-``min_updates`` of them.
+out of order or too long is not assimilated and restarts the drop's count of good updates; an
+innovation beyond the chi-square gate is not assimilated, and ``reject_limit`` of them in a row
+restart the count; :meth:`trusted` asks for ``min_updates`` good updates.
 """
 
 from __future__ import annotations
@@ -74,6 +74,8 @@ class EstimatorConfig:
         Consecutive good updates before :meth:`WindEstimator.trusted` (30: 3 s at 10 Hz).
     max_gap_s : float
         Longest time between updates that is still propagated [s]; longer restarts the count.
+    reject_limit : int
+        Gated-out measurements in a row that restart the count (a lone one does not).
     """
 
     sigma_scale: float = 0.05
@@ -81,10 +83,11 @@ class EstimatorConfig:
     sigma_mps: float = 1.0
     length_m: float = 1000.0
     velocity_noise_mps: float = 0.1
-    model_noise_mps: float = 0.005
+    model_noise_mps: float = 0.003
     gate: float = 18.4
     min_updates: int = 30
     max_gap_s: float = 2.0
+    reject_limit: int = 3
 
     def __post_init__(self):
         s = object.__setattr__
@@ -99,6 +102,9 @@ class EstimatorConfig:
         if int(self.min_updates) < 1:
             raise ValueError(f"estimator.min_updates = {self.min_updates!r}: must be >= 1")
         s(self, "min_updates", int(self.min_updates))
+        if int(self.reject_limit) < 1:
+            raise ValueError(f"estimator.reject_limit = {self.reject_limit!r}: must be >= 1")
+        s(self, "reject_limit", int(self.reject_limit))
 
 
 class WindEstimator:
@@ -135,6 +141,7 @@ class WindEstimator:
         self.good = np.zeros(0, dtype=np.int64)
         self.samples = np.zeros(0, dtype=np.int64)
         self.faults = np.zeros(0, dtype=np.int64)
+        self.rejects = np.zeros(0, dtype=np.int64)
 
     def _ensure(self, n):
         k = self.t.size
@@ -145,7 +152,7 @@ class WindEstimator:
         self.cov = np.concatenate([self.cov, np.zeros((m - k, 6, 6))])
         self.t = np.concatenate([self.t, np.full(m - k, np.nan)])
         self.h = np.concatenate([self.h, np.full(m - k, np.nan)])
-        for name in ("good", "samples", "faults"):
+        for name in ("good", "samples", "faults", "rejects"):
             setattr(self, name, np.concatenate([getattr(self, name),
                                                 np.zeros(m - k, dtype=np.int64)]))
 
@@ -183,6 +190,7 @@ class WindEstimator:
             step = sane & ~new & (dt > 0) & (dt <= c.max_gap_s)
             restart = sane & (new | ~((dt > 0) & (dt <= c.max_gap_s)))
             ok = np.zeros(m, dtype=bool)
+            self.good[ids[~sane]] = 0
             # a fresh (or restarted) drop: prior for a, b, e kept (restart keeps the posterior of
             # a, b and e and re-seeds the velocity at the measurement)
             if restart.any():
@@ -203,9 +211,7 @@ class WindEstimator:
                 ok[restart] = True
             if step.any():
                 ok[step] = self._step(ids[step], t, dt[step], dh[step], h[step], v[step])
-            bad = ~ok
-            self.good[ids[bad]] = 0
-            self.faults[ids[bad]] += 1
+            self.faults[ids[~ok]] += 1
         return ok
 
     def _step(self, r, t, dt, dh, h, v):
@@ -246,7 +252,11 @@ class WindEstimator:
         self.cov[r] = np.where(accept[:, None, None], P_u, P)
         self.t[r], self.h[r] = t, h
         self.samples[r] += 1
-        self.good[r] = np.where(accept, self.good[r] + 1, 0)
+        # a lone gated-out measurement (1e-4 false alarms) keeps the trust count;
+        # ``reject_limit`` of them in a row restart it
+        self.rejects[r] = np.where(accept, 0, self.rejects[r] + 1)
+        self.good[r] = np.where(accept, self.good[r] + 1,
+                                np.where(self.rejects[r] >= c.reject_limit, 0, self.good[r]))
         return accept
 
     # -- what it knows ---------------------------------------------------------------------------

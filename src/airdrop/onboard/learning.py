@@ -123,7 +123,7 @@ class LearningConfig:
 
     base: OnboardConfig
     ground: GroundMap
-    main: DrogueParams = field(default_factory=lambda: DrogueParams(1048.0, 1.0487, 11.0, 0.0))
+    main: DrogueParams = field(default_factory=lambda: DrogueParams(1048.0, 1.0487, 9.75, 0.0))
     sigma_main_cd: float = 0.0422
     estimator: EstimatorConfig = field(default_factory=EstimatorConfig)
     estimate: bool = True

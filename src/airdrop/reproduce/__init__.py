@@ -30,6 +30,7 @@ from .bvp import run_bvp
 from .cases import ROADS_STATUS, sizes
 from .dispersion import run_dispersion
 from .exclusion import run_exclusion
+from .learning import run_learning
 from .multizone import run_multizone
 from .exports import jsonable
 from .part import Part
@@ -37,11 +38,11 @@ from .report import checks, render, verdicts
 from .thesis import SOURCES, THESIS
 
 #: The parts in the order they run.
-PARTS = ("backprop", "bvp", "dispersion", "exclusion", "multizone")
+PARTS = ("backprop", "bvp", "dispersion", "exclusion", "multizone", "learning")
 #: Rough wall time of each part with --quick on the 2-core machine [s], to share the parts
 #: between processes.
 QUICK_SECONDS = {"backprop": 12.0, "bvp": 3.0, "dispersion": 80.0, "exclusion": 52.0,
-                 "multizone": 44.0}
+                 "multizone": 44.0, "learning": 250.0}
 
 
 def _run_part(name: str, quick: bool, out: Path, say) -> Part:
@@ -54,6 +55,8 @@ def _run_part(name: str, quick: bool, out: Path, say) -> Part:
         return run_dispersion(sz, out, say)
     if name == "exclusion":
         return run_exclusion(sz, out, say)
+    if name == "learning":
+        return run_learning(sz, out, say)
     return run_multizone(sz, out, say)
 
 

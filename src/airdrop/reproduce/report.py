@@ -269,6 +269,10 @@ def checks(results: dict, diagnostics: dict) -> list:
                               f"{f3['mean_miss_m']:.1e} m",
                               rate < 0.001 and f3["mean_miss_m"] < 0.01,
                               "see Table 3.3 below"))
+    if results.get("learning"):
+        from .learning import checks as learning_checks
+
+        out += learning_checks(results)
     return out
 
 
@@ -422,6 +426,10 @@ def render(results: dict, parts: dict, checklist: list, verdict_map: dict, meta:
           "values (median distance to road 56 m fixed -> 16 m optimized, mean 64 -> 24 m, max "
           "305 -> 131 m, 300 runs, N = 2,000,000, 120 x 120 bins, WRF Salinas Valley wind) "
           "are in `thesis.roads`.", ""]
+    if parts.get("learning"):
+        from .learning import render as learning_section
+
+        L += learning_section(results, parts["learning"])
     L += ["## Files", "", "`results.json` (every metric, the thesis's values, verdicts, checks, "
           "diagnostics, choices); `figures/*.png`; per Monte Carlo case, `<case>/metrics.json` "
           "(metrics per policy and the case's scenario as `scenario_toml`, so it can be rerun "

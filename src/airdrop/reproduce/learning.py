@@ -1,0 +1,329 @@
+"""Beyond the thesis: transition decisions that learn the wind on the way down
+(docs/learning.md), judged under the thesis's uniform wind error and under errors that vary
+with altitude.
+
+Two setups, the thesis's Fig. 5.5 (constant 7 m/s wind, inverse-cost Gaussian, release range
+calibrated as in :mod:`.dispersion`) and Table 5.1 (wind stick, the Case 7 exclusion plan; the
+fixed policy is Case 5), each flown under two truth models on identical draws per model:
+
+* ``uniform``: the thesis's per-drop magnitude scale / direction offset only;
+* ``correlated``: the same plus per-drop u/v error profiles, exponential-kernel Gaussian
+  processes in altitude (``SIGMA_MPS``, ``LENGTH_M``).
+
+Both with the same sensor noise.  Policies: ``fixed``, ``thesis`` (the onboard optimizer),
+``learning`` and ``learning_prior`` (the learning optimizer with estimation off).  The slices are
+planned once per setup and reused for both models.  Differences are judged with paired
+bootstrap intervals (the same runs resampled for both policies).
+"""
+
+from __future__ import annotations
+
+import math
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from ..distributions import Region
+from ..montecarlo import bootstrap_ci, cep
+from ..montecarlo.learning import learning_policy
+from ..montecarlo.wind_error import WindErrorModel
+from ..plotting import plot_campaign
+from ..scenario import parse_scenario
+from ..study import run_study
+from .cases import EXCL_RECT, EXCL_TARGET, FIG55_TARGET, Sizes, exclusion_scenario, fig55_scenario
+from .dispersion import calibrate_half_width, nominal_drift_m
+from .exports import write_case
+from .part import Part
+from .report import wilson
+
+#: The correlated truth model of the comparison.
+SIGMA_MPS = 1.0
+LENGTH_M = 1000.0
+#: Sensor noise of every policy's measurements (white, per component at 10 Hz).
+VELOCITY_NOISE_MPS = 0.1
+POSITION_NOISE_M = 2.0
+#: Runs per campaign (full, --quick).
+RUNS = {False: 500, True: 12}
+#: Planner samples (full, --quick): the benchmark's N, enough for smooth slices with
+#: ``smooth_bins``; the full reproduction's 500,000 would double the part's planning time.
+SAMPLES = {False: 200_000, True: 20_000}
+POLICIES = ("fixed", "optimized", "learning", "learning_prior")
+#: Names in results.json (``optimized`` is the thesis policy).
+NAMES = {"fixed": "fixed", "optimized": "thesis", "learning": "learning",
+         "learning_prior": "learning_prior"}
+#: Targets of the issue.
+CEP_CUT, HITS_CUT = 0.30, 0.50
+
+
+def models() -> dict:
+    kw = dict(sensor_velocity_noise_mps=VELOCITY_NOISE_MPS,
+              sensor_position_noise_m=POSITION_NOISE_M)
+    return {"uniform": WindErrorModel("uniform", 0.0, LENGTH_M, **kw),
+            "correlated": WindErrorModel("correlated", SIGMA_MPS, LENGTH_M, **kw)}
+
+
+def _wind_error_dict(m: WindErrorModel) -> dict:
+    return {"model": m.model, "sigma_mps": m.sigma_mps, "length_m": m.length_m,
+            "on_top_of_uniform": m.on_top_of_uniform,
+            "sensor_velocity_noise_mps": m.sensor_velocity_noise_mps,
+            "sensor_position_noise_m": m.sensor_position_noise_m}
+
+
+def _xy(campaign, name):
+    imp = campaign.impacts[name]
+    return np.column_stack([imp.impact_x_m.values, imp.impact_y_m.values])
+
+
+def _policy_entry(campaign, name, target, excl, downwind) -> dict:
+    m = campaign.metrics[name]
+    xy = _xy(campaign, name)
+    err = xy - np.asarray(target)
+    along = err @ downwind
+    cross = err @ np.array([-downwind[1], downwind[0]])
+    out = {"cep50_m": m["cep50_m"], "cep50_ci_m": list(m["cep50_ci_m"]),
+           "cep90_m": m["cep90_m"], "cep90_ci_m": list(m["cep90_ci_m"]), "runs": m["runs"],
+           "mean_along_wind_error_m": float(np.nanmean(along)),
+           "median_abs_along_wind_m": float(np.nanmedian(np.abs(along))),
+           "median_abs_crosswind_m": float(np.nanmedian(np.abs(cross)))}
+    if excl is not None:
+        hits = int(excl.contains(xy[:, 0], xy[:, 1]).sum())
+        out["hits"] = hits
+        out["hits_ci"] = list(wilson(hits, m["runs"]))
+    return out
+
+
+def _paired(campaign, a, b, target, excl, seed) -> dict:
+    """Policy ``b`` against ``a`` on the same runs: CEP50 ratio b/a with a paired bootstrap
+    interval (runs resampled jointly), and the hit difference b - a."""
+    xa, xb = _xy(campaign, a), _xy(campaign, b)
+    ok = np.all(np.isfinite(xa), axis=1) & np.all(np.isfinite(xb), axis=1)
+    both = np.column_stack([xa[ok], xb[ok]])
+    t = np.asarray(target)
+
+    def ratio(s):
+        return cep(s[:, 2:], t, 50) / cep(s[:, :2], t, 50)
+
+    out = {"cep50_ratio": float(ratio(both)),
+           "cep50_ratio_ci": list(bootstrap_ci(both, ratio, seed=seed))}
+    if excl is not None:
+        def hit_diff(s):
+            return float(excl.contains(s[:, 2], s[:, 3]).sum()
+                         - excl.contains(s[:, 0], s[:, 1]).sum())
+        out["hits_difference"] = hit_diff(both)
+        out["hits_difference_ci"] = list(bootstrap_ci(both, hit_diff, seed=seed))
+    return out
+
+
+def irreducible_floor(config_policy, z_t_m: float, z_inf_m: float, *, draws: int = 4000
+                      ) -> float:
+    """Std [m] of each horizontal component of the wind drift after a deployment at
+    ``z_t_m + z_inf_m`` that no transition policy can see: the correlated error below the
+    deployment altitude, given its value there exactly (exponential kernel continued from the
+    deployment altitude; main descent at the nominal C_d).  For an isotropic Gaussian error of
+    that std the 50 % CEP is ``1.1774`` times it."""
+    from ..onboard.learning import LearningConfig, LearningPolicy
+
+    c = config_policy.config
+    big = LearningPolicy(LearningConfig(c.base, c.ground, c.main, 0.0, c.estimator,
+                                        draws=draws, seed=c.seed + 1,
+                                        grid_top_m=c.grid_top_m))
+    hd = z_t_m + z_inf_m
+    i, t = big._loc(np.array([hd]))
+    iz, tz = big._loc(np.array([z_t_m]))
+    u_hd = big._at(big.u, i, t)[:, 0]                                   # (D, 2)
+    ex_hd = float(big._at(big.ex, i, t)[0])
+    coef = -u_hd / ex_hd
+    B = float(big._at(big.B_m, iz, tz)[0])
+    U = big._at(big.U_m, iz, tz)[:, 0]
+    drift = coef * B + U                                                 # (D, 2)
+    return float(np.sqrt(np.mean(np.var(drift, axis=0))))
+
+
+def _run_setup(name, scenario_of, target, excl, downwind_of, sz, out, say, seed):
+    """Both truth models for one setup; the slices are planned once."""
+    res, figs, diag = {}, [], {}
+    slices_path = None
+    tmp = tempfile.TemporaryDirectory()
+    study = None
+    for model_name, model in models().items():
+        d = scenario_of()
+        d["planner"]["samples"] = SAMPLES[sz.quick]
+        d["montecarlo"]["wind_error"] = _wind_error_dict(model)
+        d["montecarlo"]["policies"] = list(POLICIES)
+        d["montecarlo"]["runs"] = RUNS[sz.quick]
+        if slices_path is not None:
+            d["onboard"] = {**d.get("onboard", {}), "slices": str(slices_path)}
+        say(f"learning, {name}, {model_name}: {RUNS[sz.quick]} runs x {', '.join(POLICIES)}")
+        study = run_study(parse_scenario(d, f"learning {name} {model_name}"),
+                          progress=lambda stage, done=None, total=None:
+                          say(f"learning {name} {model_name}: {stage}", done, total))
+        if slices_path is None:
+            slices_path = Path(tmp.name) / "slices.nc"
+            study.slices["optimized"].save(slices_path)
+        camp = study.campaign
+        down = downwind_of(study)
+        entry = {NAMES[p]: _policy_entry(camp, p, target, excl, down) for p in POLICIES}
+        entry["learning_vs_thesis"] = _paired(camp, "optimized", "learning", target, excl, seed)
+        entry["prior_vs_thesis"] = _paired(camp, "optimized", "learning_prior", target, excl,
+                                           seed)
+        entry["model"] = _wind_error_dict(model)
+        res[model_name] = entry
+        write_case(study, out / f"learning_{name}_{model_name}")
+        path = out / f"figures/learning_{name}_{model_name}.png"
+        plot_campaign(camp, target, path, distribution=study.distribution,
+                      exclusions=[excl] if excl is not None else (),
+                      line_of_control=study.line_of_control,
+                      policies=["optimized", "learning"],
+                      title=f"{name}, {model_name} wind error: thesis (left) vs learning "
+                            f"({RUNS[sz.quick]} runs)")
+        figs.append((f"Learning, {name} setup, {model_name} wind error: thesis policy (left) and "
+                     "learning policy (right)", str(path.relative_to(out))))
+        dep = camp.impacts["learning"].transition_altitude_m.values
+        diag[f"{model_name}_median_deployment_m"] = float(np.nanmedian(dep))
+    # what no policy can see: the error below the deployment altitude
+    lp = learning_policy(study.onboard["optimized"], study.distribution, study.vehicle,
+                         study.scenario.uncertainty.build(study.vehicle.main.drag_coefficient),
+                         study.scenario.montecarlo.perturb, models()["correlated"],
+                         seed=seed)
+    z_dep = diag["correlated_median_deployment_m"] - study.z_inf_m
+    s = irreducible_floor(lp, z_dep, study.z_inf_m)
+    res["correlated"]["floor"] = {
+        "deployment_z_t_m": z_dep, "unseen_drift_std_m": s,
+        "cep50_floor_m": 1.1774 * s,
+        "note": "correlated error below the deployment altitude, known exactly at it"}
+    tmp.cleanup()
+    return res, figs, diag
+
+
+def _fig55_downwind(study):
+    return np.array([0.0, 1.0])
+
+
+def _loc_downwind(study):
+    d = study.line_of_control.impact_xy_m[-1] - study.line_of_control.impact_xy_m[0]
+    return d / np.hypot(*d)
+
+
+def run_learning(sz: Sizes, out: Path, say) -> Part:
+    t0 = time.perf_counter()
+    drift = nominal_drift_m()
+    centre_y = FIG55_TARGET[1] - drift
+    cal = calibrate_half_width(sz, centre_y, say)
+    hw = cal["half_width_m"]
+    excl = Region.rectangle(*EXCL_RECT)
+    results, figs, diag = {}, [], {}
+    results["fig55"], f, diag["fig55"] = _run_setup(
+        "fig55", lambda: fig55_scenario(sz, centre_y_m=centre_y, half_width_m=hw,
+                                        samples=SAMPLES[sz.quick]),
+        FIG55_TARGET, None, _fig55_downwind, sz, out, say, 55)
+    figs += f
+    results["table51"], f, diag["table51"] = _run_setup(
+        "table51", lambda: exclusion_scenario(sz, with_exclusion=True, policies=["fixed"]),
+        EXCL_TARGET, excl, _loc_downwind, sz, out, say, 58)
+    figs += f
+    results["release_half_width_m"] = hw
+    notes = [
+        f"Truth models: `uniform` = the thesis's per-drop scale/offset (Appendix B laws of the "
+        f"setup); `correlated` = the same plus u/v error profiles, exponential kernel, sigma = "
+        f"{SIGMA_MPS:g} m/s, L = {LENGTH_M:g} m.  Sensors: white noise "
+        f"{VELOCITY_NOISE_MPS:g} m/s per velocity component and {POSITION_NOISE_M:g} m per "
+        "position component at 10 Hz, for every policy.  `thesis` = the onboard optimizer "
+        "(`optimized`), `learning_prior` = the learning optimizer with estimation off.  The "
+        "Fig. 5.5 setup uses the release range calibrated as in part 3; Table 5.1 the Case 7 "
+        "plan (exclusion planned), `fixed` being Case 5.  Ratios and hit differences: paired "
+        "bootstrap over the same runs."]
+    return Part("learning", results, figs, notes, diagnostics=diag,
+                seconds=time.perf_counter() - t0)
+
+
+# -- the report -----------------------------------------------------------------------------------
+def _ci(v):
+    return f"[{v[0]:.1f}, {v[1]:.1f}]" if isinstance(v, list) and len(v) == 2 else "n/a"
+
+
+def checks(results: dict) -> list:
+    """The issue's targets on ``results['learning']``."""
+    r = results.get("learning")
+    out = []
+    if not r:
+        return out
+    f = r["fig55"]["correlated"]["learning_vs_thesis"]
+    cut = 1.0 - f["cep50_ratio"]
+    floor = r["fig55"]["correlated"].get("floor", {})
+    out.append({"check": "learning: Fig. 5.5 CEP50 cut, correlated error",
+                "requirement": f">= {CEP_CUT:.0%} of the thesis policy's",
+                "ours": f"{cut:.1%} (ratio {f['cep50_ratio']:.3f}, 95 % {_ci2(f['cep50_ratio_ci'])})",
+                "passed": cut >= CEP_CUT,
+                "why": "" if cut >= CEP_CUT else (
+                    f"crosswind errors (median |crosswind| "
+                    f"{r['fig55']['correlated']['learning']['median_abs_crosswind_m']:.1f} m) "
+                    "cannot be corrected by any transition altitude, and the error below the "
+                    f"deployment is unseen: floor CEP50 {floor.get('cep50_floor_m', math.nan):.1f} m")})
+    t = r["table51"]["correlated"]
+    h0, h1 = t["thesis"]["hits"], t["learning"]["hits"]
+    hcut = 1.0 - h1 / h0 if h0 else math.nan
+    out.append({"check": "learning: Table 5.1 exclusion hits cut, correlated error",
+                "requirement": f">= {HITS_CUT:.0%} of the thesis policy's",
+                "ours": f"{h0} -> {h1} ({hcut:.0%}; difference 95 % "
+                        f"{_ci2(t['learning_vs_thesis']['hits_difference_ci'])})",
+                "passed": bool(h0) and hcut >= HITS_CUT, "why": ""})
+    for setup in ("fig55", "table51"):
+        u = r[setup]["uniform"]["learning_vs_thesis"]
+        out.append({"check": f"learning: no loss under the uniform error ({setup})",
+                    "requirement": "CEP50 ratio learning/thesis interval reaches <= 1",
+                    "ours": f"{u['cep50_ratio']:.3f} {_ci2(u['cep50_ratio_ci'])}",
+                    "passed": u["cep50_ratio_ci"][0] <= 1.0, "why": ""})
+        for model in ("uniform", "correlated"):
+            p = r[setup][model]["prior_vs_thesis"]
+            out.append({"check": f"learning: estimation off no worse than thesis ({setup}, "
+                                 f"{model})",
+                        "requirement": "CEP50 ratio learning_prior/thesis interval reaches <= 1",
+                        "ours": f"{p['cep50_ratio']:.3f} {_ci2(p['cep50_ratio_ci'])}",
+                        "passed": p["cep50_ratio_ci"][0] <= 1.0, "why": ""})
+    for c in out:
+        c["passed"] = bool(c["passed"])
+        if c["passed"]:
+            c["why"] = ""
+    return out
+
+
+def _ci2(v):
+    return f"[{v[0]:.3f}, {v[1]:.3f}]" if isinstance(v, list) and len(v) == 2 else "n/a"
+
+
+def render(results: dict, part) -> list:
+    """The report's section on the learning comparison (markdown lines)."""
+    r = results["learning"]
+    L = ["## 7. Beyond the thesis: decisions that learn the wind (docs/learning.md)", ""]
+    for setup, title in (("fig55", "Fig. 5.5 setup"), ("table51", "Table 5.1 setup (Case 5 "
+                                                                    "fixed, Case 7 plan)")):
+        L += [f"**{title}**", "",
+              "| truth | policy | 50 % CEP [m] | 95 % CI | 90 % CEP [m] | hits | "
+              "median abs crosswind [m] | mean along-wind [m] |",
+              "|---|---|---:|---|---:|---:|---:|---:|"]
+        for model in ("uniform", "correlated"):
+            for pol in ("fixed", "thesis", "learning", "learning_prior"):
+                e = r[setup][model][pol]
+                L.append(f"| {model} | {pol} | {e['cep50_m']:.1f} | {_ci(e['cep50_ci_m'])} | "
+                         f"{e['cep90_m']:.1f} | {e.get('hits', '')} | "
+                         f"{e['median_abs_crosswind_m']:.1f} | "
+                         f"{e['mean_along_wind_error_m']:+.1f} |")
+        L.append("")
+        for model in ("uniform", "correlated"):
+            p, q = r[setup][model]["learning_vs_thesis"], r[setup][model]["prior_vs_thesis"]
+            L.append(f"- {model}: CEP50 learning/thesis {p['cep50_ratio']:.3f} "
+                     f"{_ci2(p['cep50_ratio_ci'])}, estimation off/thesis "
+                     f"{q['cep50_ratio']:.3f} {_ci2(q['cep50_ratio_ci'])}"
+                     + (f"; hits learning - thesis {p['hits_difference']:+.0f} "
+                        f"{_ci(p['hits_difference_ci'])}" if "hits_difference" in p else ""))
+        fl = r[setup]["correlated"].get("floor")
+        if fl:
+            L.append(f"- unseen drift below the deployment (z_t ~ {fl['deployment_z_t_m']:.0f} m)"
+                     f": {fl['unseen_drift_std_m']:.1f} m per component, CEP50 floor "
+                     f"{fl['cep50_floor_m']:.1f} m")
+        L.append("")
+    L += [f"Choices: {n}" for n in part.notes] + [""]
+    L += [f"![{c}]({p})" for c, p in part.figures] + [""]
+    return L
