@@ -341,7 +341,8 @@ def montecarlo(
 
 @app.command("costmap")
 def costmap_cmd(
-    spec: Path = typer.Argument(..., help="TOML file with a [costmap] table (docs/costmap.md)"),
+    spec: Path = typer.Argument(..., help="TOML file whose costmap table is the spec (a "
+                                "scenario works too; docs/costmap.md)"),
     out: Path = typer.Option(..., "-o", "--out", help="cost map to write (.nc)"),
     plot: Optional[Path] = typer.Option(None, help="figure of the cost map (.png)"),
     panels: Optional[Path] = typer.Option(None, help="figure of M, R, G and J (.png)"),
