@@ -123,6 +123,18 @@ def test_draw_preview_save_reload(server, browser, tmp_path):
 
     # the preview follows: another cost map (the square is cut out of it)
     drawn = _wait(d, lambda d: (h := _preview_hash(d)) != first and h, "the preview to change")
+
+    # edit: select the square, drag one corner outwards; the preview follows again
+    d.find_element("id", "tool-pan").click()
+    ActionChains(d).move_to_element_with_offset(svg, 0, 0).click().perform()
+    handles = d.find_elements("css selector", "#screen .handle")
+    assert len(handles) == 4
+    ActionChains(d).click_and_hold(handles[0]).move_by_offset(-40, -30).release().perform()
+    edited = d.find_elements("css selector", "#layer-shapes polygon")[0].get_attribute("points")
+    assert edited != points and edited.split()[1:] == points.split()[1:]
+    points = edited
+    drawn = _wait(d, lambda d: (h := _preview_hash(d)) not in (first, drawn) and h,
+                  "the preview of the edited square")
     assert d.find_element("id", "preview-image").get_attribute("href") != href0
 
     # save into a subfolder of the working folder
@@ -168,3 +180,60 @@ def test_draw_preview_save_reload(server, browser, tmp_path):
     classes = {p.get_attribute("data-layer")
                for p in d.find_elements("css selector", "#layer-roads path[data-layer]")}
     assert classes == {"road-major", "road-track"}
+
+
+def _tile_corner(x, y, z):
+    """North-west corner [lon, lat] of XYZ tile (x, y) at zoom z (the slippy-map formula)."""
+    import math
+
+    n = 2 ** z
+    lat = math.degrees(math.atan(math.sinh(math.pi * (1 - 2 * y / n))))
+    return x / n * 360.0 - 180.0, lat
+
+
+def test_tile_layer_lines_up(tmp_path, browser):
+    """With ``--tiles`` the page places XYZ tiles where the Web-Mercator formula puts them
+    (the URLs point at this server: nothing leaves the machine)."""
+    import re
+
+    import uvicorn
+
+    from airdrop.studio import create_app
+
+    work = tmp_path / "work"
+    work.mkdir()
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    tiles = f"http://127.0.0.1:{port}/tiles/{{z}}/{{x}}/{{y}}.png"
+    srv = uvicorn.Server(uvicorn.Config(create_app(work, tiles=tiles), host="127.0.0.1",
+                                        port=port, log_level="warning", lifespan="off"))
+    th = threading.Thread(target=srv.run, daemon=True)
+    th.start()
+    try:
+        while not srv.started:
+            time.sleep(0.05)
+        browser.get(f"http://127.0.0.1:{port}/")
+        _ready(browser)
+        got = browser.execute_script("""
+            return [...document.querySelectorAll('#layer-tiles image')].map((e) => [
+              e.getAttribute('href'),
+              unproject(+e.getAttribute('x'), +e.getAttribute('y')),
+              unproject(+e.getAttribute('x') + +e.getAttribute('width'),
+                        +e.getAttribute('y') + +e.getAttribute('height'))]);""")
+    finally:
+        srv.should_exit = True
+        th.join(10)
+    assert 1 <= len(got) <= 200
+    for href, nw, se in got:
+        z, x, y = map(int, re.fullmatch(rf"http://127.0.0.1:{port}/tiles/(\d+)/(\d+)/(\d+).png",
+                                        href).groups())
+        span = 360.0 / 2 ** z  # a tile's width [deg of longitude]
+        # the north-west corner exactly (1e-4 of a tile: float32 in SVG); the south-east one
+        # within the 0.2 % overlap the page gives tiles against hairline seams
+        for (lon, lat), want, tol in ((nw, _tile_corner(x, y, z), 1e-4),
+                                      (se, _tile_corner(x + 1, y + 1, z), 3e-3)):
+            assert abs(lon - want[0]) < tol * span and abs(lat - want[1]) < tol * span
+    # the tiles cover the map of Kotka
+    zs = {int(h.split("/")[-3]) for h, _, _ in got}
+    assert len(zs) == 1 and 12 <= zs.pop() <= 19

@@ -29,6 +29,9 @@ def studio(
     from .app import create_app
 
     app = create_app(workdir, tiles=tiles)
+    if host not in ("127.0.0.1", "localhost", "::1"):
+        typer.echo(f"warning: --host {host} lets other machines read and write scenario files "
+                   "in the working folder and start runs (the studio has no login)", err=True)
     typer.echo(f"airdrop studio on http://{host}:{port}/ (working folder {workdir.resolve()}); "
                "Ctrl+C stops it")
     uvicorn.run(app, host=host, port=port, log_level="warning")
