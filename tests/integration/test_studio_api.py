@@ -165,6 +165,10 @@ def test_bad_specs_answer_one_line(studio):
     _one_line(client.post("/api/preview", json=_spec(roads={"region": REGION,
                                                             "impact_point": field})),
               400, "costmap.roads.impact_point", "road network")
+    empty = [[26.9365, 60.5248], [26.9385, 60.5248], [26.9385, 60.5258], [26.9365, 60.5258]]
+    _one_line(client.post("/api/preview", json=_spec(roads={"region": empty,
+                                                            "all_roads_equal": True})),
+              400, "costmap.roads.region", "no roads")
     _one_line(client.post("/api/preview", json=_spec(mode="tiles")), 400, "costmap.mode")
     _one_line(client.post("/api/preview", json=_spec(map="/etc/passwd")), 403, "costmap.map")
     _one_line(client.post("/api/preview", json=_spec(map="../x.osm")), 403, "costmap.map")
@@ -339,6 +343,21 @@ def _run(client, work, policies, runs):
     assert client.get(f"/api/run/{jid}/files/..%2F..%2Fmetrics.json").status_code == 404
     _one_line(client.get("/api/run/nope"), 404, "no such run")
     return m
+
+
+def test_run_with_a_bad_cost_map_fails_cleanly(studio):
+    client, work = studio
+    sc = _scenario(client, roads={"region": REGION, "impact_point": [26.9362, 60.5253]})
+    jid = client.post("/api/run", json={"scenario": sc}).json()["id"]
+    t0 = time.time()
+    while (s := client.get(f"/api/run/{jid}").json())["state"] not in ("done", "failed"):
+        assert time.time() - t0 < 60
+        time.sleep(0.1)
+    assert s["state"] == "failed" and "\n" not in s["error"]
+    assert s["error"].startswith("costmap.roads.impact_point") and "road network" in s["error"]
+    assert not (work / "studio-runs" / jid).exists()
+    bad = dict(sc, montecarlo={"runs": 0})
+    _one_line(client.post("/api/run", json={"scenario": bad}), 400, "montecarlo.runs")
 
 
 def test_run_monte_carlo_fixed_policy(studio):

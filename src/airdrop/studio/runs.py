@@ -136,12 +136,12 @@ def run_scenario(sc: Scenario, workdir: Path, folder: Path, maps: MapStore, prog
         Name -> file name inside ``folder``.
     """
     folder = Path(folder)
-    folder.mkdir(parents=True, exist_ok=True)
     progress("costmap")
     spec = _costmap_table(sc)
     spec = spec.model_copy(update={"map": str(maps.path(spec.map))})
     with COMPUTE_LOCK:
         costmap = compute_costmap(spec, workdir)
+    folder.mkdir(parents=True, exist_ok=True)  # only once the cost map is known to be good
     nc = costmap.to_netcdf(folder / "costmap.nc")
     plot_costmap(costmap, folder / "costmap.png", title=f"{sc.name}: cost map")
     run = study_scenario(sc.model_copy(update={"costmap": spec}), costmap, nc)
