@@ -120,7 +120,10 @@ def test_plan_and_100_run_montecarlo_end_to_end(tmp_path, example):
              tmp_path / "slices.nc", "--workers", "1", "--no-figures", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     m = json.loads((tmp_path / "mc/metrics.json").read_text())
-    text = json.dumps(m)
-    assert '"runs": 100' in text or "100" in text
+    assert m["runs"] == 100 and set(m["metrics"]) == {"fixed", "optimized"}
+    for policy in ("fixed", "optimized"):
+        assert m["metrics"][policy]["runs"] == 100
+        assert 0 < m["metrics"][policy]["cep50_m"] < 1000   # the drops land near the target
     rows = (tmp_path / "mc/impacts.csv").read_text().strip().splitlines()
     assert len(rows) - 1 == 200  # 100 runs x (fixed, optimized)
+    assert sum(",landed," in r for r in rows) == 200

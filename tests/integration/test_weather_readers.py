@@ -370,6 +370,8 @@ def test_altitude_range_must_reach_the_ground_and_the_drop(tmp_path):
     assert g.altitude_m[-1] >= 4000.0
     with pytest.raises(InputError, match="box_m"):
         read_wind(WRF, origin=(22.8, -90.5), box_m=(-1e6, 1e6, -1e4, 1e4))
+    with pytest.raises(InputError, match="reaches outside the data"):
+        read_wind(WRF, time=2, **KATRINA)   # by 18Z the moving nest has left 22.8 N 90.5 W
 
 
 def test_all_missing_data(tmp_path):
@@ -394,3 +396,15 @@ def test_all_missing_data(tmp_path):
     txt.write_text("".join(lines))
     with pytest.raises(InputError, match="no valid wind"):
         read_wind(txt)
+
+
+def test_airdrop_grid_and_csv_files_through_read_wind(tmp_path):
+    g = read_wind(WRF, time=1, **KATRINA)
+    g.to_dataset().to_netcdf(tmp_path / "grid.nc")
+    assert detect_kind(tmp_path / "grid.nc") == "grid"
+    back = read_wind(tmp_path / "grid.nc")
+    np.testing.assert_allclose(back.velocity_ms, g.velocity_ms)
+    csv = BUNDLED / "p3_dropsonde_20200117.csv"
+    assert read_wind(csv).altitude_m[-1] == pytest.approx(6612.8)
+    with pytest.raises(InputError, match="drop altitude 7000"):
+        read_wind(csv, drop_altitude_m=7000.0)
