@@ -107,7 +107,3 @@ def test_structured_resampling_is_exact_for_linear_fields_and_nan_outside():
     np.testing.assert_allclose(out[ok, 1], 7 - 4e-3 * q[ok, 1], atol=1e-9)
     far = gridding._structured_linear(X, Y, f, np.array([[-5000.0, 0.0], [0.0, 50000.0]]))
     assert np.isnan(far).all()
-    # scattered columns: the Delaunay path gives the same on a linear field
-    out2 = gridding._barycentric(np.column_stack([X.ravel(), Y.ravel()]), f, q)
-    both = ok & np.isfinite(out2[:, 0])
-    np.testing.assert_allclose(out2[both], out[both], atol=1e-9)

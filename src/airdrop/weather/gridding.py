@@ -1,6 +1,6 @@
 """Resampling model columns onto the regular x, y, altitude grid of :class:`~airdrop.wind.GridWind`.
 
-A model gives winds in columns: at scattered horizontal points (the projected model grid) and,
+A model gives winds in columns: at the points of the model grid projected to the local frame and,
 in each column, at its own heights above ground (terrain-following or pressure levels).  The
 resampling is linear in both steps:
 
@@ -8,10 +8,11 @@ resampling is linear in both steps:
    valid level the lowest level's wind is held (as :class:`~airdrop.wind.WindProfile` does);
    above the column's top the value is missing, so the requested top must lie below every
    column's top;
-2. horizontally, linear (barycentric) interpolation on triangles of the column positions (for
-   a model grid: each grid cell split along its diagonal; for scattered columns: their Delaunay
-   triangulation), at the nodes of the requested x, y grid; nodes outside the data's footprint,
-   or in a triangle touching a column without data, are an error.
+2. horizontally, linear (barycentric) interpolation on triangles of the model grid (each grid
+   cell split along its diagonal), at the nodes of the requested x, y grid; nodes outside the
+   data's footprint, or in a triangle touching a column without data, are an error.  (scipy's
+   ``LinearNDInterpolator`` on the same points gives the same kind of result but took 7-13 s
+   for the Katrina box: its evaluation is slow for many value columns.)
 """
 
 from __future__ import annotations
@@ -51,9 +52,9 @@ def columns_to_grid(name, x, y, height_m, wind, *, box, resolution_m: float,
     ----------
     name : str
         Source named in error messages.
-    x, y : ndarray, shape (nj, ni) or (ncol,)
-        Column positions in the local frame (north, east) [m]: a structured model grid
-        (interpolated on its cells' triangles) or scattered points (Delaunay triangulation).
+    x, y : ndarray, shape (nj, ni)
+        Column positions of the (structured) model grid in the local frame (north, east) [m];
+        ``ncol = nj * ni`` in row-major order.
     height_m : ndarray, shape (ncol, nlev)
         Level heights above ground [m]; NaN marks a level not to use (below the terrain,
         missing).
@@ -68,6 +69,8 @@ def columns_to_grid(name, x, y, height_m, wind, *, box, resolution_m: float,
         step).
     """
     shape = np.shape(x)
+    if len(shape) != 2:
+        raise ValueError("columns_to_grid needs the model grid's 2-D x, y arrays")
     x, y = np.ravel(x), np.ravel(y)
     ok = np.isfinite(height_m) & np.all(np.isfinite(wind), axis=-1)
     some_valid(name, ok)
@@ -101,11 +104,7 @@ def columns_to_grid(name, x, y, height_m, wind, *, box, resolution_m: float,
                          f"({x1 - x0:.0f} m x {y1 - y0:.0f} m)")
     X, Y = np.meshgrid(xa, ya, indexing="ij")
     query = np.column_stack([X.ravel(), Y.ravel()])
-    if len(shape) == 2:
-        out = _structured_linear(x.reshape(shape), y.reshape(shape), prof.reshape(x.size, -1),
-                                 query)
-    else:
-        out = _barycentric(np.column_stack([x, y]), prof.reshape(x.size, -1), query)
+    out = _structured_linear(x.reshape(shape), y.reshape(shape), prof.reshape(x.size, -1), query)
     if not np.all(np.isfinite(out)):
         raise InputError("box_m", [x0, x1, y0, y1],
                          f"reaches outside the data of {name} (x {x.min():.0f} to "
@@ -164,22 +163,3 @@ def _structured_linear(X2, Y2, values, query):
     out[best_w < -1e-9] = np.nan
     return out
 
-
-def _barycentric(points, values, query):
-    """Linear interpolation on the Delaunay triangulation of scattered ``points`` (NaN outside).
-
-    The same as :class:`scipy.interpolate.LinearNDInterpolator`, whose evaluation is very slow
-    for many value columns (13 s for 961 nodes x 168 values in a test here).
-    """
-    from scipy.spatial import Delaunay
-
-    tri = Delaunay(points)
-    simplex = tri.find_simplex(query, bruteforce=True)
-    inside = simplex >= 0
-    s = np.where(inside, simplex, 0)
-    T = tri.transform[s]
-    b = np.einsum("nij,nj->ni", T[:, :2], query - T[:, 2])
-    weights = np.column_stack([b, 1.0 - b.sum(axis=1)])
-    out = np.einsum("nk,nkv->nv", weights, values[tri.simplices[s]])
-    out[~inside] = np.nan
-    return out
