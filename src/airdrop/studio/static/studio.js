@@ -424,6 +424,8 @@ function costmapSpec() {
   m.crs = "lonlat";
   m.mode = $("mode").value;
   m.shape = [Number($("grid-nx").value), Number($("grid-ny").value)];
+  m.levels = { ...(m.levels || {}) };
+  for (const lv of ["high", "medium", "low"]) m.levels[lv] = Number($("level-" + lv).value);
   const roads = { ...(m.roads || {}) };
   roads.all_roads_equal = $("all-roads-equal").checked;
   for (const p of PARAMS) roads[p] = Number($(p).value);
@@ -446,6 +448,8 @@ function fromSpec(m) {
   $("mode").value = m.mode || "roads";
   $("all-roads-equal").checked = !!roads.all_roads_equal;
   for (const p of PARAMS) setParam(p, roads[p] === undefined ? 1.0 : roads[p]);
+  const levels = { high: 0.99, medium: 0.66, low: 0.33, ...(m.levels || {}) };
+  for (const lv of ["high", "medium", "low"]) $("level-" + lv).value = levels[lv];
   const shape = m.shape || [250, 250];
   $("grid-nx").value = shape[0];
   $("grid-ny").value = shape[1];
@@ -649,7 +653,8 @@ function bindControls() {
     $(p + "-range").addEventListener("input", () => { $(p).value = $(p + "-range").value; schedulePreview(); });
     $(p).addEventListener("change", () => { $(p + "-range").value = $(p).value; schedulePreview(); });
   }
-  for (const id of ["mode", "all-roads-equal", "grid-nx", "grid-ny"]) {
+  for (const id of ["mode", "all-roads-equal", "grid-nx", "grid-ny", "level-high", "level-medium",
+                    "level-low"]) {
     $(id).addEventListener("change", schedulePreview);
   }
   $("show-preview").addEventListener("change", () => {
