@@ -230,6 +230,10 @@ def compute_costmap(spec, base_dir=None, *, origin=None, map_data: MapData | Non
     """
     spec = parse_costmap(spec)
     md = map_data if map_data is not None else spec_map(spec, base_dir, origin)
+    want = origin if origin is not None else spec.origin
+    if want is not None and max(abs(md.origin[0] - want[0]), abs(md.origin[1] - want[1])) > 1e-12:
+        raise InputError("costmap.origin", list(want), f"must match the map's frame origin "
+                         f"{list(md.origin)} (load the map with this origin)")
     grid = build_grid(spec, md)
     excl, const = masks(spec, md, grid)
     layers = {"exclusion": excl, "constant": const}
