@@ -32,8 +32,15 @@ def test_bundled_pbf_roads_and_areas():
     assert len(gj["features"]) == len(md.roads) + len(md.areas)
 
 
-def test_osm_bz2_west_oakland():
-    md = load_map(DATA / "osmnx_West-Oakland.osm.bz2")
+@pytest.mark.parametrize("plain", [False, True])
+def test_osm_bz2_and_xml_west_oakland(tmp_path, plain):
+    path = DATA / "osmnx_West-Oakland.osm.bz2"
+    if plain:  # the same data as plain OSM XML
+        import bz2
+
+        path = tmp_path / "west_oakland.osm"
+        path.write_bytes(bz2.decompress((DATA / "osmnx_West-Oakland.osm.bz2").read_bytes()))
+    md = load_map(path)
     assert md.osm and len(md.roads) >= 20
     assert "residential" in md.highways
     assert any(a.tags.get("leisure") == "park" for a in md.areas)
