@@ -313,6 +313,60 @@ def test_cf_geopotential_and_missing_ground(tmp_path, wrf_raw):
     assert np.abs(sea.velocity_ms - b.velocity_ms).max() < 0.05  # the terrain is < 0.2 m
 
 
+def _grib_from_wrf(path, raw):
+    """A GRIB2 file (Mercator grid, hybrid levels, u, v, gh; 24-bit packing) written with
+    eccodes from the WRF sample's 12Z numbers; no real GRIB file is bundled.  Its grid
+    description reproduces XLAT/XLONG to 2e-5 deg (checked below through cfgrib)."""
+    import eccodes
+
+    u = 0.5 * (raw["U"][0, ..., 1:] + raw["U"][0, ..., :-1])
+    v = 0.5 * (raw["V"][0, :, 1:] + raw["V"][0, :, :-1])
+    zs = (raw["PH"][0] + raw["PHB"][0]) / 9.81
+    gh = 0.5 * (zs[1:] + zs[:-1])
+    lat, lon = raw["XLAT"][0], raw["XLONG"][0]
+    nz, nj, ni = u.shape
+    with open(path, "wb") as fh:
+        for k in range(nz):
+            for short, a in (("u", u), ("v", v), ("gh", gh)):
+                h = eccodes.codes_grib_new_from_samples("GRIB2")
+                for key, val in (
+                        ("shapeOfTheEarth", 1), ("scaleFactorOfRadiusOfSphericalEarth", 0),
+                        ("scaledValueOfRadiusOfSphericalEarth", 6370000),  # WRF's sphere
+                        ("gridType", "mercator"), ("Ni", ni), ("Nj", nj),
+                        ("latitudeOfFirstGridPointInDegrees", lat[0, 0]),
+                        ("longitudeOfFirstGridPointInDegrees", lon[0, 0] % 360),
+                        ("latitudeOfLastGridPointInDegrees", lat[-1, -1]),
+                        ("longitudeOfLastGridPointInDegrees", lon[-1, -1] % 360),
+                        ("LaDInDegrees", 0.0), ("DiInMetres", 10000.0),
+                        ("DjInMetres", 10000.0), ("iScansNegatively", 0),
+                        ("jScansPositively", 1), ("orientationOfTheGridInDegrees", 0),
+                        ("dataDate", 20050828), ("dataTime", 1200),
+                        ("typeOfLevel", "hybrid"), ("level", k + 1), ("shortName", short),
+                        ("bitsPerValue", 24)):
+                    eccodes.codes_set(h, key, val)
+                eccodes.codes_set_values(h, a[k].ravel())
+                eccodes.codes_write(h, fh)
+                eccodes.codes_release(h)
+    return path
+
+
+def test_grib_reader_reproduces_the_wrf_reader(tmp_path, wrf_raw):
+    pytest.importorskip("cfgrib")
+    import xarray as xr
+
+    f = _grib_from_wrf(tmp_path / "katrina_12z.grib2", wrf_raw)
+    assert detect_kind(f) == "grib"
+    with xr.open_dataset(f, engine="cfgrib", backend_kwargs={"indexpath": ""}) as ds:
+        assert np.abs(ds.latitude.values.reshape(48, 48) - wrf_raw["XLAT"][0]).max() < 2e-5
+    a = read_wind(WRF, time=0, **KATRINA)
+    b = read_wind(f, type_of_level="hybrid", ground_elevation_m=0.0, **KATRINA)
+    assert b.source["kind"] == "grib" and b.source["time"] == "2005-08-28T12:00:00"
+    # 24-bit packing, and the sea-level ground against HGT (< 0.18 m): 1e-3 m/s
+    np.testing.assert_allclose(b.velocity_ms[..., :2], a.velocity_ms[..., :2], atol=1e-3)
+    with pytest.raises(InputError, match="must include eastward_wind"):   # no such level type
+        read_wind(f, type_of_level="isobaricInhPa", ground_elevation_m=0.0, **KATRINA)
+
+
 def test_grib_without_cfgrib_is_a_clear_error(tmp_path, monkeypatch):
     import sys
 

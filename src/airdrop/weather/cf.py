@@ -101,14 +101,41 @@ def read_grib(path, *, type_of_level: str = "isobaricInhPa", **options):
         raise InputError("wind.file", str(path), f"must be a readable GRIB file ({exc})") \
             from None
     with ds:
-        return from_dataset(ds.load(), path.name, str(path), "grib", **options)
+        ds = ds.load()
+    u = find(ds, "eastward_wind")
+    if u is not None and int(u.attrs.get("GRIB_uvRelativeToGrid", 0)) == 1:
+        raise InputError(f"{path.name}: u/v", "grid-relative",
+                         "GRIB winds relative to a projected grid are not supported (need "
+                         "earth-relative u/v, uvRelativeToGrid = 0)")
+    return from_dataset(ds, path.name, str(path), "grib", grid_shape=_grib_shape(path),
+                        **options)
+
+
+def _grib_shape(path):
+    """``(Nj, Ni)`` of the first GRIB message: cfgrib gives projected grids (Mercator, Lambert)
+    as a flat ``values`` dimension."""
+    import eccodes
+
+    with open(path, "rb") as fh:
+        h = eccodes.codes_grib_new_from_file(fh)
+        if h is None:
+            return None
+        try:
+            ni, nj = eccodes.codes_get(h, "Ni"), eccodes.codes_get(h, "Nj")
+        except eccodes.KeyValueNotFoundError:
+            return None
+        finally:
+            eccodes.codes_release(h)
+    return (int(nj), int(ni)) if ni > 0 and nj > 0 else None
 
 
 def from_dataset(ds, name, path, kind, *, time=None, origin=None, box_m=None,
                  resolution_m=None, altitude_step_m=100.0, top_m=None, ground_elevation_m=None,
-                 out_of_bounds="error", drop_altitude_m=None, max_ground_gap_m=MAX_GROUND_GAP_M):
+                 out_of_bounds="error", drop_altitude_m=None, max_ground_gap_m=MAX_GROUND_GAP_M,
+                 grid_shape=None):
     """Grid an xarray Dataset holding CF u/v (the common part of :func:`read_cf` and
-    :func:`read_grib`)."""
+    :func:`read_grib`).  ``grid_shape`` ``(nj, ni)`` reshapes a flat point dimension (cfgrib's
+    ``values`` for projected grids) into the model grid."""
     u, v = find(ds, "eastward_wind"), find(ds, "northward_wind")
     if u is None or v is None:
         raise InputError(f"{name}: variables", sorted(map(str, ds.data_vars))[:12],
@@ -148,6 +175,11 @@ def from_dataset(ds, name, path, kind, *, time=None, origin=None, box_m=None,
             return var.isel({sel["dim"]: 0}, drop=True).copy(data=a)
         return var
 
+    if when is None:
+        for c in ("valid_time", "time"):
+            if c in ds.coords and ds[c].ndim == 0 and np.issubdtype(ds[c].dtype, np.datetime64):
+                when = str(np.datetime64(ds[c].values, "s"))
+                break
     u, v, w = at_time(u), at_time(v), at_time(w)
     vdims = [d for d in u.dims if d not in horiz]
     if len(vdims) != 1:
@@ -163,7 +195,16 @@ def from_dataset(ds, name, path, kind, *, time=None, origin=None, box_m=None,
     U = u.transpose(*order).values.astype(float)
     V = v.transpose(*order).values.astype(float)
     Wv = np.zeros_like(U) if w is None else w.transpose(*order).values.astype(float)
-    if lat.ndim == 1:
+    flat = lat.ndim == 1 and lat.dims == lon.dims
+    if flat:  # one point dimension: a projected grid stored flat
+        npts = lat.size
+        if grid_shape is None or grid_shape[0] * grid_shape[1] != npts:
+            raise InputError(f"{name}: grid", f"{npts} points without a grid shape",
+                             "latitude and longitude must be 1-D axes or 2-D grids")
+        LAT, LON = lat.values.reshape(grid_shape), lon.values.reshape(grid_shape)
+        U, V, Wv = (a.reshape((nz_flat := a.shape[0],) + tuple(grid_shape)) for a in (U, V, Wv))
+        height_agl = height_agl.reshape((nz_flat,) + tuple(grid_shape))
+    elif lat.ndim == 1:
         LAT, LON = np.meshgrid(lat.values, lon.values, indexing="ij")
     else:
         LAT, LON = lat.transpose(*horiz).values, lon.transpose(*horiz).values
