@@ -107,6 +107,18 @@ def test_draw_preview_save_reload(server, browser, tmp_path):
     href0 = d.find_element("id", "preview-image").get_attribute("href")
     assert href0.startswith("data:image/png;base64,")
 
+    # roads by OSM class: leaving out the residential streets changes the cost map, taking
+    # them back restores it
+    box = d.find_element("css selector", '#highway-list input[data-highway="residential"]')
+    footway = d.find_element("css selector", '#highway-list input[data-highway="footway"]')
+    assert box.is_selected() and not footway.is_selected()
+    box.click()
+    fewer = _wait(d, lambda d: (h := _preview_hash(d)) != first and h, "the preview without "
+                  "residential roads")
+    box.click()
+    _wait(d, lambda d: _preview_hash(d) == first, "the preview with them again")
+    assert fewer != first
+
     # draw an exclusion square in the middle of the map
     d.find_element("id", "tool-draw").click()
     Select(d.find_element("id", "level")).select_by_value("exclusion")

@@ -77,7 +77,7 @@ def create_app(workdir: Path, *, tiles: str | None = None,
     """
     from fastapi.staticfiles import StaticFiles
 
-    from ..costmap import BUILTIN_KOTKA
+    from ..costmap import BUILTIN_KOTKA, DEFAULT_HIGHWAYS
 
     workdir = Path(workdir).resolve()
     if not workdir.is_dir():
@@ -122,7 +122,8 @@ def create_app(workdir: Path, *, tiles: str | None = None,
         return {"tiles": tiles, "default_map": default_map, "credit": OSM_CREDIT,
                 "max_upload_bytes": max_upload_bytes, "map_suffixes": list(MAP_SUFFIXES),
                 "default_scenario": sc.model_dump(mode="json", exclude_none=True),
-                "default_costmap": default_costmap(default_map, maps)}
+                "default_costmap": default_costmap(default_map, maps),
+                "default_highways": list(DEFAULT_HIGHWAYS)}
 
     @app.get("/api/map")
     def get_map(map: str | None = None):

@@ -428,6 +428,13 @@ function costmapSpec() {
   for (const lv of ["high", "medium", "low"]) m.levels[lv] = Number($("level-" + lv).value);
   const roads = { ...(m.roads || {}) };
   roads.all_roads_equal = $("all-roads-equal").checked;
+  const boxes = [...document.querySelectorAll("#highway-list input")];
+  if (boxes.length) {
+    // the classes ticked here, plus the chosen classes this map does not have
+    const shown = new Set(boxes.map((b) => b.dataset.highway));
+    const kept = (roads.highways || []).filter((h) => !shown.has(h));
+    roads.highways = [...kept, ...boxes.filter((b) => b.checked).map((b) => b.dataset.highway)];
+  }
   for (const p of PARAMS) roads[p] = Number($(p).value);
   const polys = (lv) => state.shapes.filter((s) => s.level === lv).map((s) => ({ polygon: s.coords }));
   m.zones = state.shapes.filter((s) => ["high", "medium", "low"].includes(s.level))
@@ -546,9 +553,30 @@ function showMap(r, origin) {
   if (o) setOrigin(o[0], o[1]);
   state.mapName = r.name;
   $("map-name").textContent = r.name;
+  showHighways(r.highways || []);
   drawMap(r.geojson);
   fitView();
   drawShapes();
+}
+
+function showHighways(classes) {
+  const list = $("highway-list");
+  list.replaceChildren();
+  const cm = state.base && state.base.costmap;
+  const chosen = new Set((cm && cm.roads && cm.roads.highways) || state.config.default_highways);
+  for (const h of classes) {
+    const label = document.createElement("label");
+    const box = document.createElement("input");
+    box.type = "checkbox";
+    box.dataset.highway = h;
+    box.checked = chosen.has(h);
+    box.addEventListener("change", () => {
+      state.base.costmap = costmapSpec();  // keep the choice when the map is redrawn
+      schedulePreview();
+    });
+    label.append(box, h);
+    list.appendChild(label);
+  }
 }
 
 async function loadMapRef(ref, origin) {
