@@ -172,6 +172,8 @@ def test_bad_specs_answer_one_line(studio):
     _one_line(client.post("/api/preview", json=_spec(mode="tiles")), 400, "costmap.mode")
     _one_line(client.post("/api/preview", json=_spec(map="/etc/passwd")), 403, "costmap.map")
     _one_line(client.post("/api/preview", json=_spec(map="../x.osm")), 403, "costmap.map")
+    _one_line(client.get("/api/map", params={"map": "../../etc/x.osm"}), 403, "costmap.map")
+    _one_line(client.get("/api/map", params={"map": "maps/none.osm.pbf"}), 400, "costmap.map")
     _one_line(client.post("/api/preview", content=b"[1, 2]",
                           headers={"content-type": "application/json"}), 400, "JSON object")
     _one_line(client.post("/api/preview", content=b"{not json",

@@ -28,7 +28,6 @@ const state = {
   mapBounds: null,      // world-unit bounds of the loaded map
   previewSeq: 0,
   previewTimer: null,
-  runTimer: null,
   roadLines: [],        // {highway, pts: [[u, v], ...]} in world units, for snapping
 };
 
