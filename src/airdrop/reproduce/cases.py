@@ -32,13 +32,17 @@ FIG54_ALTITUDE_M = 2000.0
 #: Cases 5-8: Gaussian inverse cost map at (0, 0), the stand-in exclusion rectangle
 #: [x_min, x_max, y_min, y_max] [m].
 EXCL_TARGET = (0.0, 0.0)
-EXCL_RECT = (60.0, 140.0, -150.0, 150.0)
+EXCL_RECT = (60.0, 140.0, -75.0, 75.0)
 #: Cases 9-10: release point (thesis), fixed comparison altitude (thesis) [m].
 MZ_RELEASE = (0.0, 1016.0)
 MZ_FIXED_M = 773.0
-#: Cases 9-10 geometry relative to the U1/U2 boundary y_b (see MULTIZONE_CHOICE) [m].
-MZ9_HALF_WIDTH_M, MZ9_LENGTH_M = 300.0, 250.0
-MZ10_HALF_WIDTH_M, MZ10_GAP_M, MZ10_U1_M, MZ10_U2_M = 250.0, 40.0, 200.0, 200.0 / 1.5
+#: Cases 9-10 geometry relative to the reachable span of the line of control (see
+#: MULTIZONE_CHOICE) [m]: crosswind half-width (3 sigma of the crosswind scatter), how far the
+#: zones reach past the span's ends (~4 sigma of the along-wind scatter under the main), and
+#: Case 10's gap between the zones.
+MZ_HALF_WIDTH_M = 300.0
+MZ9_MARGIN_M = 150.0
+MZ10_MARGIN_M, MZ10_GAP_M = 100.0, 40.0
 #: Cases 1-2 (Fig. 5.1, 5.2): target, exclusion rectangle (the one of
 #: tests/acceptance/test_backprop_cases.py), altitude of the back-propagation [m].
 BP_TARGET = (1000.0, 700.0)
@@ -68,6 +72,7 @@ class Sizes:
     multizone_samples: int
     case9_runs: int
     case10_runs: int
+    case9_nominal_runs: int
 
 
 FULL = Sizes(quick=False, workers=None, bvp_samples=500, backprop_samples=500_000,
@@ -77,7 +82,7 @@ FULL = Sizes(quick=False, workers=None, bvp_samples=500, backprop_samples=500_00
                                 for dr in (4.0, 8.0, 20.0, 40.0)),
              trade_runs=500, fig54_samples=(250_000, 1_250_000), matched_variant=True,
              exclusion_samples=500_000, exclusion_runs=500, multizone_samples=500_000,
-             case9_runs=300, case10_runs=250)
+             case9_runs=300, case10_runs=250, case9_nominal_runs=1000)
 
 #: --quick: every case, reduced N and runs (CI, under 3 minutes on 2 cores).  One worker: a
 #: spawned pool costs seconds to start, more than it saves on campaigns this small.  A campaign
@@ -90,7 +95,7 @@ QUICK = Sizes(quick=True, workers=1, bvp_samples=60, backprop_samples=12_000,
               trade_points=((15_000, 4.0), (40_000, 4.0), (40_000, 20.0)), trade_runs=100,
               fig54_samples=(15_000, 40_000), matched_variant=False,
               exclusion_samples=40_000, exclusion_runs=100,
-              multizone_samples=40_000, case9_runs=100, case10_runs=100)
+              multizone_samples=40_000, case9_runs=100, case10_runs=100, case9_nominal_runs=100)
 
 
 def sizes(quick: bool) -> Sizes:
@@ -137,9 +142,12 @@ def fig55_scenario(sz: Sizes, *, centre_y_m: float, half_width_m: float, samples
     }
 
 
-def exclusion_scenario(sz: Sizes, *, with_exclusion: bool, policies) -> dict:
+def exclusion_scenario(sz: Sizes, *, with_exclusion: bool, policies,
+                       release_centre="carp") -> dict:
     """Cases 5-8: wind stick (bundled dropsonde), Gaussian inverse cost map at (0, 0), release
-    uniform over 500 m x 500 m about the CARP, all three parameters perturbed."""
+    uniform over 500 m x 500 m about ``release_centre`` ("carp" or (north, east) [m]; the
+    reproduction passes the point from which the fixed 625 m drop lands on the target), all
+    three parameters perturbed."""
     return {
         "name": "cases5-8-exclusion" if with_exclusion else "case6-no-exclusion",
         "description": "Thesis Table 5.1: exclusion regions, wind stick",
@@ -149,27 +157,40 @@ def exclusion_scenario(sz: Sizes, *, with_exclusion: bool, policies) -> dict:
         "simulation": {"seed": 58},
         "planner": _planner(sz.exclusion_samples, [_gaussian(EXCL_TARGET)],
                             exclusions=[EXCL_RECT] if with_exclusion else []),
-        "montecarlo": {"runs": sz.exclusion_runs, "seed": 58, "release_centre": "carp",
+        "montecarlo": {"runs": sz.exclusion_runs, "seed": 58,
+                       "release_centre": (release_centre if isinstance(release_centre, str)
+                                          else [float(v) for v in release_centre]),
                        "release_area_m": [500.0, 500.0], "policies": list(policies),
                        "target_m": list(EXCL_TARGET), "workers": sz.workers},
     }
 
 
-def multizone_geometry(case: int, boundary_y_m: float) -> dict:
-    """U1 and U2 rectangles [x_min, x_max, y_min, y_max] [m] about the boundary ``y_b``."""
-    b = float(boundary_y_m)
+def multizone_geometry(case: int, span_y_m) -> dict:
+    """U1 and U2 rectangles [x_min, x_max, y_min, y_max] [m] over the reachable span
+    ``span_y_m = (lo, hi)`` of the nominal line of control (z_t over the whole window).
+
+    The zones cover the span and reach past its ends (U1 upwind), so every reachable impact
+    falls in one of them, and their reachable parts hold the same 2 : 1 (Case 9) or
+    1.5 : 1 (Case 10, area) ratio as the zones themselves: the desired split is achievable.
+    Case 9: equal areas meeting at the span's middle.  Case 10: a gap between them, the span
+    left of it split 3 : 2, the margins 3 : 2 too.
+    """
+    lo, hi = float(span_y_m[0]), float(span_y_m[1])
+    w = MZ_HALF_WIDTH_M
     if case == 9:
-        w, l_ = MZ9_HALF_WIDTH_M, MZ9_LENGTH_M
-        return {"U1": (-w, w, b - l_, b), "U2": (-w, w, b, b + l_)}
-    w, g = MZ10_HALF_WIDTH_M, 0.5 * MZ10_GAP_M
-    return {"U1": (-w, w, b - g - MZ10_U1_M, b - g), "U2": (-w, w, b + g, b + g + MZ10_U2_M)}
+        b, m = 0.5 * (lo + hi), MZ9_MARGIN_M
+        return {"U1": (-w, w, lo - m, b), "U2": (-w, w, b, hi + m)}
+    reach = hi - lo - MZ10_GAP_M
+    s1 = lo + 0.6 * reach
+    m2 = MZ10_MARGIN_M
+    return {"U1": (-w, w, lo - 1.5 * m2, s1), "U2": (-w, w, s1 + MZ10_GAP_M, hi + m2)}
 
 
-def multizone_scenario(sz: Sizes, case: int, boundary_y_m: float) -> dict:
+def multizone_scenario(sz: Sizes, case: int, span_y_m, boundary_y_m: float) -> dict:
     """Cases 9-10: U1 (density level 2) and U2 (level 1) as a desired statistical distribution
     (Eq. 36), constant 7 m/s east wind, every run released at (0, 1016) m, all three parameters
     perturbed; the fixed comparison at 773 m."""
-    geo = multizone_geometry(case, boundary_y_m)
+    geo = multizone_geometry(case, span_y_m)
     comps = [{"kind": "uniform", "rectangle_m": list(geo["U1"]), "level": 2.0},
              {"kind": "uniform", "rectangle_m": list(geo["U2"]), "level": 1.0}]
     return {
@@ -214,24 +235,28 @@ EXCLUSION_CHOICE = (
     "dropsonde profile (2020-01-17, east of Barbados, easterly trade winds of 6-8 m/s below "
     "2 km) stands in.  Its line of control runs east-west.  The thesis does not give the "
     "exclusion rectangle of Fig. 5.7; ours is x (north) in [{x0:g}, {x1:g}] m, y (east) in "
-    "[{y0:g}, {y1:g}] m: 80 m across the wind and 300 m along it, just north of the target and "
-    "across the line of control, so that, as in the thesis, about a tenth of the fixed "
-    "policy's impacts fall in it and an optimizer that ignores it (Case 6) pushes more impacts "
-    "into it.  Release: uniform over 500 m x 500 m about the CARP (the release point whose "
-    "nominal line of control passes through the target at mid-window); C_d, wind magnitude "
-    "and direction perturbed (Appendix B).  Case 6 flies the same draws as Cases 5, 7 and 8.")
+    "[{y0:g}, {y1:g}] m: 80 m across the wind and 150 m along it, just north of the target, "
+    "over the lines of control of the releases 60-140 m north of the nominal one, so that, as "
+    "in the thesis, a fixed policy puts some impacts in it and an optimizer that ignores it "
+    "(Case 6) pushes more impacts into it.  (A 300 m long rectangle, tried first, sent the "
+    "runs that must avoid it ~150 m or more along the wind: 201 m CEP in Case 7.)  Release: uniform over 500 m x 500 m about ({cx:.1f}, {cy:.1f}) m, the point "
+    "from which the fixed 625 m policy's nominal drop lands on the target (as in Fig. 5.5: "
+    "the fixed policy is unbiased; a box about the mid-window CARP would put its impacts "
+    "{bias:.0f} m upwind, since the optimizer's z_t = 625 m deploys the main z_inf higher); "
+    "C_d, wind magnitude and direction perturbed (Appendix B).  Case 6 flies the same draws as Cases 5, 7 and 8.")
 MULTIZONE_CHOICE = (
-    "The thesis does not give the U1/U2 geometry.  Ours is laid along the line of control from "
-    "the thesis's release point (0, 1016) m (wind 7 m/s east), about the boundary y_b = "
-    "{yb:.1f} m, the nominal impact of the thesis's fixed 773 m comparison (which split the "
-    "runs about evenly between the zones, so its impact lies near the boundary).  Case 9: U1 = "
-    "y in [y_b - {l9:g}, y_b], U2 = [y_b, y_b + {l9:g}] m (U1 upwind), both x in +-{w9:g} m (3 "
-    "sigma of the crosswind scatter); equal areas with U1 twice as dense give 2/3 and 1/3.  "
-    "Case 10: 'non-adjacent, slightly smaller' zones with the same densities and A1 = 1.5 A2 "
-    "(so 3/4 and 1/4): U1 = [y_b - {g:g} - {l1:g}, y_b - {g:g}], U2 = [y_b + {g:g}, y_b + "
-    "{g:g} + {l2:.1f}] m, x in +-{w10:g} m, a {gap:g} m gap between them.  The reachable span "
-    "of the line of control (z_t 240-1000 m) is y in [{lo:.1f}, {hi:.1f}] m.  N: the thesis "
-    "does not say; we use the Fig. 5.5 value.")
+    "The thesis does not give the U1/U2 geometry; it reports no impact outside both zones in "
+    "Case 9, fixed or optimized, so its zones held every reachable impact.  Ours are laid along "
+    "the line of control from the thesis's release point (0, 1016) m (wind 7 m/s east), whose "
+    "reachable span (z_t {zmin:g}-{zmax:g} m, nominal parameters) is y in [{lo:.1f}, {hi:.1f}] "
+    "m, x in +-{w:g} m (3 sigma of the crosswind scatter), U1 upwind.  Case 9: equal areas "
+    "meeting at the span's middle (y = {b9:.1f} m) and reaching {m9:g} m past its ends "
+    "(~4 sigma of the along-wind scatter under the main), so U1 twice as dense gives 2/3 and "
+    "1/3 both over the zones and over their reachable parts.  Case 10: 'non-adjacent, slightly "
+    "smaller' zones with the same densities and A1 = 1.5 A2 (so 3/4 and 1/4): a {gap:g} m gap "
+    "at y = [{g0:.1f}, {g1:.1f}] m, the span on either side split 3 : 2, the margins "
+    "{m10a:g} m and {m10b:g} m.  The fixed {fixed:g} m comparison's nominal impact is "
+    "y = {yb:.1f} m.  N: the thesis does not say; we use the Fig. 5.5 value.")
 BACKPROP_CHOICE = (
     "Wind as the thesis: w_y = 2 m/s everywhere, a w_x = 5 m/s jet for y in [700, 800] m, as "
     "a 3D grid.  The Case 2 exclusion rectangle is not given; ours is x in [1000, 1400], y in "

@@ -16,6 +16,9 @@ import numpy as np
 
 from ..distributions import Region
 from ..montecarlo import hits_in
+from ..planner import carp
+from ..policy import FixedAltitude
+from ..simulate import Release, simulate
 from ..plotting import plot_campaign
 from ..scenario import parse_scenario
 from ..study import run_study
@@ -44,9 +47,27 @@ def _case(campaign, name, excl, downwind) -> dict:
             "mean_time_under_main_s": m.get("mean_time_under_main_s")}
 
 
+def fixed_release_centre(sz: Sizes) -> tuple[np.ndarray, float]:
+    """The release point (north, east) [m] from which the nominal fixed 625 m drop lands on
+    the target, and how far upwind of it the fixed drop from the mid-window CARP lands [m]."""
+    sc = parse_scenario(exclusion_scenario(sz, with_exclusion=True, policies=["fixed"]),
+                        "cases 5-8")
+    wind = sc.wind.build(Path("."), sc.release.altitude_m)
+    fixed = FixedAltitude(sc.transition.altitude_m)
+    r = simulate(Release(0.0, 0.0, sc.release.altitude_m), fixed, wind,
+                 vehicle=sc.vehicle.build(), atmosphere=sc.atmosphere.build())
+    centre = np.asarray(EXCL_TARGET, float) - r.impact_xy[0]
+    found = carp(np.asarray(EXCL_TARGET, float), wind, sc.release.altitude_m,
+                 vehicle=sc.vehicle.build(), atmosphere=sc.atmosphere.build())
+    r = simulate(Release(*found.release_xy_m, sc.release.altitude_m), fixed, wind,
+                 vehicle=sc.vehicle.build(), atmosphere=sc.atmosphere.build())
+    return centre, float(np.hypot(*(r.impact_xy[0] - np.asarray(EXCL_TARGET))))
+
+
 def run_exclusion(sz: Sizes, out: Path, say) -> Part:
     t0 = time.perf_counter()
     excl = Region.rectangle(*EXCL_RECT)
+    centre, bias = fixed_release_centre(sz)
 
     def progress(tag):
         return lambda stage, done=None, total=None: say(f"{tag}: {stage}", done, total)
@@ -54,11 +75,13 @@ def run_exclusion(sz: Sizes, out: Path, say) -> Part:
     say(f"Cases 5, 7, 8: {sz.exclusion_runs} runs x fixed, optimized, no-uncertainty")
     a = run_study(parse_scenario(exclusion_scenario(sz, with_exclusion=True,
                                                     policies=["fixed", "optimized",
-                                                              "no_uncertainty"]), "cases 5-8"),
+                                                              "no_uncertainty"],
+                                                    release_centre=centre), "cases 5-8"),
                   progress=progress("Cases 5, 7, 8"))
     say(f"Case 6: {sz.exclusion_runs} runs, optimized without the exclusion")
     b = run_study(parse_scenario(exclusion_scenario(sz, with_exclusion=False,
-                                                    policies=["optimized"]), "case 6"),
+                                                    policies=["optimized"],
+                                                    release_centre=centre), "case 6"),
                   progress=progress("Case 6"))
     write_case(a, out / "cases5-8")
     write_case(b, out / "case6")
@@ -85,8 +108,8 @@ def run_exclusion(sz: Sizes, out: Path, say) -> Part:
                       title=f"Case {case}: {what} ({sz.exclusion_runs} runs)")
         figs.append((f"Fig. 5.{8 + k}: Case {case}, {what}", str(path.relative_to(out))))
     note = EXCLUSION_CHOICE.format(x0=EXCL_RECT[0], x1=EXCL_RECT[1], y0=EXCL_RECT[2],
-                                   y1=EXCL_RECT[3])
-    diag = {"release_centre_xy_m": list(a.release_centre_xy_m), "same_draws_case6": same,
+                                   y1=EXCL_RECT[3], cx=centre[0], cy=centre[1], bias=bias)
+    diag = {"fixed_bias_from_carp_m": bias, "release_centre_xy_m": list(a.release_centre_xy_m), "same_draws_case6": same,
             "downwind_unit_xy": down.tolist(),
             "z_inf_m": a.z_inf_m, "warnings": list(a.warnings) + list(b.warnings)}
     return Part("exclusion", results, figs, [note], diagnostics=diag,

@@ -18,9 +18,9 @@ from ..scenario import parse_scenario
 from ..simulate import Release, simulate
 from ..study import run_study
 from ..wind import ConstantWind
-from .cases import (MULTIZONE_CHOICE, MZ9_HALF_WIDTH_M, MZ9_LENGTH_M, MZ10_GAP_M,
-                    MZ10_HALF_WIDTH_M, MZ10_U1_M, MZ10_U2_M, MZ_FIXED_M, MZ_RELEASE, Sizes,
-                    multizone_scenario)
+from ..planner import line_of_control
+from .cases import (MULTIZONE_CHOICE, MZ9_MARGIN_M, MZ10_GAP_M, MZ10_MARGIN_M, MZ_FIXED_M,
+                    MZ_HALF_WIDTH_M, MZ_RELEASE, Sizes, multizone_geometry, multizone_scenario)
 from .exports import write_case
 from .part import Part
 
@@ -32,14 +32,22 @@ def boundary_y_m() -> float:
     return float(r.impact_xy[0, 1])
 
 
+def reachable_span_y_m() -> tuple[float, float]:
+    """The y extent of the nominal line of control from the thesis's release point [m]."""
+    loc = line_of_control(MZ_RELEASE, 4000.0, ConstantWind([0.0, 7.0, 0.0]))
+    y = loc.impact_xy_m[:, 1]
+    return float(y.min()), float(y.max())
+
+
 def run_multizone(sz: Sizes, out: Path, say) -> Part:
     t0 = time.perf_counter()
     yb = boundary_y_m()
-    results, figs, diag, span = {}, [], {}, None
+    span = reachable_span_y_m()
+    results, figs, diag = {}, [], {}
     for case in (9, 10):
         runs = sz.case9_runs if case == 9 else sz.case10_runs
         say(f"Case {case}: {runs} runs x fixed {MZ_FIXED_M:g} m, optimized (Eq. 36)")
-        st = run_study(parse_scenario(multizone_scenario(sz, case, yb), f"case {case}"),
+        st = run_study(parse_scenario(multizone_scenario(sz, case, span, yb), f"case {case}"),
                        progress=lambda stage, done=None, total=None, c=case:
                        say(f"Case {c}: {stage}", done, total))
         write_case(st, out / f"case{case}")
@@ -49,6 +57,17 @@ def run_multizone(sz: Sizes, out: Path, say) -> Part:
                                   "outside": o["fraction_outside"], "runs": o["runs"],
                                   "fixed_u1": f["fraction_U1"], "fixed_u2": f["fraction_U2"],
                                   "fixed_outside": f["fraction_outside"]}
+        if case == 9:
+            # the same plan and sampler with every drop nominal (no parameter drawn): how much
+            # of the split's shortfall is the flight's own scatter after deployment
+            d = multizone_scenario(sz, case, span, yb)
+            d["montecarlo"].update(policies=["optimized"], perturb=[],
+                                   runs=sz.case9_nominal_runs)
+            say(f"Case 9: {sz.case9_nominal_runs} nominal drops (no parameter drawn)")
+            nom = run_study(parse_scenario(d, "case 9, nominal drops")).campaign.metrics
+            results["case9"].update(u1_nominal_drops=nom["optimized"]["fraction_U1"],
+                                    u2_nominal_drops=nom["optimized"]["fraction_U2"],
+                                    runs_nominal_drops=nom["optimized"]["runs"])
         # where the impacts outside both zones went: across the wind (beyond the zones'
         # x extent, which no z_t can change) or along it (past the ends or into the gap)
         imp = st.campaign.impacts["optimized"]
@@ -58,12 +77,12 @@ def run_multizone(sz: Sizes, out: Path, say) -> Part:
         inside = np.zeros(x.size, bool)
         for r in st.regions.values():
             inside |= r.contains(x, y)
-        w = MZ9_HALF_WIDTH_M if case == 9 else MZ10_HALF_WIDTH_M
+        w = MZ_HALF_WIDTH_M
         results[f"case{case}"]["outside_crosswind"] = float((~inside & (np.abs(x) > w)).mean())
         results[f"case{case}"]["outside_along_wind"] = float((~inside & (np.abs(x) <= w)).mean())
         loc = st.line_of_control
-        span = (float(loc.impact_xy_m[:, 1].min()), float(loc.impact_xy_m[:, 1].max()))
-        diag[f"case{case}"] = {"line_of_control_y_m": list(span),
+        diag[f"case{case}"] = {"line_of_control_y_m": [float(loc.impact_xy_m[:, 1].min()),
+                                                       float(loc.impact_xy_m[:, 1].max())],
                                "regions": {k: list(r.bounds()) for k, r in st.regions.items()}}
         path = out / f"figures/fig5_{12 + case - 9}_case{case}.png"
         plot_campaign(st.campaign, st.target_xy_m, path, distribution=st.distribution,
@@ -71,10 +90,12 @@ def run_multizone(sz: Sizes, out: Path, say) -> Part:
                       title=f"Case {case}: U1 (level 2) and U2 (level 1), {runs} runs")
         figs.append((f"Fig. 5.{12 + case - 9}: Case {case}, fixed {MZ_FIXED_M:g} m (left) and "
                      "optimized with Eq. 36 (right)", str(path.relative_to(out))))
-    g = 0.5 * MZ10_GAP_M
-    note = MULTIZONE_CHOICE.format(yb=yb, l9=MZ9_LENGTH_M, w9=MZ9_HALF_WIDTH_M, g=g,
-                                   l1=MZ10_U1_M, l2=MZ10_U2_M, w10=MZ10_HALF_WIDTH_M,
-                                   gap=MZ10_GAP_M, lo=span[0], hi=span[1])
+    g10 = multizone_geometry(10, span)
+    note = MULTIZONE_CHOICE.format(zmin=240, zmax=1000, lo=span[0], hi=span[1],
+                                   w=MZ_HALF_WIDTH_M, b9=0.5 * (span[0] + span[1]),
+                                   m9=MZ9_MARGIN_M, gap=MZ10_GAP_M, g0=g10["U1"][3],
+                                   g1=g10["U2"][2], m10a=1.5 * MZ10_MARGIN_M,
+                                   m10b=MZ10_MARGIN_M, fixed=MZ_FIXED_M, yb=yb)
     diag["boundary_y_m"] = yb
     return Part("multizone", results, figs, [note], diagnostics=diag,
                 seconds=time.perf_counter() - t0)

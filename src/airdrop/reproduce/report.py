@@ -186,9 +186,9 @@ def checks(results: dict, diagnostics: dict) -> list:
                     "uncertainty the slices favour the upwind end (lower deployments, the "
                     "thesis's remark on Fig. 5.17); that is what raises the CEP.  The fixed "
                     f"policy (Case 5) is itself at {_f(ex['case5']['cep50_m'], '{:.0f}')} m "
-                    f"against the thesis's 186 m, its impacts {side(along['case5'])} of the "
-                    "target: the release box is centred on the CARP (mid-window) and the fixed "
-                    "policy deploys at 625 m")
+                    "against the thesis's 186 m: most of every case's CEP is crosswind "
+                    "scatter (the 500 m box and the wind-direction draw over the whole "
+                    "drift), which no z_t changes")
         out.append(_check("Table 5.1: Case 7", "hits <= 9 of 500 and 50 % CEP <= 153 m",
                           f"{c7['hits']} of {c7['runs']} ({500 * rate:.1f} per 500), CEP "
                           f"{c7['cep50_m']:.1f} m", rate <= 9 / 500 and c7["cep50_m"] <= 153.0,
@@ -203,6 +203,16 @@ def checks(results: dict, diagnostics: dict) -> list:
                 f"which no z_t changes), {m['outside_along_wind']:.1%} along it (past the "
                 "ends or in the gap)")
 
+    def _nominal(m):
+        if not _number(m.get("u1_nominal_drops")):
+            return ""
+        return (f"; with every drop nominal (no parameter drawn, {m['runs_nominal_drops']} "
+                f"drops) U1 gets {m['u1_nominal_drops']:.1%}: the 2 : 1 step is blurred "
+                "once in the slices (they carry the main descent's uncertainty, so phi_d "
+                "falls from U1's level to U2's over ~100 m of z_t) and again in flight, where "
+                "the drawn C_d, wind scale and direction move each impact after deployment, "
+                "so impacts near the boundary spill from U1 into U2")
+
     c9 = mz.get("case9", {})
     if _number(c9.get("u1")):
         noise = 100 * Z95 * math.sqrt(2 / 9 / max(c9["runs"], 1))
@@ -212,7 +222,8 @@ def checks(results: dict, diagnostics: dict) -> list:
                           f"U1/U2 = {c9['u1'] / max(c9['u2'], 1e-9):.2f} (ideal 2): sampling "
                           "z_t* from phi_d (Eq. 36) matches the zones' masses only as well as "
                           "the slices, diffused at altitude, resolve the zones' edges"
-                          + spill(c9) + f" (95 % binomial noise: +-{noise:.1f} points)"))
+                          + _nominal(c9) + spill(c9)
+                          + f" (95 % binomial noise: +-{noise:.1f} points)"))
     c10 = mz.get("case10", {})
     if _number(c10.get("outside")):
         out.append(_check("Case 10 outside both", "<= 10 %", f"{c10['outside']:.1%} "
