@@ -22,6 +22,11 @@ Figures (higher is better):
     One onboard update of :class:`airdrop.onboard.OnboardOptimizer` (predict, phi_d, select;
     median over a descent) on Fig. 5.5 slices, and a 500-run closed-loop campaign from 4,000 m
     with 10 Hz updates (fixed 625 m and optimized policies on the same draws; all cores) [s].
+``onboard_update_estimation_ms``, ``onboard_update_estimation_max_ms``
+    One update of the learning policy (:mod:`airdrop.onboard.learning`: wind estimation, the
+    thesis fallback and a forward expected-value decision over 64 posterior draws, one drop;
+    median and maximum wall time over the updates of a descent at which it decides, and the
+    median CPU time of the thread) [ms].
 ``costmap_roads_250_s``, ``costmap_reweight_250_s``
     Road-network cost map (thesis Ch. 4) on a 250 x 250 grid from the bundled OpenStreetMap
     extract (``examples/costmap_roads.toml``): reading the .osm.pbf, distance matrix, road
@@ -250,6 +255,9 @@ def _onboard_figures(quick: bool) -> dict:
         t = time.perf_counter()
         opt.update(float(nominal.time_s.values[r]), state[:3], state[3:])
         times.append(time.perf_counter() - t)
+    from .montecarlo.learning import time_learning_update
+
+    learning = time_learning_update(config, dist, nominal)
     runs = 100 if quick else 500
     spec = CampaignSpec(runs=runs, seed=1, release_xy_m=(0.0, 284.0),
                         release_half_width_m=(0.0, 170.0),
@@ -259,6 +267,9 @@ def _onboard_figures(quick: bool) -> dict:
     r = run_campaign(policies, wind, spec, target_xy=(0.0, 1300.0), ci=False, workers=None)
     wall = time.perf_counter() - t
     return {"onboard_update_ms": 1e3 * float(np.median(times)),
+            "onboard_update_estimation_ms": learning["median_ms"],
+            "onboard_update_estimation_max_ms": learning["max_ms"],
+            "onboard_update_estimation_cpu_ms": learning["cpu_median_ms"],
             f"montecarlo_{runs}_s": wall,
             "montecarlo_cep50_fixed_m": r.metrics["fixed"]["cep50_m"],
             "montecarlo_cep50_optimized_m": r.metrics["optimized"]["cep50_m"],

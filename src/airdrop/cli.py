@@ -272,6 +272,12 @@ def montecarlo(
                                           "of planning them now (overrides onboard.slices)"),
     samples: Optional[int] = typer.Option(None, min=1, help="override planner.samples"),
     figures: bool = typer.Option(True, help="draw the figures"),
+    policy: Optional[list[str]] = typer.Option(
+        None, "--policy", help="override montecarlo.policies (repeat: --policy fixed --policy "
+        "optimized --policy learning); learning_prior = learning with estimation off"),
+    wind_error: Optional[str] = typer.Option(
+        None, "--wind-error", help="truth-wind model: 'uniform' (the thesis's) or 'correlated' "
+        "(montecarlo.wind_error settings, else sigma 1 m/s, L 1000 m; docs/learning.md)"),
 ):
     """Closed-loop Monte Carlo: every policy of [montecarlo] flies the same seeded draws; writes
     metrics, impacts (CSV, GeoJSON) and the thesis's Chapter 5 figures."""
@@ -288,6 +294,10 @@ def montecarlo(
         raise InputError("--out", str(out), "must be a directory (or not exist yet)")
     sc = load_scenario(scenario)
     mc = {k: v for k, v in (("runs", runs), ("seed", seed)) if v is not None}
+    if policy or wind_error:
+        from .study import montecarlo_overrides
+
+        mc.update(montecarlo_overrides(sc.montecarlo, policy, wind_error))
     if mc:
         sc = sc.model_copy(update={"montecarlo": sc.montecarlo.model_copy(update=mc)})
     if slices is not None:

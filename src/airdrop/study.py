@@ -20,7 +20,7 @@ from .montecarlo import CampaignResult, CampaignSpec, run_campaign
 from .onboard import DrogueParams, OnboardConfig, OnboardPolicy, SliceTable, WindColumn
 from .planner import carp, inflation_equivalent, line_of_control, open_slices, peak_of, plan
 from .policy import FixedAltitude
-from .scenario import Scenario, resolve_path
+from .scenario import Scenario, WindErrorSpec, resolve_path
 from .uncertainty import Uncertainty
 
 
@@ -230,3 +230,26 @@ def run_study(sc: Scenario, base: Path | None = None, *, progress=None,
     return MonteCarloStudy(sc, campaign, target, centre, found, loc, distribution, regions,
                            roads, slices, configs, z_inf, t_inf, wind, vehicle, atmosphere,
                            seconds, warnings)
+
+
+def montecarlo_overrides(spec, policies=None, wind_error=None) -> dict:
+    """``[montecarlo]`` fields changed by ``airdrop montecarlo --policy ... --wind-error ...``.
+
+    ``spec`` is the scenario's ``MonteCarloSpec`` (duck-typed: ``wind_error`` and
+    ``model_copy``); names are checked here so a typo is one ``InputError`` line.
+    """
+    out = {}
+    if policies:
+        known = ("fixed", "optimized", "reference", "no_uncertainty", "learning",
+                 "learning_prior")
+        bad = [p for p in policies if p not in known]
+        if bad or len(set(policies)) != len(policies):
+            raise InputError("--policy", list(policies),
+                             f"must be distinct names among {', '.join(known)}")
+        out["policies"] = list(policies)
+    if wind_error is not None:
+        if wind_error not in ("uniform", "correlated"):
+            raise InputError("--wind-error", wind_error, "must be 'uniform' or 'correlated'")
+        base = spec.wind_error or WindErrorSpec()
+        out["wind_error"] = base.model_copy(update={"model": wind_error})
+    return out

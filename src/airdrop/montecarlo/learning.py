@@ -71,3 +71,45 @@ def learning_config(base: OnboardConfig, distribution: ImpactDistribution, vehic
 def learning_policy(*args, **kwargs) -> LearningPolicy:
     """:class:`LearningPolicy` on :func:`learning_config` (same arguments)."""
     return LearningPolicy(learning_config(*args, **kwargs))
+
+
+def time_learning_update(base: OnboardConfig, distribution: ImpactDistribution, history,
+                         vehicle: Vehicle | None = None) -> dict:
+    """Wall time of one :class:`LearningPolicy` update of one drop (estimation, and a decision
+    at every update: ``decide_every_s = 0``, the worst case) along a simulated drogue descent
+    ``history`` (one run of ``simulate(..., record_history=True).history`` at 0.1 s steps, every
+    row an update).
+
+    Returns ``{"median_ms", "max_ms", "cpu_median_ms", "updates"}`` over the updates at which
+    it decides (wall time, and this thread's CPU time: on a shared, loaded machine the wall
+    time includes waiting for a core).
+    """
+    import time
+    from dataclasses import replace
+
+    vehicle = vehicle or Vehicle()
+    cfg = replace(learning_config(base, distribution, vehicle, Uncertainty.appendix_b(),
+                                  ("main_drag_coefficient", "wind_magnitude_scale")),
+                  decide_every_s=0.0)
+    pol = LearningPolicy(cfg)
+    ok = np.isfinite(history.time_s.values) & (history.phase.values == 0)
+    rows = np.flatnonzero(ok)
+    cols = ("x_m", "y_m", "altitude_m", "vx_ms", "vy_ms", "vh_ms")
+    data = {c: history[c].values for c in cols + ("time_s",)}
+    times, cpu = [], []
+    for r in rows:
+        s = np.array([[float(data[c][r]) for c in cols]])
+        before = pol.decisions
+        t0, c0 = time.perf_counter(), time.thread_time()
+        pol.transition_altitude(float(data["time_s"][r]), s, np.zeros(1, np.int64))
+        dt, dc = time.perf_counter() - t0, time.thread_time() - c0
+        if pol.decisions > before:
+            times.append(dt)
+            cpu.append(dc)
+    times, cpu = np.asarray(times) * 1e3, np.asarray(cpu) * 1e3
+    nan = float("nan")
+    return {"median_ms": float(np.median(times)) if times.size else nan,
+            "max_ms": float(times.max()) if times.size else nan,
+            "cpu_median_ms": float(np.median(cpu)) if cpu.size else nan,
+            "updates": int(times.size)}
+

@@ -209,6 +209,9 @@ class LearningPolicy:
         self.u = u
         self.U_d = _cumtrapz(u * inv_d[None, :, None], dz)
         self.U_m = _cumtrapz(u * inv_m[None, :, None], dz)
+        # the per-draw tables also altitude-major (G, D, 2), so a look-up gathers contiguous rows
+        self.u_T, self.U_d_T, self.U_m_T = (np.ascontiguousarray(np.swapaxes(t, 0, 1))
+                                            for t in (self.u, self.U_d, self.U_m))
         self.xi0 = rng.standard_normal((D, 4))
         cd = c.main.drag_coefficient + c.sigma_main_cd * rng.standard_normal(D)
         self.cd_factor = np.sqrt(np.maximum(cd, 1e-3) / c.main.drag_coefficient)    # (D,)
@@ -243,12 +246,15 @@ class LearningPolicy:
 
     @staticmethod
     def _at(table, i, t):
-        """``table`` (..., G, C) or (G,) at grid fractions: leading dims of ``i``."""
+        """``table`` (G,), (G, C) or, altitude-major per draw, (G, D, C) at grid fractions
+        ``i + t``: shapes ``i.shape``, ``i.shape + (C,)`` and ``(M, D[, K], C)`` for ``i``
+        (M[, K])."""
         if table.ndim == 1:
             return table[i] * (1 - t) + table[i + 1] * t
         if table.ndim == 2:
             return table[i] * (1 - t)[..., None] + table[i + 1] * t[..., None]
-        return table[:, i] * (1 - t)[..., None] + table[:, i + 1] * t[..., None]    # (D, ..., C)
+        out = table[i] * (1 - t)[..., None, None] + table[i + 1] * t[..., None, None]
+        return out if i.ndim == 1 else np.swapaxes(out, 1, 2)
 
     # -- the decision ----------------------------------------------------------------------------
     def scores(self, pos, vel, mean, cov, cand):
@@ -270,7 +276,7 @@ class LearningPolicy:
         idd, tdd = self._loc(hd)                                           # (M, K)
         iz, tz = self._loc(z)
         exh = self._at(self.ex, ih, th_)                                   # (M,)
-        uh = np.moveaxis(self._at(self.u, ih, th_), 0, 1)                  # (M, D, 2)
+        uh = self._at(self.u_T, ih, th_)                                     # (M, D, 2)
         coef = (eh - uh) / exh[:, None, None]                              # (M, D, 2)
 
         def seg(A, J, B, U, i1, t1, i0, t0):
@@ -281,22 +287,22 @@ class LearningPolicy:
                 if i1.ndim == 1 else self._at(J, i1, t1)[:, None] - self._at(J, i0, t0)[:, None]
             B1 = self._at(B, i1, t1)
             dB = (B1[:, None] if i1.ndim == 1 else B1) - self._at(B, i0, t0)          # (M, K)
-            U1 = np.moveaxis(self._at(U, i1, t1), 0, 1)                    # (M, D, [K,] 2)
-            U0 = np.moveaxis(self._at(U, i0, t0), 0, 1)                    # (M, D, K, 2)
+            U1 = self._at(U, i1, t1)                                       # (M, D, [K,] 2)
+            U0 = self._at(U, i0, t0)                                       # (M, D, K, 2)
             dU = (U1[:, :, None] if i1.ndim == 1 else U1) - U0
             return ((1 + a)[:, :, None, None] * dA + bb[:, :, None, None] * dJ
                     + coef[:, :, None, :] * dB[:, None, :, None] + dU)
 
-        drogue = seg(self.A_d, self.J_d, self.B_d, self.U_d, ih, th_, idd, tdd)
+        drogue = seg(self.A_d, self.J_d, self.B_d, self.U_d_T, ih, th_, idd, tdd)
         zero_i = np.zeros_like(iz)
         zero_t = np.zeros_like(tz)
-        main = seg(self.A_m, self.J_m, self.B_m, self.U_m, iz, tz, zero_i, zero_t)
+        main = seg(self.A_m, self.J_m, self.B_m, self.U_m_T, iz, tz, zero_i, zero_t)
         main = main * self.cd_factor[None, :, None, None]
         # wind at the deployment altitude, per draw
         w_hd = self._at(self.w, idd, tdd)[:, None]                          # (M, 1, K, 2)
         jw_hd = self._at(self.jw, idd, tdd)[:, None]
         ex_hd = self._at(self.ex, idd, tdd)                                # (M, K)
-        u_hd = np.moveaxis(self._at(self.u, idd, tdd), 0, 1)               # (M, D, K, 2)
+        u_hd = self._at(self.u_T, idd, tdd)                                  # (M, D, K, 2)
         e_hd = coef[:, :, None, :] * ex_hd[:, None, :, None] + u_hd
         wd = (1 + a)[:, :, None, None] * w_hd + bb[:, :, None, None] * jw_hd + e_hd
         tau = np.asarray(b.drogue.time_constant_s(h, b.ground_elevation_m), float)

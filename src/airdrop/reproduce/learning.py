@@ -132,11 +132,11 @@ def irreducible_floor(config_policy, z_t_m: float, z_inf_m: float, *, draws: int
     hd = z_t_m + z_inf_m
     i, t = big._loc(np.array([hd]))
     iz, tz = big._loc(np.array([z_t_m]))
-    u_hd = big._at(big.u, i, t)[:, 0]                                   # (D, 2)
+    u_hd = big._at(big.u_T, i, t)[0]                                      # (D, 2)
     ex_hd = float(big._at(big.ex, i, t)[0])
     coef = -u_hd / ex_hd
     B = float(big._at(big.B_m, iz, tz)[0])
-    U = big._at(big.U_m, iz, tz)[:, 0]
+    U = big._at(big.U_m_T, iz, tz)[0]
     drift = coef * B + U                                                 # (D, 2)
     return float(np.sqrt(np.mean(np.var(drift, axis=0))))
 
