@@ -11,6 +11,8 @@
 from __future__ import annotations
 
 import json
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -118,5 +120,7 @@ wind_error = {model = "uniform", sigma_mps = 0.8, length_m = 600.0, sensor_veloc
     m = json.loads((out / "metrics.json").read_text())
     text = json.dumps(m)
     assert "learning" in text and "fixed" in text
-    bad = CliRunner().invoke(app, ["montecarlo", str(sc), "-o", str(out), "--policy", "lerning"])
-    assert bad.exit_code == 2 and "--policy" in bad.output
+    bad = subprocess.run([sys.executable, "-m", "airdrop.cli", "montecarlo", str(sc), "-o",
+                          str(out), "--policy", "lerning"], capture_output=True, text=True)
+    assert bad.returncode == 2 and "error: --policy" in bad.stderr + bad.stdout
+    assert "Traceback" not in bad.stderr
