@@ -107,7 +107,7 @@ def plot_slices(slices, target, altitudes_m=None, title: str | None = None):
 
 
 # -- Monte Carlo campaigns (thesis Fig. 5.5, 5.8-5.13, 5.16-5.17) ------------------------------
-OSM_CREDIT = "© OpenStreetMap contributors"
+OSM_CREDIT = "© OpenStreetMap contributors (ODbL)"
 CEP_STYLE = {50: "-", 90: "--"}
 #: Target-region outlines: no red (exclusions), no blue (the density), no black (impacts).
 REGION_COLORS = ("tab:green", "tab:purple", "tab:orange", "tab:brown", "tab:olive", "tab:cyan")

@@ -28,11 +28,16 @@ REQUIRED = (
     + [f"exclusion.case{c}.{k}" for c in (5, 6, 7, 8) for k in ("cep50_m", "hits", "runs")]
     + [f"multizone.case9.{k}" for k in ("u1", "u2", "runs")]
     + [f"multizone.case10.{k}" for k in ("u1", "u2", "outside", "runs")]
+    + [f"roads.{p}.{k}" for p in ("fixed", "optimized")
+       for k in ("mean_m", "median_m", "max_m", "runs")]
+    + ["roads.median_reduction"]
 )
 FIGURES = ("fig5_1_backprop_case1", "fig5_2_backprop_case2", "fig5_3_altitude_downrange",
            "fig5_4_phi_d", "fig5_5_dispersion", "fig5_5_reference", "fig5_6_trade_study",
            "fig5_7_wind_geometry", "fig5_8_case5", "fig5_9_case6", "fig5_10_case7",
-           "fig5_11_case8", "fig5_12_case9", "fig5_13_case10")
+           "fig5_11_case8", "fig5_12_case9", "fig5_13_case10",
+           "fig5_14_roads_line_of_control", "fig5_15_roads_costmap", "fig5_16_roads_fixed",
+           "fig5_17_roads_optimized")
 
 
 def get(doc, path):
@@ -73,8 +78,12 @@ def test_every_metric_is_a_number(quick):
         assert {"n", "dr_m", "cep50_m", "cep90_m"} <= set(row)
         assert all(is_number(row[k]) for k in ("n", "dr_m", "cep50_m", "cep90_m"))
         assert row["cep50_m"] <= row["cep90_m"]
-    # the road case is another issue's; it says so instead of inventing numbers
-    assert doc["roads"]["status"].startswith("blocked")
+    r = doc["roads"]
+    for p in ("fixed", "optimized"):
+        assert 0 <= r[p]["median_m"] <= r[p]["max_m"] and 0 < r[p]["mean_m"] <= r[p]["max_m"]
+        assert r[p]["runs"] == doc["meta"]["sizes"]["roads_runs"]
+    assert r["median_reduction"] == pytest.approx(
+        1 - r["optimized"]["median_m"] / r["fixed"]["median_m"])
     assert doc["meta"]["quick"] is True
 
 
@@ -93,15 +102,18 @@ def test_thesis_values_verdicts_and_checks(quick):
         assert c["passed"] in (True, False, None)
         # a check that is not met says why
         assert c["passed"] is not False or c["why"], c
-    assert [c["passed"] for c in doc["checks"] if c["check"].startswith("Table 5.2")] == [None]
+    road = [c for c in doc["checks"] if c["check"].startswith("Table 5.2")]
+    assert len(road) == 1 and road[0]["passed"] in (True, False)
+    assert get(doc, "thesis.roads.optimized.median_m") == 16.0
+    assert "roads.optimized.median_m" in doc["verdicts"]
 
 
 def test_report_covers_every_case_and_its_figures_exist(quick):
     out, doc, report, _ = quick
     for text in ["Case 1", "Case 2", "Case 3", "Case 4", "Case 5", "Case 6", "Case 7",
                  "Case 8", "Case 9", "Case 10", "Table 3.1", "Table 3.2", "Table 3.3",
-                 "Table 3.4", "Table 5.1", "Table 5.2", "Fig. 5.5", "Fig. 5.6", "blocked",
-                 "--quick"]:
+                 "Table 3.4", "Table 5.1", "Table 5.2", "Fig. 5.5", "Fig. 5.6", "Fig. 5.14",
+                 "Fig. 5.17", "--quick"]:
         assert text in report, text
     linked = re.findall(r"!\[[^\]]*\]\(([^)]+\.png)\)", report)
     assert {f"figures/{f}.png" for f in FIGURES} <= set(linked)
@@ -109,9 +121,9 @@ def test_report_covers_every_case_and_its_figures_exist(quick):
         assert (out / rel).stat().st_size > 10_000, rel
     # every stand-in the thesis leaves open is stated
     for text in ("exclusion rectangle", "U1/U2 geometry", "dropsonde", "half-width",
-                 "WRF"):
+                 "WRF", "Kotka", "© OpenStreetMap contributors, ODbL"):
         assert text in report, text
-    for case in ("fig5_5", "cases5-8", "case6", "case9", "case10"):
+    for case in ("fig5_5", "cases5-8", "case6", "case9", "case10", "roads"):
         m = json.loads((out / case / "metrics.json").read_text())
         assert "scenario_toml" in m and (out / case / "impacts.csv").stat().st_size > 1000
 
@@ -145,6 +157,12 @@ def test_physics_goes_the_thesis_way(quick):
     assert bp["case1"]["cov_rel_error"] < 0.2
     assert bp["case2"]["exclusion_fraction"] < 0.5 * bp["case2"][
         "exclusion_fraction_without_exclusion"]
+    r = doc["roads"]
+    # Table 5.2 (56 -> 16 m median distance to road): at --quick's 60 runs the optimizer must
+    # still clearly pull the impacts onto the roads: the upper end of its median's 95 %
+    # bootstrap interval below the fixed median (seen: 20 m [16-30] vs 60 m)
+    assert r["optimized"]["median_ci_m"][1] < r["fixed"]["median_m"]
+    assert r["optimized"]["mean_m"] < r["fixed"]["mean_m"]
     b = doc["bvp"]
     # Tables 3.1-3.2: the MSSM needs 2 iterations, the SSM with lambda = 0.3 needs 8-9
     assert b["constant"]["mssm"]["mean_iterations"] == pytest.approx(2.0)
@@ -202,8 +220,8 @@ def test_full_reproduction_meets_the_issue_checks(tmp_path):
     """The issue's checks on the full-size run (tens of minutes on 2 cores): Fig. 5.5
     optimized CEP within 15 % of the reference and <= 25 m with |mean along-wind error| <= 5 m;
     Case 7 <= 9 hits per 500 with CEP <= 153 m; Case 9 within 3 points of 2/3 and 1/3; Case 10
-    outside <= 10 %; the planner issue's BVP and back-propagation figures.  The road case is
-    blocked (another issue)."""
+    outside <= 10 %; Table 5.2 median distance to road reduced by >= 71 %; the planner issue's
+    BVP and back-propagation figures."""
     from airdrop.reproduce import run
 
     doc = run(tmp_path / "full", quick=False)

@@ -14,7 +14,7 @@ The bundled map (``"builtin:kotka"``) is OpenStreetMap data, © OpenStreetMap co
 """
 
 from .compute import (build_grid, clear_cache, combine, compute_costmap, masks, road_layers,
-                      selected_roads, spec_map, to_local, zones_cost)
+                      road_polylines, selected_roads, spec_map, to_local, zones_cost)
 from .geo import LocalFrame
 from .grid import Grid, polygon_mask, union_mask
 from .mapdata import OSM_CREDIT, Area, MapData, Road, load_map, resolve_map_path
@@ -40,5 +40,6 @@ __all__ = ["Area", "BUILTIN_KOTKA", "CostMap", "CostmapSpec", "DEFAULT_HIGHWAYS"
            "clear_cache", "combine", "compute_costmap", "distance_matrix", "geodesic_cost",
            "geodesic_distance", "load_costmap_spec", "load_map", "masks", "parse_costmap",
            "plot_costmap", "polygon_mask", "read_costmap", "resolve_map_path", "road_cost",
-           "road_layers", "road_network_image", "selected_roads", "spec_map", "to_local",
+           "road_layers", "road_polylines", "road_network_image", "selected_roads",
+           "spec_map", "to_local",
            "union_mask", "zones_cost"]

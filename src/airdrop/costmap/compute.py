@@ -147,6 +147,33 @@ def selected_roads(spec: CostmapSpec, md: MapData, grid: Grid) -> list:
     return clipped
 
 
+def road_polylines(spec, base_dir=None, *, origin=None) -> list:
+    """The road polylines a road-mode cost map is computed from, in its local frame.
+
+    The selected classes' roads clipped to the road-network region (:func:`selected_roads`
+    on the spec's grid), ``[x_north, y_east]`` [m] each: what a Monte Carlo study measures the
+    distance to road against (``montecarlo.roads_m``, thesis Table 5.2), so the metric and the
+    cost map see the same roads.
+
+    Parameters
+    ----------
+    spec : CostmapSpec or dict
+    base_dir : path, optional
+        Folder a relative ``spec.map`` is relative to.
+    origin : (lat, lon), optional
+        Frame origin overriding ``spec.origin`` (a scenario's ``[site]``).
+
+    Returns
+    -------
+    list of (n_k, 2) ndarray
+    """
+    spec = parse_costmap(spec)
+    if spec.mode != "roads":
+        raise InputError("costmap.mode", spec.mode, "must be 'roads' to have road polylines")
+    md = spec_map(spec, base_dir, origin)
+    return [np.asarray(c, float) for c in selected_roads(spec, md, build_grid(spec, md))]
+
+
 def _region_inside(spec, md, grid, fine: int | None = None):
     """The road region's cell mask (or, with ``fine = k``, its mask on the k-times finer
     geodesic image)."""

@@ -8,8 +8,8 @@ reproduce --out DIR [--quick]`` is a thin shell over it.
 
 Each case is a scenario dict (:mod:`.cases`) run through :func:`airdrop.study.run_study`; the
 back-propagation cases use the planner and :func:`airdrop.descend_main` directly, the BVP tables
-:func:`airdrop.planner.bvp_compare.compare`.  The road-network case (Table 5.2) waits for the
-scenario-creator issue and is reported as blocked.
+:func:`airdrop.planner.bvp_compare.compare`.  The road-network case (Table 5.2) is the bundled
+Kotka road scenario of ``airdrop demo`` at the thesis's sizes (:mod:`.roads`).
 
 Campaigns run in spawned worker processes in the full run, so a script calling :func:`run` needs
 the ``if __name__ == "__main__":`` guard.
@@ -27,22 +27,23 @@ from ..errors import InputError
 from ..io import write_text
 from .backprop import run_backprop
 from .bvp import run_bvp
-from .cases import ROADS_STATUS, sizes
+from .cases import sizes
 from .dispersion import run_dispersion
 from .exclusion import run_exclusion
 from .learning import run_learning
 from .multizone import run_multizone
+from .roads import run_roads
 from .exports import jsonable
 from .part import Part
 from .report import checks, render, verdicts
 from .thesis import SOURCES, THESIS
 
 #: The parts in the order they run.
-PARTS = ("backprop", "bvp", "dispersion", "exclusion", "multizone", "learning")
+PARTS = ("backprop", "bvp", "dispersion", "exclusion", "multizone", "roads", "learning")
 #: Rough wall time of each part with --quick on the 2-core machine [s], to share the parts
 #: between processes.
 QUICK_SECONDS = {"backprop": 12.0, "bvp": 3.0, "dispersion": 80.0, "exclusion": 52.0,
-                 "multizone": 44.0, "learning": 250.0}
+                 "multizone": 44.0, "roads": 25.0, "learning": 250.0}
 
 
 def _run_part(name: str, quick: bool, out: Path, say) -> Part:
@@ -57,6 +58,8 @@ def _run_part(name: str, quick: bool, out: Path, say) -> Part:
         return run_exclusion(sz, out, say)
     if name == "learning":
         return run_learning(sz, out, say)
+    if name == "roads":
+        return run_roads(sz, out, say)
     return run_multizone(sz, out, say)
 
 
@@ -158,7 +161,6 @@ def run(out, quick: bool = False, progress=None, parts=PARTS, processes: int | N
     report("writing the report", len(parts), len(parts))
     sz = sizes(quick)
     results = {name: part.results for name, part in done.items()}
-    results["roads"] = {"status": ROADS_STATUS}
     meta = {"quick": bool(quick), "version": __version__, "cpu_count": os.cpu_count(),
             "processes": int(processes), "seconds": time.perf_counter() - t0,
             "part_seconds": {n: p.seconds for n, p in done.items()},

@@ -73,6 +73,9 @@ class Sizes:
     case9_runs: int
     case10_runs: int
     case9_nominal_runs: int
+    roads_samples: int
+    roads_bins: int
+    roads_runs: int
 
 
 FULL = Sizes(quick=False, workers=None, bvp_samples=500, backprop_samples=500_000,
@@ -82,7 +85,8 @@ FULL = Sizes(quick=False, workers=None, bvp_samples=500, backprop_samples=500_00
                                 for dr in (4.0, 8.0, 20.0, 40.0)),
              trade_runs=500, fig54_samples=(250_000, 1_250_000), matched_variant=True,
              exclusion_samples=500_000, exclusion_runs=500, multizone_samples=500_000,
-             case9_runs=300, case10_runs=250, case9_nominal_runs=1000)
+             case9_runs=300, case10_runs=250, case9_nominal_runs=1000,
+             roads_samples=2_000_000, roads_bins=120, roads_runs=300)
 
 #: --quick: every case, reduced N and runs (CI, under 3 minutes on 2 cores).  One worker: a
 #: spawned pool costs seconds to start, more than it saves on campaigns this small.  A campaign
@@ -95,7 +99,8 @@ QUICK = Sizes(quick=True, workers=1, bvp_samples=60, backprop_samples=12_000,
               trade_points=((15_000, 4.0), (40_000, 4.0), (40_000, 20.0)), trade_runs=100,
               fig54_samples=(15_000, 40_000), matched_variant=False,
               exclusion_samples=40_000, exclusion_runs=100,
-              multizone_samples=40_000, case9_runs=100, case10_runs=100, case9_nominal_runs=100)
+              multizone_samples=40_000, case9_runs=100, case10_runs=100, case9_nominal_runs=100,
+              roads_samples=40_000, roads_bins=120, roads_runs=60)
 
 
 def sizes(quick: bool) -> Sizes:
@@ -270,4 +275,51 @@ BVP_CHOICE = (
     "in, so Table 3.3/3.4 numbers compare methods, not the same problem.  The wind stick is "
     "the bundled dropsonde profile.  Times are this machine's batched numba solvers divided "
     "by the number of samples; only ratios between our columns mean something.")
-ROADS_STATUS = "blocked: needs the scenario-creator issue (road networks)"
+ROADS_CHOICE = (
+    "Map: the thesis's road network (Fig. 5.14, no location given) is not available; the "
+    "bundled OpenStreetMap extract of Kotka/Karhula, Finland stands in (map data © "
+    "OpenStreetMap contributors, ODbL), the drivable classes ({n_roads} polylines clipped to a "
+    "1,400 m x 1,400 m region about A), the same scenario as `airdrop demo` "
+    "(`airdrop/examples/roads_kotka.toml`).  Desired impact point A = ({ax:.1f}, {ay:.1f}) m, "
+    "a vertex of Hurukselantie, a secondary road running NNW-SSE across the line of "
+    "control.  Inverse cost map: the Custom Scenario Creator's road-network mode "
+    "(docs/costmap.md) with the thesis's defaults, J = R + G (R = 1/M^0.1 from the distance M "
+    "to the nearest road, G = 1/G_dist^0.1 from the geodesic distance along the roads to A), "
+    "{nx} x {ny} cells of {cell:.0f} m: high along the roads, decreasing away from them and "
+    "along them away from A, maximal at A; no constant-probability region and no exclusion "
+    "(the thesis's Fig. 5.15 shows neither).  Wind: the thesis's WRF Salinas Valley field is "
+    "not available, and the one real 3D field bundled (WRF, Hurricane Katrina, 10 km cells, "
+    "winds up to 70 m/s) neither varies over a 2 km drop zone nor is a drop wind; the bundled "
+    "NOAA WP-3D dropsonde profile of Cases 5-8 stands in (easterly 6-8 m/s below 2 km, so the "
+    "line of control runs east-west, across Hurukselantie).  Release: uniform over 500 m x "
+    "500 m about ({cx:.1f}, {cy:.1f}) m, the point from which the fixed 625 m policy's "
+    "nominal drop lands on A (as for Cases 5-8); C_d, wind magnitude and direction perturbed "
+    "(Appendix B); both policies fly the same draws.  Distance to road: exact, from each "
+    "impact to the nearest segment of the cost map's road polylines (`montecarlo.roads_m`).")
+
+
+def roads_scenario(sz: Sizes, *, release_centre=None) -> dict:
+    """Table 5.2: the bundled Kotka road scenario (``airdrop/examples/roads_kotka.toml``,
+    the demo's) at the sizes of ``sz`` (N, p x q bins, runs), released uniformly over 500 m x
+    500 m about ``release_centre`` ((north, east) [m]; default the file's release point),
+    fixed 625 m against optimized (Eq. 35).  ``montecarlo.roads_m`` is left to the caller
+    (the cost map's road polylines, :func:`airdrop.reproduce.roads.road_polylines`)."""
+    import tomllib
+    from importlib import resources
+
+    text = (resources.files("airdrop") / "examples" / "roads_kotka.toml").read_text("utf-8")
+    data = tomllib.loads(text)
+    data["name"] = "table5.2-roads"
+    data["description"] = "Thesis Table 5.2: complex drop zone on a road network"
+    data["simulation"]["runs"] = 1
+    data["planner"]["samples"] = int(sz.roads_samples)
+    data["planner"]["bins"] = [int(sz.roads_bins), int(sz.roads_bins)]
+    mc = data["montecarlo"]
+    mc["runs"] = int(sz.roads_runs)
+    mc["workers"] = sz.workers
+    mc["policies"] = ["fixed", "optimized"]
+    if release_centre is not None:
+        mc["release_centre"] = [float(v) for v in release_centre]
+    if mc.get("workers") is None:
+        mc.pop("workers")
+    return data

@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import math
 
-from .cases import ROADS_STATUS
 from .thesis import SOURCES, THESIS, thesis_value
 
 #: Ideal fractions of Cases 9 and 10 (the desired distribution's masses).
@@ -229,9 +228,24 @@ def checks(results: dict, diagnostics: dict) -> list:
         out.append(_check("Case 10 outside both", "<= 10 %", f"{c10['outside']:.1%} "
                           f"({c10['runs']} runs)", c10["outside"] <= 0.10,
                           "the zones are smaller and apart" + spill(c10)))
-    out.append(_check("Table 5.2: road median reduced by >= 71 %", "median distance to road "
-                      "reduced by >= 71 %", ROADS_STATUS, None,
-                      "the road-network builder is another issue (scenario creator)"))
+    rd = results.get("roads", {})
+    rf, ro = rd.get("fixed", {}), rd.get("optimized", {})
+    if _number(rf.get("median_m")) and _number(ro.get("median_m")):
+        red = rd["median_reduction"]
+        ci = ro.get("median_ci_m") or [math.nan, math.nan]
+        out.append(_check(
+            "Table 5.2: road median reduced by >= 71 %", "median distance to road reduced by "
+            ">= 71 % (thesis 56 -> 16 m)",
+            f"{rf['median_m']:.1f} -> {ro['median_m']:.1f} m ({red:.0%}; optimized 95 % CI "
+            f"{_f(ci[0])}-{_f(ci[1])} m, {ro['runs']} runs); mean {rf['mean_m']:.1f} -> "
+            f"{ro['mean_m']:.1f} m, max {rf['max_m']:.0f} -> {ro['max_m']:.0f} m",
+            red >= 0.71,
+            "the optimizer moves an impact only along its line of control, which the release "
+            "box and the C_d, wind-scale and direction draws scatter; "
+            f"{_f(100 * ro.get('beyond_50m', math.nan), '{:.0f}')} % of the optimized impacts "
+            f"(fixed {_f(100 * rf.get('beyond_50m', math.nan), '{:.0f}')} %) still land more "
+            "than 50 m from a road: those whose line of control crosses no road within reach, "
+            "or that drift off it under the main after deployment"))
     bp = results.get("backprop", {})
     c1 = bp.get("case1", {})
     if _number(c1.get("mean_error_m")):
@@ -432,11 +446,21 @@ def render(results: dict, parts: dict, checklist: list, verdict_map: dict, meta:
         L += ["Ideal (the desired distribution's masses): Case 9 U1 2/3, U2 1/3; Case 10 U1 "
               "3/4, U2 1/4.  `fixed_*`: the fixed 773 m comparison on the same draws.", ""]
         L += [f"Choices: {n}" for n in p.notes] + [""] + _figures(p)
-    L += ["## 6. Complex drop zone on a road network: Table 5.2", "",
-          f"Not run: {ROADS_STATUS}.  `results.json` holds `roads.status`; the thesis's "
-          "values (median distance to road 56 m fixed -> 16 m optimized, mean 64 -> 24 m, max "
-          "305 -> 131 m, 300 runs, N = 2,000,000, 120 x 120 bins, WRF Salinas Valley wind) "
-          "are in `thesis.roads`.", ""]
+    p = parts.get("roads")
+    if p:
+        rd = results["roads"]
+        L += ["## 6. Complex drop zone on a road network: Fig. 5.14-5.17, Table 5.2", ""]
+        L += ["Distance from each impact to the nearest road [m], fixed z_t = 625 m against "
+              "the optimized z_t (Eq. 35), the same draws:", ""]
+        L += _metric_table(results, verdict_map, "roads",
+                           keys=("mean_m", "median_m", "max_m", "runs", "median_ci_m",
+                                 "within_10m", "beyond_50m", "cep50_m")) + [""]
+        L += [f"Reduction by the optimizer: median {rd['median_reduction']:.0%} (thesis 71 %), "
+              f"mean {rd['mean_reduction']:.0%} (thesis 63 %), max "
+              f"{rd['max_reduction']:.0%} (thesis 57 %).  `within_10m` / `beyond_50m`: fraction "
+              "of impacts within 10 m of a road / farther than 50 m; `cep50_m`: about A (no thesis value: the optimizer aims "
+              "at the roads, not at A alone).", "", _sources("roads"), ""]
+        L += [f"Choices: {n}" for n in p.notes] + [""] + _figures(p)
     if parts.get("learning"):
         from .learning import render as learning_section
 

@@ -72,7 +72,10 @@ SOURCES = {
                        "U2; fixed z_t = 773 m: 158/300 and 142/300",
     "multizone.case10": "Same section: 166/250 in U1, 59/250 in U2, the rest (25/250) outside; "
                         "fixed 773 m: 127 (50.8 %), 48 (19.2 %), 30 % outside",
-    "roads": "Table 5.2 (300 runs, N = 2,000,000, 120 x 120 bins)",
+    "roads": "Table 5.2 ('Monte Carlo impact statistics for complex drop zone example': mean "
+             "64 / 24 m, median 56 / 16 m, maximum 305 / 131 m, fixed / optimized) and the "
+             "text above it ('Complex Drop Zones': 300 runs, N = 2,000,000, p = q = 120, "
+             "median reduced by 71 %, maximum by 57 %; WRF Salinas Valley wind)",
 }
 
 
