@@ -84,6 +84,8 @@ def test_every_metric_is_a_number(quick):
         assert r[p]["runs"] == doc["meta"]["sizes"]["roads_runs"]
     assert r["median_reduction"] == pytest.approx(
         1 - r["optimized"]["median_m"] / r["fixed"]["median_m"])
+    lo, hi = r["median_reduction_ci"]
+    assert lo <= r["median_reduction"] <= hi
     assert doc["meta"]["quick"] is True
 
 
@@ -207,6 +209,12 @@ def test_verdict_rules():
     assert verdict("multizone.case9.u1", mz) == "worse"
     mz["multizone"]["case9"]["u1"] = 0.665
     assert verdict("multizone.case9.u1", mz) == "equal"
+    # a median distance to road: the thesis's 16 m against our bootstrap interval
+    road = {"roads": {"optimized": {"median_m": 17.0, "median_ci_m": [15.8, 19.9],
+                                    "runs": 300}}}
+    assert verdict("roads.optimized.median_m", road) == "equal"
+    road["roads"]["optimized"]["median_ci_m"] = [16.5, 19.9]
+    assert verdict("roads.optimized.median_m", road) == "worse"
     # no verdict: run counts, times, the calibrated fixed CEP, metrics without thesis values
     assert verdict("dispersion.fixed.cep50_m",
                    {"dispersion": {"fixed": {"cep50_m": 81.0, "runs": 500}}}) is None

@@ -2,8 +2,8 @@
 
 A metric with a thesis value gets a verdict, ``better``, ``equal`` or ``worse``:
 
-* a CEP with a bootstrap interval: ``equal`` when the thesis value lies inside our 95 % interval,
-  else ``better`` (interval below it) or ``worse``;
+* a CEP or a median distance to road with a bootstrap interval: ``equal`` when the thesis value
+  lies inside our 95 % interval, else ``better`` (interval below it) or ``worse``;
 * a count out of runs (exclusion hits, BVP non-convergence, fraction outside the zones): the
   same with the Wilson 95 % interval of our rate against the thesis's rate;
 * a zone fraction with an ideal value (2/3, 1/3, 3/4, 1/4): ``better`` when ours is closer to the
@@ -78,7 +78,7 @@ def verdict(path: str, results: dict) -> str | None:
     def compare_interval(lo, hi, t):
         return "equal" if lo <= t <= hi else ("better" if hi < t else "worse")
 
-    if name in ("cep50_m", "cep90_m"):
+    if name in ("cep50_m", "cep90_m", "median_m"):
         ci = _get(results, f"{parent}.{name[:-2]}_ci_m")
         if isinstance(ci, list) and len(ci) == 2:
             return compare_interval(ci[0], ci[1], thesis)
@@ -233,11 +233,16 @@ def checks(results: dict, diagnostics: dict) -> list:
     if _number(rf.get("median_m")) and _number(ro.get("median_m")):
         red = rd["median_reduction"]
         ci = ro.get("median_ci_m") or [math.nan, math.nan]
+        rci = rd.get("median_reduction_ci") or [math.nan, math.nan]
+        inside = (f"; the thesis's 71 % lies inside our 95 % paired bootstrap interval of the "
+                  f"reduction ({_f(100 * rci[0], '{:.0f}')}-{_f(100 * rci[1], '{:.0f}')} %)"
+                  if _number(rci[0]) and rci[0] <= 0.71 <= rci[1] else "")
         out.append(_check(
             "Table 5.2: road median reduced by >= 71 %", "median distance to road reduced by "
             ">= 71 % (thesis 56 -> 16 m)",
-            f"{rf['median_m']:.1f} -> {ro['median_m']:.1f} m ({red:.0%}; optimized 95 % CI "
-            f"{_f(ci[0])}-{_f(ci[1])} m, {ro['runs']} runs); mean {rf['mean_m']:.1f} -> "
+            f"{rf['median_m']:.1f} -> {ro['median_m']:.1f} m ({red:.0%}, 95 % CI "
+            f"{_f(100 * rci[0], '{:.0f}')}-{_f(100 * rci[1], '{:.0f}')} %; optimized median "
+            f"95 % CI {_f(ci[0])}-{_f(ci[1])} m, {ro['runs']} runs); mean {rf['mean_m']:.1f} -> "
             f"{ro['mean_m']:.1f} m, max {rf['max_m']:.0f} -> {ro['max_m']:.0f} m",
             red >= 0.71,
             "the optimizer moves an impact only along its line of control, which the release "
@@ -245,7 +250,7 @@ def checks(results: dict, diagnostics: dict) -> list:
             f"{_f(100 * ro.get('beyond_50m', math.nan), '{:.0f}')} % of the optimized impacts "
             f"(fixed {_f(100 * rf.get('beyond_50m', math.nan), '{:.0f}')} %) still land more "
             "than 50 m from a road: those whose line of control crosses no road within reach, "
-            "or that drift off it under the main after deployment"))
+            "or that drift off it under the main after deployment" + inside))
     bp = results.get("backprop", {})
     c1 = bp.get("case1", {})
     if _number(c1.get("mean_error_m")):
@@ -457,7 +462,8 @@ def render(results: dict, parts: dict, checklist: list, verdict_map: dict, meta:
                                  "within_10m", "beyond_50m", "cep50_m")) + [""]
         L += [f"Reduction by the optimizer: median {rd['median_reduction']:.0%} (thesis 71 %), "
               f"mean {rd['mean_reduction']:.0%} (thesis 63 %), max "
-              f"{rd['max_reduction']:.0%} (thesis 57 %).  `within_10m` / `beyond_50m`: fraction "
+              f"{rd['max_reduction']:.0%} (thesis 57 %); 95 % paired bootstrap interval of the "
+              f"median's reduction {_fmt(rd.get('median_reduction_ci'))}.  `within_10m` / `beyond_50m`: fraction "
               "of impacts within 10 m of a road / farther than 50 m; `cep50_m`: about A (no thesis value: the optimizer aims "
               "at the roads, not at A alone).", "", _sources("roads"), ""]
         L += [f"Choices: {n}" for n in p.notes] + [""] + _figures(p)

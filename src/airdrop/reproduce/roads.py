@@ -46,13 +46,26 @@ def site_origin(sc) -> tuple:
 
 
 def _distances(campaign, name, roads) -> np.ndarray:
+    """Distance to the nearest road [m] per run (NaN where the run did not land)."""
     imp = campaign.impacts[name]
     xy = np.column_stack([imp.impact_x_m.values, imp.impact_y_m.values])
-    return distance_to_polylines(xy[np.all(np.isfinite(xy), axis=1)], roads)
+    ok = np.all(np.isfinite(xy), axis=1)
+    out = np.full(xy.shape[0], np.nan)
+    out[ok] = distance_to_polylines(xy[ok], roads)
+    return out
 
 
-def _policy(campaign, name, roads, seed) -> dict:
-    d = _distances(campaign, name, roads)
+def median_reduction_ci(d_fixed, d_opt, seed: int) -> tuple:
+    """95 % paired bootstrap interval of ``1 - median(d_opt) / median(d_fixed)``: the runs
+    are resampled together, since both policies fly the same draws."""
+    pair = np.column_stack([d_fixed, d_opt])
+    pair = pair[np.all(np.isfinite(pair), axis=1)]
+    return bootstrap_ci(pair, lambda s: 1.0 - np.median(s[:, 1]) / np.median(s[:, 0]),
+                        seed=seed)
+
+
+def _policy(campaign, name, d, seed) -> dict:
+    d = d[np.isfinite(d)]
     m = campaign.metrics[name]
     return {"mean_m": float(d.mean()), "median_m": float(np.median(d)),
             "max_m": float(d.max()), "runs": int(d.size),
@@ -100,10 +113,14 @@ def run_roads(sz: Sizes, out: Path, say) -> Part:
     st = run_study(sc, progress=lambda stage, done=None, total=None:
                    say(f"Table 5.2: {stage}", done, total))
     write_case(st, out / "roads")
-    fixed = _policy(st.campaign, "fixed", roads, sc.montecarlo.seed)
-    opt = _policy(st.campaign, "optimized", roads, sc.montecarlo.seed)
+    d_fixed = _distances(st.campaign, "fixed", roads)
+    d_opt = _distances(st.campaign, "optimized", roads)
+    fixed = _policy(st.campaign, "fixed", d_fixed, sc.montecarlo.seed)
+    opt = _policy(st.campaign, "optimized", d_opt, sc.montecarlo.seed)
     results = {"fixed": fixed, "optimized": opt,
                "median_reduction": 1.0 - opt["median_m"] / fixed["median_m"],
+               "median_reduction_ci": list(median_reduction_ci(d_fixed, d_opt,
+                                                               sc.montecarlo.seed)),
                "mean_reduction": 1.0 - opt["mean_m"] / fixed["mean_m"],
                "max_reduction": 1.0 - opt["max_m"] / fixed["max_m"]}
     cm = compute_costmap(sc.costmap, origin=site_origin(sc))
