@@ -159,7 +159,12 @@ def checks(results: dict, diagnostics: dict) -> list:
                     f"the same way ({re_:+.1f} m against the optimizer's {oe:+.1f} m on the "
                     f"same {ref.get('runs')} draws): maximizing the "
                     "expected inverse cost when the scatter grows with the time under the main "
-                    "favours lower deployments (the thesis's own remark on Fig. 5.17)")
+                    "favours lower deployments (the thesis's own remark on Fig. 5.17): "
+                    "for a Gaussian of variance s^2 the optimum lies short by about "
+                    "(sigma_psi^2 + sigma_w^2) d - sigma_psi^2 d / 2 for a main-canopy drift "
+                    "d, i.e. ~4-5 m for d ~ 700 m with Appendix B's sigma_psi = 0.087 rad "
+                    "and sigma_w = 0.05 (the crosswind and along-wind spreads grow with d; "
+                    "E[cos psi] < 1 pulls the other way)")
         mv = d.get("optimized_matched_uncertainty", {}).get("mean_along_wind_error_m")
         if _number(mv):
             why += (f"{'; ' if why else ''}planned without the wind-direction uncertainty the "
