@@ -4,8 +4,8 @@ chunks of runs as tasks on a cluster.
 :class:`DaskExecutor` is the executor that :func:`airdrop.planner.plan` and
 :func:`airdrop.montecarlo.run_campaign` accept: ``map(fn, items, shared)`` returns
 ``fn(shared, item)`` for every item, in the order of ``items``.  ``shared`` (the wind, the
-vehicle, the sample design or the policies: what every task needs) is scattered once to every
-worker; each item becomes one task.  The tasks are pure functions of their inputs (a chunk's
+vehicle, the sample design or the policies: what every task needs) is sent once, as a task of
+its own that the workers copy from each other; each item becomes one task.  The tasks are pure functions of their inputs (a chunk's
 random draws derive from the seed and the chunk's indices), so a task that Dask runs again after
 its worker died returns the same numbers, and results are combined by the caller in item order:
 the same seed gives the same slices and the same campaign metrics, bit for bit, in this process,
@@ -18,6 +18,7 @@ start a :class:`~distributed.LocalCluster` of worker processes on this machine w
 
 from __future__ import annotations
 
+import uuid
 from contextlib import contextmanager
 
 from .errors import InputError
@@ -37,6 +38,20 @@ def _task(item, *, fn, shared, numba_threads):
 
         numba.set_num_threads(max(1, min(int(numba_threads), numba.config.NUMBA_NUM_THREADS)))
     return fn(shared, item)
+
+
+def _identity(x):
+    return x
+
+
+class _Handle:
+    """A result kept on the cluster (``map(..., keep=True)``): its future and the shared data
+    of the map that made it."""
+
+    __slots__ = ("future", "shared")
+
+    def __init__(self, future, shared):
+        self.future, self.shared = future, shared
 
 
 class DaskExecutor:
@@ -79,13 +94,17 @@ class DaskExecutor:
     @classmethod
     def local(cls, workers: int, *, numba_threads: int = 1, **cluster_kw) -> "DaskExecutor":
         """Start a :class:`~distributed.LocalCluster` of ``workers`` worker processes (one
-        thread each) on the loopback interface, without a dashboard, and connect to it."""
+        thread each) on the loopback interface, without a dashboard, and connect to it
+        (``cluster_kw``: further :class:`~distributed.LocalCluster` arguments)."""
         from distributed import Client, LocalCluster
 
         if isinstance(workers, bool) or int(workers) < 1:
             raise InputError("--workers", workers, "must be an integer >= 1")
+        # no dashboard; the scheduler's small HTTP server (health, metrics) on a free loopback
+        # port, so that two clusters on one machine do not compete for 8787
         kw = dict(n_workers=int(workers), threads_per_worker=1, processes=True,
-                  host="127.0.0.1", dashboard_address=None)
+                  host="127.0.0.1", dashboard_address=None,
+                  scheduler_kwargs={"dashboard": False, "dashboard_address": "127.0.0.1:0"})
         kw.update(cluster_kw)
         cluster = LocalCluster(**kw)
         try:
@@ -95,29 +114,53 @@ class DaskExecutor:
             raise
         return cls(client, numba_threads=numba_threads, cluster=cluster)
 
-    def map(self, fn, items, shared=None):
+    def map(self, fn, items, shared=None, *, keep: bool = False):
         """``fn(shared, item)`` for every item, as an iterator in the order of ``items``.
 
         ``fn`` must be importable on the workers (a module-level function of ``airdrop``) and
         pure: Dask runs a task again when its worker dies, and the caller combines the results
         in item order.  The tasks are submitted when iteration starts; results are gathered one
-        at a time (later tasks keep running meanwhile) and released once returned.  An error in
-        a task is raised here.
+        at a time (later tasks keep running meanwhile).  An error in a task is raised here.
+
+        With ``keep``, the iterator gives ``(result, handle)`` pairs: the handle (the task's
+        future) keeps the result on its worker and can be an item of a later ``map``, whose task
+        then gets the result itself without it passing through this process (and Dask
+        recomputes it from its task if that worker dies).  Without ``keep`` results are
+        released once returned.
         """
         items = list(items)
         if not items:
             return
-        [data] = self.client.scatter([shared], broadcast=True, hash=False)
+        # results kept from an earlier map: their futures, and that map's shared data, which
+        # Dask needs again if it has to recompute one of them
+        held = [it.shared for it in items if isinstance(it, _Handle)]
+        items = [it.future if isinstance(it, _Handle) else it for it in items]
+        token = uuid.uuid4().hex
+        data = self._ship(shared, f"shared-{fn.__name__}-{token}")
         futures = self.client.map(_task, items, fn=fn, shared=data,
-                                  numba_threads=self.numba_threads, pure=False)
+                                  numba_threads=self.numba_threads, pure=False,
+                                  key=[f"{fn.__name__}-{token}-{i}" for i in range(len(items))])
         try:
             for i in range(len(futures)):
                 result = futures[i].result()
-                futures[i].release()
-                yield result
+                if keep:
+                    yield result, _Handle(futures[i], data)
+                else:
+                    futures[i].release()
+                    yield result
         finally:
             self.client.cancel([f for f in futures if f.status == "pending"])
-            data.release()
+            del held
+
+    def _ship(self, shared, key):
+        """``shared`` as a task of its own, so that the scheduler can make it again if every
+        worker holding it dies (scattered data cannot be remade, and Dask's memory manager
+        trims broadcast copies to one)."""
+        import dask
+
+        # sent once per map on purpose: no "large graph" advice for it
+        with dask.config.set({"distributed.admin.large-graph-warning-threshold": "64GiB"}):
+            return self.client.submit(_identity, shared, key=key, pure=False)
 
     @property
     def workers(self) -> int:

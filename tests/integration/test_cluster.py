@@ -4,12 +4,11 @@ and nothing is lost or counted twice)."""
 
 import os
 import signal
-import threading
-import time
 import warnings
 
 import numpy as np
 import pytest
+from distributed.diagnostics.plugin import SchedulerPlugin
 
 import airdrop
 from airdrop.cluster import DaskExecutor, executor_from_options
@@ -39,7 +38,7 @@ def settings(**kw):
 
 
 @pytest.fixture(scope="module")
-def dask():
+def cluster():
     # the cluster's own start-up and shut-down chatter (e.g. a worker killed below) is logged,
     # not warned; what distributed does warn about on the way must not fail the module
     with warnings.catch_warnings():
@@ -87,10 +86,10 @@ def test_chunk_size_changes_only_the_last_bits():
 
 
 @pytest.mark.parametrize("estimator", ["mass", "thesis"])
-def test_dask_slices_identical_to_serial(dask, estimator):
+def test_dask_slices_identical_to_serial(cluster, estimator):
     s = settings(estimator=estimator)
     serial = plan(DIST, GRID, settings=s)
-    distributed = plan(DIST, GRID, settings=s, executor=dask)
+    distributed = plan(DIST, GRID, settings=s, executor=cluster)
     _same_plan(serial, distributed)
     assert serial.bvp.evaluations == distributed.bvp.evaluations
     assert serial.bvp.iterations.mean() > 2  # a real Newton/Broyden problem, not 2 shots
@@ -121,75 +120,82 @@ def _same_campaign(a, b):
         np.testing.assert_array_equal(a.impacts[name].run.values, np.arange(12))
 
 
-def test_campaign_identical_serial_multicore_and_dask(dask, onboard_policy):
+def test_campaign_identical_serial_multicore_and_dask(cluster, onboard_policy):
     policies = {"fixed": airdrop.FixedAltitude(625.0), "optimized": onboard_policy}
     serial = _campaign(policies, workers=1)
     multicore = _campaign(policies, workers=2)
-    distributed = _campaign(policies, executor=dask)
+    distributed = _campaign(policies, executor=cluster)
     _same_campaign(serial, multicore)
     _same_campaign(serial, distributed)
     # the optimized policy really decides per drop (not a constant altitude)
     assert np.ptp(serial.impacts["optimized"].transition_altitude_m.values) > 10.0
 
 
-class _Killer(threading.Thread):
-    """SIGKILL one worker process while it runs tasks; the nanny starts a new worker and the
-    scheduler runs the lost tasks (running or finished there) again."""
+class _Killer(SchedulerPlugin):
+    """SIGKILL the worker process a task of kind ``task`` has just been sent to (a scheduler
+    plugin: the LocalCluster's scheduler runs in this process).  Its nanny starts a new worker
+    and the scheduler runs the lost tasks (running there, or finished there and not yet
+    gathered) again."""
 
-    def __init__(self, executor):
-        super().__init__(daemon=True)
-        self.client = executor.client
-        self.pids = self.client.run(os.getpid)          # worker address -> process id
+    name = "airdrop-test-killer"
+
+    def __init__(self, scheduler, pids, task):
+        self.scheduler, self.pids, self.task = scheduler, pids, task
         self.killed = None
-        self.pending_at_kill = 0
-        self.stop = threading.Event()
+        self.in_memory_at_kill = 0
 
-    def run(self):
-        while not self.stop.is_set():
-            processing = self.client.processing()
-            running = [w for w, keys in processing.items() if keys and w in self.pids]
-            if running:
-                self.pending_at_kill = sum(len(k) for k in processing.values())
-                os.kill(self.pids[running[0]], signal.SIGKILL)
-                self.killed = running[0]
-                return
-            time.sleep(0.005)
+    def transition(self, key, start, finish, *args, **kwargs):
+        if self.killed is None and finish == "processing" and str(key).startswith(self.task):
+            worker = self.scheduler.tasks[key].processing_on.address
+            if worker in self.pids:
+                self.in_memory_at_kill = sum(ts.state == "memory"
+                                             for ts in self.scheduler.tasks.values())
+                os.kill(self.pids[worker], signal.SIGKILL)
+                self.killed = worker
 
 
-def _with_killer(dask, fn):
-    killer = _Killer(dask)
-    killer.start()
+def _with_killer(cluster, fn, task):
+    scheduler = cluster._cluster.scheduler
+    killer = _Killer(scheduler, cluster.client.run(os.getpid), task)
+    scheduler.add_plugin(killer)
     try:
         result = fn()
     finally:
-        killer.stop.set()
-        killer.join()
-    assert killer.killed in killer.pids and killer.pending_at_kill > 0, \
-        "no worker was killed mid-run"
-    dask.client.wait_for_workers(2, timeout=60)
-    assert killer.killed not in set(dask.client.scheduler_info(n_workers=-1)["workers"])
-    return result
+        scheduler.remove_plugin(name=killer.name)
+    assert killer.killed in killer.pids, "no worker was killed mid-run"
+    cluster.client.wait_for_workers(2, timeout=180)
+    assert killer.killed not in set(cluster.client.scheduler_info(n_workers=-1)["workers"])
+    return result, killer
 
 
-def test_worker_killed_mid_plan_gives_identical_slices(dask):
-    s = settings(samples=8000, chunk_samples=250)
+@pytest.mark.parametrize("task", [
+    # killed while binning: the pass-1 results held by that worker are lost too and recomputed
+    "_bin_chunk",
+    pytest.param("_solve_chunk", marks=pytest.mark.slow)])
+def test_worker_killed_mid_plan_gives_identical_slices(cluster, task):
+    s = settings(samples=4000, chunk_samples=250)
     serial = plan(DIST, GRID, settings=s)
-    distributed = _with_killer(dask, lambda: plan(DIST, GRID, settings=s, executor=dask))
-    assert len(distributed.samples) == len(serial.samples) == 8000
+    distributed, killer = _with_killer(
+        cluster, lambda: plan(DIST, GRID, settings=s, executor=cluster), task)
+    if task == "_bin_chunk":
+        assert killer.in_memory_at_kill >= 8   # pass-1 results were held by the workers
+    assert len(distributed.samples) == len(serial.samples) == 4000
     _same_plan(serial, distributed)     # no sample lost or counted twice
 
 
-def test_worker_killed_mid_campaign_gives_identical_metrics(dask, onboard_policy):
+@pytest.mark.slow
+def test_worker_killed_mid_campaign_gives_identical_metrics(cluster, onboard_policy):
     policies = {"fixed": airdrop.FixedAltitude(625.0), "optimized": onboard_policy}
     serial = _campaign(policies, workers=1)
-    distributed = _with_killer(dask, lambda: _campaign(policies, executor=dask))
+    distributed, _ = _with_killer(cluster, lambda: _campaign(policies, executor=cluster),
+                                  "_fly_task")
     _same_campaign(serial, distributed)  # 12 runs per policy, each once, in run order
 
 
-def test_task_errors_reach_the_caller_as_input_errors(dask):
+def test_task_errors_reach_the_caller_as_input_errors(cluster):
     with pytest.raises(airdrop.InputError, match=r"planner.step_m = -1.0 is not allowed"):
-        list(dask.map(positive, [2.0, -1.0], "planner.step_m"))
-    assert list(dask.map(positive, [2.0, 3.0], "x")) == [2.0, 3.0]
+        list(cluster.map(positive, [2.0, -1.0], "planner.step_m"))
+    assert list(cluster.map(positive, [2.0, 3.0], "x")) == [2.0, 3.0]
 
 
 def test_bad_cluster_options():

@@ -160,21 +160,30 @@ def _solve_chunk(job: _Job, span) -> _Solved:
 
 @dataclass(frozen=True)
 class _BinJob:
-    """What every task of pass 2 needs: the common bins and the reference log-densities."""
+    """What every task of pass 2 needs: the common bins, the reference log-densities and the
+    sum of all unnormalized masses."""
 
     levels: SliceLevels
     edges: tuple
     phi_ref: np.ndarray
+    total_weight: float
     wind: object
     vehicle: object
     atmosphere: object
 
 
-def _bin_chunk(job: _BinJob, chunk) -> tuple:
-    """Pass 2 on one chunk ``(start_xy, parameters, mass, logphi_top)``: its histograms."""
-    start_xy, parameters, mass, logphi_top = chunk
-    return chunk_histograms(job.levels, start_xy, parameters, mass, logphi_top, job.phi_ref,
-                            job.edges, job.wind, vehicle=job.vehicle, atmosphere=job.atmosphere)
+def _chunk_mass(c: _Solved, total_weight: float) -> np.ndarray:
+    """A chunk's normalized masses, zero where its BVP did not converge."""
+    return np.where(c.bvp.converged, c.weight / total_weight, 0.0)
+
+
+def _bin_chunk(job: _BinJob, c: _Solved) -> tuple:
+    """Pass 2 on one chunk (its pass-1 result, kept where it was computed): its histograms."""
+    logphi_top = np.where(c.bvp.converged, c.log_density - c.bvp.liouville_integral, -np.inf)
+    mass = _chunk_mass(c, job.total_weight)
+    return (chunk_histograms(job.levels, c.bvp.start_xy, c.parameters, mass, logphi_top,
+                             job.phi_ref, job.edges, job.wind, vehicle=job.vehicle,
+                             atmosphere=job.atmosphere), float(mass.sum()))
 
 
 def chunk_spans(n: int, size: int) -> list[tuple[int, int]]:
@@ -183,8 +192,10 @@ def chunk_spans(n: int, size: int) -> list[tuple[int, int]]:
     return [(a, min(a + int(size), int(n))) for a in range(0, int(n), int(size))]
 
 
-def _local_map(fn, items, shared):
-    return (fn(shared, item) for item in items)
+def _local_map(fn, items, shared, keep=False):
+    for item in items:
+        result = fn(shared, item)
+        yield (result, result) if keep else result
 
 
 def _join_bvp(parts: list[BVPResult]) -> BVPResult:
@@ -213,7 +224,9 @@ def plan(distribution: ImpactDistribution, wind, *, uncertainty: Uncertainty | N
         Where the chunks' tasks run: any object with ``map(fn, items, shared)`` returning
         ``fn(shared, item)`` for every item, in the order of ``items`` (e.g.
         :class:`airdrop.cluster.DaskExecutor`).  By default they run in this process.  The
-        slices do not depend on it.
+        slices do not depend on it.  ``map(..., keep=True)`` must give ``(result, handle)``
+        pairs, a handle being usable as an item of a later ``map`` whose ``fn`` then gets the
+        result (pass 2 runs on the pass-1 results where they are).
 
     ``seconds`` holds the wall time of the run (``total``) and, per stage, the time summed over
     the chunks' tasks (``discretize``, ``bvp``, ``slices``): equal to the wall time when the
@@ -233,10 +246,11 @@ def plan(distribution: ImpactDistribution, wind, *, uncertainty: Uncertainty | N
     spans = chunk_spans(design.count, settings.chunk_samples)
     t = {"discretize": time.perf_counter() - t0, "bvp": 0.0, "slices": 0.0}
     job = _Job(design, levels, wind, vehicle, atmosphere, settings)
-    solved = []
-    for i, part in enumerate(run(_solve_chunk, spans, job)):
+    solved, handles = [], []
+    for i, (part, handle) in enumerate(run(_solve_chunk, spans, job, keep=True)):
         say(f"solving the boundary-value problems (chunk {i + 1} of {len(spans)})")
         solved.append(part)
+        handles.append(handle)
         for k in ("discretize", "bvp", "slices"):
             t[k] += part.seconds[k]
     bvp = _join_bvp([c.bvp for c in solved])
@@ -272,24 +286,16 @@ def plan(distribution: ImpactDistribution, wind, *, uncertainty: Uncertainty | N
                        bounds[:, :, 2].min(axis=0), bounds[:, :, 3].max(axis=0)], axis=1)
     edges = bin_edges(levels, bounds)
     phi_ref = np.max(np.stack([c.phi_ref for c in solved]), axis=0)
-    mass = np.where(bvp.converged, samples.mass, 0.0)
-    chunks = []
-    for c in solved:
-        a, b = c.start, c.start + c.weight.size
-        chunks.append((c.bvp.start_xy, c.parameters, mass[a:b],
-                       np.where(c.bvp.converged, c.log_density - c.bvp.liouville_integral,
-                                -np.inf)))
     del solved
-    hist = None
-    for i, h in enumerate(run(_bin_chunk, chunks, _BinJob(levels, edges, phi_ref, wind, vehicle,
-                                                          atmosphere))):
-        say(f"back-propagating and binning the slices (chunk {i + 1} of {len(chunks)})")
+    hist, total_mass = None, 0.0
+    bin_job = _BinJob(levels, edges, phi_ref, total, wind, vehicle, atmosphere)
+    for i, (h, m) in enumerate(run(_bin_chunk, handles, bin_job)):
+        say(f"back-propagating and binning the slices (chunk {i + 1} of {len(spans)})")
         # added in chunk order, whatever order the tasks finished in
         hist = h if hist is None else tuple(None if x is None else x + y
                                             for x, y in zip(hist, h))
-    total_mass = 0.0
-    for a, b in spans:
-        total_mass += float(mass[a:b].sum())
+        total_mass += m
+    del handles
     slices = finish_slices(levels, edges, hist, total_mass, smooth_bins=settings.smooth_bins,
                            attrs={"samples": n, "converged": int(bvp.converged.sum()),
                                   "sampling": design.method})
