@@ -128,25 +128,31 @@ def demo(
         files = write_study(run.study, out / "montecarlo")
         summary = write_report(run, out, files)
     policies = [k[:-len("_cep50_m")] for k in summary if k.endswith("_cep50_m")]
-    table = Table(title="airdrop demo: P-3 dropsonde wind, 4,000 m release, one drop and its "
-                  "dispersion")
+    table = Table(title="airdrop demo: Kotka roads (map data © OpenStreetMap contributors, "
+                  "ODbL), P-3 dropsonde wind, 4,000 m release, one drop and its dispersion")
     table.add_column("quantity")
     table.add_column("value", justify="right")
     for k, v in summary.items():
         if not any(k.startswith(p + "_") for p in policies):
             table.add_row(k, f"{v:.2f}" if isinstance(v, float) else str(v))
     console.print(table)
-    mc = Table(title=f"plan, then {summary['montecarlo_runs']} runs per policy from the CARP")
+    mc = Table(title=f"plan, then {summary['montecarlo_runs']} runs per policy from the "
+               "release box")
     mc.add_column("metric")
     for p in policies:
         mc.add_column(p, justify="right")
-    for label, key, fmt in (("50 % CEP [m]", "cep50_m", "{:.1f}"),
+    for label, key, fmt in (("median distance to road [m]", "road_median_m", "{:.1f}"),
+                            ("mean distance to road [m]", "road_mean_m", "{:.1f}"),
+                            ("max distance to road [m]", "road_max_m", "{:.1f}"),
+                            ("50 % CEP [m]", "cep50_m", "{:.1f}"),
                             ("90 % CEP [m]", "cep90_m", "{:.1f}"),
                             ("exclusion hits", "exclusion_hits", "{:d}"),
                             ("mean error north [m]", "mean_error_north_m", "{:+.1f}"),
                             ("mean error east [m]", "mean_error_east_m", "{:+.1f}")):
-        mc.add_row(escape(label), *(fmt.format(summary[f"{p}_{key}"])
-                                    if f"{p}_{key}" in summary else "" for p in policies))
+        cells = [fmt.format(summary[f"{p}_{key}"]) if f"{p}_{key}" in summary else ""
+                 for p in policies]
+        if any(cells):
+            mc.add_row(escape(label), *cells)
     console.print(mc)
     console.print(f"report written to {(out / 'summary.md').resolve()} (figures and tables in "
                   f"{out.resolve()}/ and {(out / 'montecarlo').resolve()}/); "

@@ -1,16 +1,20 @@
-"""`airdrop demo`: the bundled example end to end on real data.
+"""`airdrop demo`: the bundled road scenario end to end on real data.
 
 A thesis Appendix B package dropped from 4,000 m through the wind profile a NOAA WP-3D dropsonde
-measured east of Barbados (2020-01-17), in two parts:
+measured east of Barbados (2020-01-17) onto the real road network of Kotka, Finland (the bundled
+OpenStreetMap extract, © OpenStreetMap contributors, ODbL), with a desired impact point A on a
+road (``airdrop/examples/roads_kotka.toml``: thesis Ch. 5, "Complex Drop Zones"), in two parts:
 
-1. one nominal drop from the release point with its full history, the main deployed at a fixed
-   altitude, then a Monte Carlo dispersion over the Appendix B uncertainties (``history.nc``,
-   ``impacts.csv``, ``trajectory.png``, ``dispersion.png``);
-2. the whole pipeline of thesis Chapter 5 on the same wind: the planner turns the scenario's
-   inverse cost map on the ground (a Gaussian downwind, with an exclusion strip) into x-y slices,
-   the release box is centred on the CARP, and the fixed and the optimized transition policies
-   fly the same seeded draws (:func:`airdrop.study.run_study`; files of
-   :func:`airdrop.outputs.write_study` in ``montecarlo/``).
+1. one nominal drop from the release point with its full history, the main deployed at the
+   fixed 625 m, then a Monte Carlo dispersion over the Appendix B uncertainties
+   (``history.nc``, ``impacts.csv``, ``trajectory.png``, ``dispersion.png``);
+2. the whole pipeline of thesis Chapters 4-5 on the same wind: the road-network inverse cost map
+   (:mod:`airdrop.costmap`: high along the roads, falling away from them and along them away
+   from A; ``costmap.png``), the planner turns it into x-y slices, and the fixed and the
+   optimized transition policies fly the same seeded draws from a 500 m x 500 m box
+   (:func:`airdrop.study.run_study`; files of :func:`airdrop.outputs.write_study` in
+   ``montecarlo/``), scored by the distance from each impact to the nearest road (Table 5.2)
+   and the CEP about A.
 
 ``summary.md`` reports both, with the table fixed against optimized; ``summary.json`` holds the
 same numbers.
@@ -27,6 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from . import io
+from .costmap import OSM_CREDIT, compute_costmap, load_map, plot_costmap, road_polylines
 from .plotting import plot_dispersion, plot_trajectory
 from .scenario import Scenario, load_scenario
 from .study import MonteCarloStudy, run_study
@@ -37,8 +42,16 @@ DATA_SOURCE = ("Wind: NOAA WP-3D dropsonde D20200117_143249, released at 6,794 m
                "25 m bins and bundled as `p3_dropsonde_20200117.csv`; it comes from the "
                "pydropsonde example data (MIT licence, `airdrop/data/LICENSE.pydropsonde`).")
 
+#: Where the bundled map comes from, for every report the demo writes.
+MAP_SOURCE = ("Map: the OpenStreetMap extract of Kotka/Karhula, Finland (60.52-60.54 N, "
+              "26.93-26.97 E) bundled as `airdrop/data/pyrosm_test.osm.pbf`; map data "
+              f"{OSM_CREDIT} (`airdrop/data/LICENSE.osm`).")
+
 #: Rows of the fixed-vs-optimized table: label, metric key, format.
-_ROWS = (("50 % CEP about the target [m]", "cep50_m", "{:.1f}"),
+_ROWS = (("mean distance to road [m]", "road_mean_m", "{:.1f}"),
+         ("median distance to road [m]", "road_median_m", "{:.1f}"),
+         ("max distance to road [m]", "road_max_m", "{:.1f}"),
+         ("50 % CEP about the target [m]", "cep50_m", "{:.1f}"),
          ("90 % CEP about the target [m]", "cep90_m", "{:.1f}"),
          ("exclusion-zone hits", "exclusion_hits", "{:d}"),
          ("mean error north [m]", "mean_error_north_m", "{:+.1f}"),
@@ -47,9 +60,16 @@ _ROWS = (("50 % CEP about the target [m]", "cep50_m", "{:.1f}"),
 
 
 def demo_scenario() -> tuple[Scenario, Path]:
-    """The bundled demo scenario and the folder its relative paths refer to."""
-    path = Path(str(resources.files("airdrop") / "examples" / "demo.toml"))
-    return load_scenario(path), path.parent
+    """The bundled road scenario (``examples/roads_kotka.toml``) and the folder its relative
+    paths refer to, with ``montecarlo.roads_m`` set to the cost map's road polylines (the
+    roads the distance-to-road metric is measured against)."""
+    path = Path(str(resources.files("airdrop") / "examples" / "roads_kotka.toml"))
+    sc = load_scenario(path)
+    lines = road_polylines(sc.costmap, path.parent,
+                           origin=(sc.site.latitude_deg, sc.site.longitude_deg))
+    roads = [[(float(a), float(b)) for a, b in c] for c in lines]
+    return sc.model_copy(update={"montecarlo": sc.montecarlo.model_copy(
+        update={"roads_m": roads})}), path.parent
 
 
 def _with_runs(scenario: Scenario, runs: int) -> Scenario:
@@ -121,6 +141,14 @@ def run_demo(out_dir, runs: int | None = None, *, progress=None,
     t1 = time.perf_counter()
     study = run_study(scenario, base, progress=say)
     seconds["study"] = time.perf_counter() - t1
+    cells = None
+    if scenario.costmap is not None:
+        site = (scenario.site.latitude_deg, scenario.site.longitude_deg)
+        cm = compute_costmap(scenario.costmap, base, origin=site)  # cached pieces: ~0.1 s
+        plot_costmap(cm, out / "costmap.png", load_map(cm.spec.map, cm.origin),
+                     title="Inverse cost map, road-network mode (thesis Fig. 4.20, 5.15): "
+                           "maximal at A")
+        cells = list(cm.values.shape)
 
     imp = one.impacts.isel(run=0)
     x, y = many.impacts.impact_x_m.values, many.impacts.impact_y_m.values
@@ -143,7 +171,10 @@ def run_demo(out_dir, runs: int | None = None, *, progress=None,
         "release_centre_north_m": float(study.release_centre_xy_m[0]),
         "release_centre_east_m": float(study.release_centre_xy_m[1]),
         "montecarlo_runs": int(scenario.montecarlo.runs),
+        "road_polylines": len(scenario.montecarlo.roads_m),
     }
+    if cells:
+        summary["costmap_cells"] = cells
     for name, m in study.campaign.metrics.items():
         for _, key, _ in _ROWS:
             if key in m:
@@ -164,10 +195,28 @@ def write_report(run: DemoRun, out_dir, study_files: dict | None = None) -> dict
         seconds["total"] = time.perf_counter() - run.started
     summary = {**run.summary, "seconds": seconds.get("total", float("nan"))}
     names = {Path(p).name for p in (study_files or {}).values()}
+    if run.scenario.costmap is not None and (out / "costmap.png").is_file():
+        names.add("costmap.png")  # written by run_demo next to the report
     io.write_text(out / "summary.json", json.dumps(summary, indent=2) + "\n")
     io.write_text(out / "summary.md", _summary_markdown(run.scenario, summary, run.study,
                                                          seconds, names))
     return summary
+
+
+def _distribution_text(scenario: Scenario, s: dict) -> str:
+    """What the desired impact distribution is, for the report."""
+    ps = scenario.planner
+    kinds = [c.kind for c in ps.distribution.components]
+    if "costmap" in kinds and scenario.costmap is not None:
+        cells = s.get("costmap_cells") or list(scenario.costmap.shape)
+        return (f"the road-network inverse cost map of the Kotka roads, {cells[0]} x "
+                f"{cells[1]} cells (`costmap.png`): high along the {s['road_polylines']} "
+                "road polylines of its region, falling with the distance to the nearest road "
+                "and with the geodesic distance along the roads to the desired impact point A "
+                f"({s['target_north_m']:.0f}, {s['target_east_m']:.0f}) m, maximal at A"
+                + _exclusions_text(ps.distribution.exclusions))
+    return (f"an inverse cost map: a Gaussian centred at ({s['target_north_m']:.0f}, "
+            f"{s['target_east_m']:.0f}) m" + _exclusions_text(ps.distribution.exclusions))
 
 
 def _exclusions_text(exclusions) -> str:
@@ -190,6 +239,7 @@ def _summary_markdown(scenario: Scenario, s: dict, study: MonteCarloStudy, secon
     excl = ps.distribution.exclusions
     lines = ["# airdrop demo", "",
              f"Scenario `{scenario.name}`: {scenario.description}.", "", DATA_SOURCE, "",
+             *([MAP_SOURCE, ""] if scenario.costmap is not None else []),
              "## 1. One drop and its dispersion", "",
              f"From ({scenario.release.x_m:g}, {scenario.release.y_m:g}) m (north, east) at "
              f"{scenario.release.altitude_m:g} m, main deployed at "
@@ -204,18 +254,23 @@ def _summary_markdown(scenario: Scenario, s: dict, study: MonteCarloStudy, secon
               for k in part1]
     lines += ["", "![nominal drop](trajectory.png)", "", "![dispersion](dispersion.png)", "",
               "## 2. Plan, then Monte Carlo: fixed vs optimized transition", "",
-              f"The planner propagates the desired impact distribution (an inverse cost map: a "
-              f"Gaussian centred at ({s['target_north_m']:.0f}, {s['target_east_m']:.0f}) m"
-              f"{_exclusions_text(excl)}"
+              f"The planner propagates the desired impact distribution ("
+              + _distribution_text(scenario, s)
               + f") up through the same wind, N = {ps.samples:,} samples, slices every "
-              f"{ps.resolution_m:g} m for z_t in [{ps.z_min_m:g}, {ps.z_max_m:g}] m.  "
+              f"{ps.resolution_m:g} m for z_t in [{ps.z_min_m:g}, {ps.z_max_m:g}] m, "
+              f"{ps.bins[0]} x {ps.bins[1]} bins.  "
               f"{mc.runs} runs per policy, seed {mc.seed}, released uniformly over "
-              f"{mc.release_area_m[0]:g} m x {mc.release_area_m[1]:g} m centred on the CARP "
-              f"({s['release_centre_north_m']:.1f}, {s['release_centre_east_m']:.1f}) m; "
+              f"{mc.release_area_m[0]:g} m x {mc.release_area_m[1]:g} m centred "
+              + ("on the CARP" if mc.release_centre == "carp" else "at")
+              + f" ({s['release_centre_north_m']:.1f}, {s['release_centre_east_m']:.1f}) m"
+              + ("" if mc.release_centre == "carp" else ", the point from which the nominal "
+                 f"fixed {scenario.transition.altitude_m:g} m drop lands on A")
+              + "; "
               f"perturbed: {', '.join(mc.perturb) or 'nothing'}.  Both policies fly the same "
               f"releases and parameters: `fixed` deploys the main at "
               f"{scenario.transition.altitude_m:g} m, `optimized` is the onboard optimizer "
-              f"(arg max of phi_d, z_inf = {study.z_inf_m:.1f} m).  CEPs are about the target.",
+              f"(arg max of phi_d, z_inf = {study.z_inf_m:.1f} m).  Distances to road: from each "
+              "impact to the nearest road polyline (thesis Table 5.2); CEPs about the target.",
               "",
               "| metric | " + " | ".join(names) + " |", "|---|" + "---:|" * len(names)]
     for label, key, fmt in _ROWS:
@@ -226,17 +281,24 @@ def _summary_markdown(scenario: Scenario, s: dict, study: MonteCarloStudy, secon
           for n in names if "cep50_ci_m" in metrics[n]]
     if ci:
         lines += ["", "95 % bootstrap intervals of the 50 % CEP: " + "; ".join(ci) + "."]
-    figs = [("campaign.png", "impacts of both policies over the desired distribution, with the "
+    figs = [("costmap.png", "the inverse cost map with the roads and A (thesis Fig. 4.20, "
+             "5.15)")] if "costmap.png" in files else []
+    figs += [("campaign.png", "impacts of both policies over the desired distribution, with the "
              "CEP circles and the line of control (thesis Fig. 5.5, 5.8-5.10)"),
             ("phi_d.png", "phi_d(z) the optimizer sees along the nominal descent (Fig. 5.4)"),
-            ("altitude_downrange.png", "the nominal drop from the CARP under each policy "
-             "(Fig. 5.3)")]
+            ("altitude_downrange.png", "the nominal drop from the release-box centre under "
+             "each policy (Fig. 5.3)")]
     figs = [(f, what) for f, what in figs if f in files]
     if figs:
         lines += ["", "Figures:", ""]
-        lines += [f"- [`montecarlo/{f}`](montecarlo/{f}): {what}" for f, what in figs]
+        lines += [f"- [`{f}`]({f}): {what}" if f == "costmap.png" else
+                  f"- [`montecarlo/{f}`](montecarlo/{f}): {what}" for f, what in figs]
+    if "costmap.png" in files:
+        lines += ["", "![inverse cost map](costmap.png)"]
     if "campaign.png" in files:
         lines += ["", "![campaign](montecarlo/campaign.png)"]
+    if scenario.costmap is not None:
+        lines += ["", f"Map data {OSM_CREDIT}."]
     if "summary.md" in files:
         lines += ["", "The study's own report: [`montecarlo/summary.md`](montecarlo/summary.md)"
                   + (", numbers in `montecarlo/metrics.json`" if "metrics.json" in files
@@ -248,11 +310,12 @@ def _summary_markdown(scenario: Scenario, s: dict, study: MonteCarloStudy, secon
               "`summary.json` (the numbers of this report), `scenario.toml` (the whole "
               "scenario; rerun part 2 with `airdrop montecarlo scenario.toml`), `history.nc` "
               "(nominal drop), `impacts.csv` (part 1 drops), `trajectory.png`, "
-              "`dispersion.png`; `montecarlo/`: `metrics.json`, `impacts.csv` (one row per "
+              "`dispersion.png`, `costmap.png`; `montecarlo/`: `metrics.json`, `impacts.csv` (one row per "
               "policy and run), `campaign.png`, `phi_d.png`, `altitude_downrange.png`, "
               "`summary.md`.", "",
               "Wall time: " + ", ".join(f"{k} {v:.1f} s" for k, v in seconds.items()) + "."]
     return "\n".join(lines) + "\n"
 
 
-__all__ = ["run_demo", "write_report", "DemoRun", "demo_scenario", "DATA_SOURCE"]
+__all__ = ["run_demo", "write_report", "DemoRun", "demo_scenario", "DATA_SOURCE",
+           "MAP_SOURCE"]
