@@ -141,6 +141,19 @@ def irreducible_floor(config_policy, z_t_m: float, z_inf_m: float, *, draws: int
     return float(np.sqrt(np.mean(np.var(drift, axis=0))))
 
 
+def best_altitude_cep50(crosswind_m, unseen_std_m: float, *, samples: int = 200_000,
+                        seed: int = 0) -> float:
+    """50 % CEP [m] of a transition policy that removed every along-wind error except the
+    unseen drift below the deployment (normal, ``unseen_std_m``), with the crosswind errors
+    ``crosswind_m`` as flown (no transition altitude moves an impact across the line of
+    control): a lower bound for any transition policy in that campaign."""
+    c = np.asarray(crosswind_m, float)
+    c = c[np.isfinite(c)]
+    rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(5,)))
+    return float(np.median(np.hypot(rng.choice(c, samples),
+                                    unseen_std_m * rng.standard_normal(samples))))
+
+
 def _run_setup(name, scenario_of, target, excl, downwind_of, sz, out, say, seed):
     """Both truth models for one setup; the slices are planned once."""
     res, figs, diag = {}, [], {}
@@ -189,10 +202,15 @@ def _run_setup(name, scenario_of, target, excl, downwind_of, sz, out, say, seed)
                          seed=seed)
     z_dep = diag["correlated_median_deployment_m"] - study.z_inf_m
     s = irreducible_floor(lp, z_dep, study.z_inf_m)
+    xy = _xy(study.campaign, "learning")
+    cross = (xy - np.asarray(target)) @ np.array([-down[1], down[0]])
     res["correlated"]["floor"] = {
         "deployment_z_t_m": z_dep, "unseen_drift_std_m": s,
         "cep50_floor_m": 1.1774 * s,
-        "note": "correlated error below the deployment altitude, known exactly at it"}
+        "best_altitude_policy_cep50_m": best_altitude_cep50(cross, s, seed=seed),
+        "note": "correlated error below the deployment altitude, known exactly at it; "
+                "best_altitude_policy: every along-wind error removed but that, the "
+                "crosswind errors as flown"}
     tmp.cleanup()
     return res, figs, diag
 
@@ -260,7 +278,10 @@ def checks(results: dict) -> list:
                     f"crosswind errors (median |crosswind| "
                     f"{r['fig55']['correlated']['learning']['median_abs_crosswind_m']:.1f} m) "
                     "cannot be corrected by any transition altitude, and the error below the "
-                    f"deployment is unseen: floor CEP50 {floor.get('cep50_floor_m', math.nan):.1f} m")})
+                    f"deployment is unseen ({floor.get('unseen_drift_std_m', math.nan):.1f} m "
+                    "per component): no transition policy gets below CEP50 "
+                    f"{floor.get('best_altitude_policy_cep50_m', math.nan):.1f} m, a cut of "
+                    f"{1 - floor.get('best_altitude_policy_cep50_m', math.nan) / r['fig55']['correlated']['thesis']['cep50_m']:.0%}")})
     t = r["table51"]["correlated"]
     h0, h1 = t["thesis"]["hits"], t["learning"]["hits"]
     hcut = 1.0 - h1 / h0 if h0 else math.nan
@@ -268,7 +289,14 @@ def checks(results: dict) -> list:
                 "requirement": f">= {HITS_CUT:.0%} of the thesis policy's",
                 "ours": f"{h0} -> {h1} ({hcut:.0%}; difference 95 % "
                         f"{_ci2(t['learning_vs_thesis']['hits_difference_ci'])})",
-                "passed": bool(h0) and hcut >= HITS_CUT, "why": ""})
+                "passed": bool(h0) and hcut >= HITS_CUT,
+                "why": (f"the thesis policy already avoids the zone: {h0} of "
+                        f"{t['thesis']['runs']} runs (Wilson 95 % "
+                        f"[{t['thesis']['hits_ci'][0]:.1%}, {t['thesis']['hits_ci'][1]:.1%}]), "
+                        "too few for a 50 % cut to be told from chance; the remaining hits sit "
+                        "where the crosswind placement (median |crosswind| "
+                        f"{t['learning']['median_abs_crosswind_m']:.0f} m) puts them, which no "
+                        "transition altitude moves")})
     for setup in ("fig55", "table51"):
         u = r[setup]["uniform"]["learning_vs_thesis"]
         out.append({"check": f"learning: no loss under the uniform error ({setup})",
@@ -322,7 +350,8 @@ def render(results: dict, part) -> list:
         if fl:
             L.append(f"- unseen drift below the deployment (z_t ~ {fl['deployment_z_t_m']:.0f} m)"
                      f": {fl['unseen_drift_std_m']:.1f} m per component, CEP50 floor "
-                     f"{fl['cep50_floor_m']:.1f} m")
+                     f"{fl['cep50_floor_m']:.1f} m; best any transition policy can do with the "
+                     f"crosswind errors as flown: {fl['best_altitude_policy_cep50_m']:.1f} m")
         L.append("")
     L += [f"Choices: {n}" for n in part.notes] + [""]
     L += [f"![{c}]({p})" for c, p in part.figures] + [""]
