@@ -302,14 +302,20 @@ def checks(results: dict) -> list:
         out.append({"check": f"learning: no loss under the uniform error ({setup})",
                     "requirement": "CEP50 ratio learning/thesis interval reaches <= 1",
                     "ours": f"{u['cep50_ratio']:.3f} {_ci2(u['cep50_ratio_ci'])}",
-                    "passed": u["cep50_ratio_ci"][0] <= 1.0, "why": ""})
+                    "passed": u["cep50_ratio_ci"][0] <= 1.0,
+                    "why": f"the learning policy's CEP50 is {u['cep50_ratio']:.2f} times the "
+                           f"thesis policy's over {r[setup]['uniform']['thesis']['runs']} runs"})
         for model in ("uniform", "correlated"):
             p = r[setup][model]["prior_vs_thesis"]
             out.append({"check": f"learning: estimation off no worse than thesis ({setup}, "
                                  f"{model})",
                         "requirement": "CEP50 ratio learning_prior/thesis interval reaches <= 1",
                         "ours": f"{p['cep50_ratio']:.3f} {_ci2(p['cep50_ratio_ci'])}",
-                        "passed": p["cep50_ratio_ci"][0] <= 1.0, "why": ""})
+                        "passed": p["cep50_ratio_ci"][0] <= 1.0,
+                        "why": "the prior-only expected-value optimizer's drift model (quasi-"
+                               "steady, ~3.5 m bias) is cruder than the thesis engine's "
+                               f"predictor: ratio {p['cep50_ratio']:.2f} over "
+                               f"{r[setup][model]['thesis']['runs']} runs"})
     for c in out:
         c["passed"] = bool(c["passed"])
         if c["passed"]:
