@@ -100,7 +100,7 @@ def _print_impacts(result, name):
 def demo(
     out: Path = typer.Option(Path("airdrop-demo"), help="folder for the demo's outputs"),
     runs: Optional[int] = typer.Option(None, min=1, help="drops of the dispersion and Monte "
-                                       "Carlo runs per policy (default 500)"),
+                                       "Carlo runs per policy (default 300)"),
     workers: Optional[int] = typer.Option(None, min=1, help="Monte Carlo worker processes "
                                           "(default: all cores)"),
 ):

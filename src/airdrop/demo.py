@@ -107,7 +107,7 @@ def run_demo(out_dir, runs: int | None = None, *, progress=None,
     out_dir : path
         Folder for the outputs (created).
     runs : int, optional
-        Drops of the dispersion and runs per policy of the study (default: the scenario's, 500).
+        Drops of the dispersion and runs per policy of the study (default: the scenario's, 300).
     progress : callable, optional
         ``progress(stage, done, total)``, as for :func:`airdrop.study.run_study`.
     workers : int, optional

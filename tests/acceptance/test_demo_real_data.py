@@ -16,7 +16,7 @@ from airdrop.costmap import load_map
 from airdrop.scenario import resolve_path
 from airdrop.wind import WindProfile
 
-RUNS = 100  # as .ci/run; the default is 500
+RUNS = 100  # as .ci/run; the default is 300
 
 
 def test_bundled_profile_is_the_p3_dropsonde():
