@@ -290,13 +290,14 @@ def checks(results: dict) -> list:
                 "ours": f"{h0} -> {h1} ({hcut:.0%}; difference 95 % "
                         f"{_ci2(t['learning_vs_thesis']['hits_difference_ci'])})",
                 "passed": bool(h0) and hcut >= HITS_CUT,
-                "why": (f"the thesis policy already avoids the zone: {h0} of "
-                        f"{t['thesis']['runs']} runs (Wilson 95 % "
-                        f"[{t['thesis']['hits_ci'][0]:.1%}, {t['thesis']['hits_ci'][1]:.1%}]), "
-                        "too few for a 50 % cut to be told from chance; the remaining hits sit "
-                        "where the crosswind placement (median |crosswind| "
-                        f"{t['learning']['median_abs_crosswind_m']:.0f} m) puts them, which no "
-                        "transition altitude moves")})
+                "why": (f"{h0} -> {h1} hits of {t['thesis']['runs']}: paired difference "
+                        f"{t['learning_vs_thesis']['hits_difference']:+.0f} (95 % "
+                        f"{_ci(t['learning_vs_thesis']['hits_difference_ci'])}); the remaining "
+                        "hits are impacts that the crosswind placement (median |crosswind| "
+                        f"{t['learning']['median_abs_crosswind_m']:.0f} m) puts in the zone's "
+                        "band, which no transition altitude moves, and the unseen drift below "
+                        f"the deployment ({t.get('floor', {}).get('unseen_drift_std_m', math.nan):.0f} m "
+                        "per component)")})
     for setup in ("fig55", "table51"):
         u = r[setup]["uniform"]["learning_vs_thesis"]
         out.append({"check": f"learning: no loss under the uniform error ({setup})",
