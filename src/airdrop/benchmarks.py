@@ -196,7 +196,7 @@ def _dask_figures(quick: bool, n: int | None = None) -> dict:
     out = subprocess.run([sys.executable, "-c", _DASK_SCRIPT, str(n)], capture_output=True,
                          text=True, check=True)
     fig = json.loads(out.stdout.strip().splitlines()[-1])
-    tag = {200_000: "200k", 2_000_000: "2m"}.get(n, str(n))
+    tag = {200_000: "200k", 500_000: "500k", 2_000_000: "2m"}.get(n, str(n))
     return {f"planner_{tag}_dask2_s": fig["dask_s"], f"planner_{tag}_local_s": fig["local_s"],
             f"planner_{tag}_dask2_overhead_pct": 100.0 * (fig["dask_s"] / fig["local_s"] - 1.0),
             f"planner_{tag}_dask2_identical": fig["identical"]}
