@@ -99,16 +99,18 @@ def test_dask_slices_identical_to_serial(cluster, estimator):
 def onboard_policy():
     unc = airdrop.Uncertainty(wind_direction_offset_rad=normal(0.0, 0.0))
     slices = plan(DIST, WIND, uncertainty=unc, settings=PlannerSettings(
-        samples=20_000, smooth_bins=2.0)).slices
+        samples=10_000, smooth_bins=2.0)).slices
+    # 2 Hz updates (the campaign's sensor rate below): the same decisions code, fewer calls
     return OnboardPolicy(OnboardConfig(SliceTable.from_slices(slices),
-                                       WindColumn.from_wind_field(WIND)))
+                                       WindColumn.from_wind_field(WIND), update_interval_s=0.5))
 
 
 def _campaign(policies, **kw):
     spec = CampaignSpec(runs=12, seed=5, release_xy_m=(0.0, TARGET[1] - 600.0),
                         release_half_width_m=(0.0, 170.0), release_altitude_m=2000.0,
                         perturb=("main_drag_coefficient", "wind_magnitude_scale"))
-    return run_campaign(policies, WIND, spec, target_xy=TARGET, chunk_runs=4, **kw)
+    return run_campaign(policies, WIND, spec, target_xy=TARGET, chunk_runs=6, sensor_rate_hz=2.0,
+                        **kw)
 
 
 def _same_campaign(a, b):
