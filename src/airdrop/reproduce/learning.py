@@ -44,8 +44,9 @@ LENGTH_M = 1000.0
 #: Sensor noise of every policy's measurements (white, per component at 10 Hz).
 VELOCITY_NOISE_MPS = 0.1
 POSITION_NOISE_M = 2.0
-#: Runs per campaign (full, --quick).
-RUNS = {False: 500, True: 12}
+#: Runs per campaign (full, --quick).  --quick keeps 6: the learning policy's updates cost ~5 ms
+#: each at 10 Hz, and this part runs beside all the others in --quick's 3-minute budget.
+RUNS = {False: 500, True: 6}
 #: Planner samples (full, --quick): the benchmark's N, enough for smooth slices with
 #: ``smooth_bins``; the full reproduction's 500,000 would double the part's planning time.
 SAMPLES = {False: 200_000, True: 20_000}
@@ -250,7 +251,9 @@ def run_learning(sz: Sizes, out: Path, say) -> Part:
         "position component at 10 Hz, for every policy.  `thesis` = the onboard optimizer "
         "(`optimized`), `learning_prior` = the learning optimizer with estimation off.  The "
         "Fig. 5.5 setup uses the release range calibrated as in part 3; Table 5.1 the Case 7 "
-        "plan (exclusion planned), `fixed` being Case 5.  Ratios and hit differences: paired "
+        "plan (exclusion planned) with the release box about the mid-window CARP (the box "
+        "this comparison was measured on; Cases 5-8 now centre it where the fixed drop lands "
+        "on the target), `fixed` at 625 m.  Ratios and hit differences: paired "
         "bootstrap over the same runs."]
     return Part("learning", results, figs, notes, diagnostics=diag,
                 seconds=time.perf_counter() - t0)
