@@ -23,6 +23,27 @@ def existing_file(path, what: str) -> Path:
     return p
 
 
+def open_netcdf(path, what: str, variables=()):
+    """Open an existing netCDF file for reading (netCDF4), checking it holds ``variables``.
+
+    ``what`` names the format in the messages (e.g. ``"WRF output"``).  Returns the open
+    ``netCDF4.Dataset``; use it in a ``with`` block.
+    """
+    import netCDF4
+
+    p = existing_file(path, f"{what} netCDF")
+    try:
+        ds = netCDF4.Dataset(p)
+    except OSError:
+        raise InputError("wind.file", str(p), f"must be a netCDF file ({what})") from None
+    try:
+        require_variables(p, variables, set(ds.variables), what)
+    except InputError:
+        ds.close()
+        raise
+    return ds
+
+
 def require_variables(path: Path, names, present, what: str):
     """Raise if any of ``names`` is not among ``present`` (the variables a file holds)."""
     missing = [n for n in names if n not in present]

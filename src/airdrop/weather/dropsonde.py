@@ -19,7 +19,7 @@ import numpy as np
 
 from .. import frame
 from ..errors import InputError
-from .checks import MAX_GROUND_GAP_M, existing_file, masked_to_nan, require_variables
+from .checks import MAX_GROUND_GAP_M, existing_file, masked_to_nan, open_netcdf, require_variables
 from .profiles import profile_from_samples
 
 #: Seconds after launch whose D-file winds still carry the aircraft's motion (ASPEN's
@@ -61,19 +61,11 @@ def read_aspen_netcdf(path, *, altitude_variable: str = "alt", ground_elevation_
     MeasuredProfile
         With ``track`` (time_s, latitude_deg, longitude_deg, altitude_m along ``time_s``).
     """
-    import netCDF4
-
     path = existing_file(path, "dropsonde netCDF")
     if altitude_variable not in ("alt", "gpsalt"):
         raise InputError("altitude_variable", altitude_variable, "must be 'alt' or 'gpsalt'")
-    try:
-        ds = netCDF4.Dataset(path)
-    except OSError:
-        raise InputError("wind.file", str(path), "must be a netCDF file (ASPEN dropsonde)") \
-            from None
-    with ds:
+    with open_netcdf(path, "ASPEN dropsonde", ("time", "u_wind", "v_wind")) as ds:
         names = set(ds.variables)
-        require_variables(path, ("time", "u_wind", "v_wind"), names, "dropsonde")
         alt_name = altitude_variable if altitude_variable in names else \
             ("gpsalt" if "gpsalt" in names else "alt")
         require_variables(path, (alt_name,), names, "dropsonde")

@@ -13,8 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import InputError
-from .checks import MAX_GROUND_GAP_M, existing_file, require_variables
+from .checks import MAX_GROUND_GAP_M, open_netcdf
 from .gridding import columns_to_grid, default_box
 from .projection import to_local
 from .wrf import _at_time, _times, rotate
@@ -31,16 +30,8 @@ def read_met_em(path, *, origin=None, box_m=None, resolution_m=None,
     Parameters are those of :func:`airdrop.weather.wrf.read_wrfout` (one time per file, so no
     ``time``).  The vertical velocity is zero (met_em files carry none).
     """
-    import netCDF4
-
-    path = existing_file(path, "WPS met_em netCDF")
-    try:
-        ds = netCDF4.Dataset(path)
-    except OSError:
-        raise InputError("wind.file", str(path), "must be a netCDF file (WPS met_em)") from None
-    with ds:
+    with open_netcdf(path, "WPS met_em", MET_EM_VARIABLES) as ds:
         ds.set_auto_mask(False)
-        require_variables(path, MET_EM_VARIABLES, set(ds.variables), "WPS met_em")
         time = str(_times(ds)[0])
         get = lambda name: _at_time(ds[name], 0, 0, 0.0)  # noqa: E731
         UU, VV, ght, hgt = get("UU"), get("VV"), get("GHT"), get("HGT_M")

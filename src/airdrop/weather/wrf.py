@@ -23,7 +23,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..wind import GridWind
-from .checks import MAX_GROUND_GAP_M, existing_file, require_variables
+from .checks import MAX_GROUND_GAP_M, open_netcdf
 from .gridding import columns_to_grid, default_box
 from .projection import LATLON, earth_relative, earth_relative_cos_sin, rotation_angle, to_local
 
@@ -62,16 +62,8 @@ def read_wrfout(path, *, time=None, origin=None, box_m=None, resolution_m=None,
     GridWind
         With a ``source`` dict (time, origin, box, model levels, terrain range).
     """
-    import netCDF4
-
-    path = existing_file(path, "WRF output netCDF")
-    try:
-        ds = netCDF4.Dataset(path)
-    except OSError:
-        raise InputError("wind.file", str(path), "must be a netCDF file (WRF output)") from None
-    with ds:
+    with open_netcdf(path, "WRF output", WRF_VARIABLES) as ds:
         ds.set_auto_mask(False)
-        require_variables(path, WRF_VARIABLES, set(ds.variables), "WRF output")
         times = _times(ds)
         (i0, i1), f = select_time(times, time)
         attrs = {a: ds.getncattr(a) for a in ds.ncattrs()}
