@@ -53,15 +53,17 @@ def fixed_release_centre(sz: Sizes) -> tuple[np.ndarray, float]:
     sc = parse_scenario(exclusion_scenario(sz, with_exclusion=True, policies=["fixed"]),
                         "cases 5-8")
     wind = sc.wind.build(Path("."), sc.release.altitude_m)
-    fixed = FixedAltitude(sc.transition.altitude_m)
-    r = simulate(Release(0.0, 0.0, sc.release.altitude_m), fixed, wind,
-                 vehicle=sc.vehicle.build(), atmosphere=sc.atmosphere.build())
-    centre = np.asarray(EXCL_TARGET, float) - r.impact_xy[0]
-    found = carp(np.asarray(EXCL_TARGET, float), wind, sc.release.altitude_m,
-                 vehicle=sc.vehicle.build(), atmosphere=sc.atmosphere.build())
-    r = simulate(Release(*found.release_xy_m, sc.release.altitude_m), fixed, wind,
-                 vehicle=sc.vehicle.build(), atmosphere=sc.atmosphere.build())
-    return centre, float(np.hypot(*(r.impact_xy[0] - np.asarray(EXCL_TARGET))))
+    env = {"vehicle": sc.vehicle.build(), "atmosphere": sc.atmosphere.build()}
+    target = np.asarray(EXCL_TARGET, float)
+
+    def fixed_impact(xy):
+        r = simulate(Release(*xy, sc.release.altitude_m),
+                     FixedAltitude(sc.transition.altitude_m), wind, **env)
+        return r.impact_xy[0]
+
+    centre = target - fixed_impact((0.0, 0.0))
+    found = carp(target, wind, sc.release.altitude_m, **env)
+    return centre, float(np.hypot(*(fixed_impact(found.release_xy_m) - target)))
 
 
 def run_exclusion(sz: Sizes, out: Path, say) -> Part:
