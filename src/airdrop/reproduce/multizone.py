@@ -7,18 +7,19 @@ sampled from phi_d(z) (Eq. 36).  Every run is released from (0, 1016) m; the the
 
 from __future__ import annotations
 
+import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
 
+from ..planner import line_of_control
 from ..plotting import plot_campaign
 from ..policy import FixedAltitude
 from ..scenario import parse_scenario
 from ..simulate import Release, simulate
 from ..study import run_study
 from ..wind import ConstantWind
-from ..planner import line_of_control
 from .cases import (MULTIZONE_CHOICE, MZ9_MARGIN_M, MZ10_GAP_M, MZ10_MARGIN_M, MZ_FIXED_M,
                     MZ_HALF_WIDTH_M, MZ_RELEASE, Sizes, multizone_geometry, multizone_scenario)
 from .exports import write_case
@@ -64,7 +65,10 @@ def run_multizone(sz: Sizes, out: Path, say) -> Part:
             d["montecarlo"].update(policies=["optimized"], perturb=[],
                                    runs=sz.case9_nominal_runs)
             say(f"Case 9: {sz.case9_nominal_runs} nominal drops (no parameter drawn)")
-            nom = run_study(parse_scenario(d, "case 9, nominal drops")).campaign.metrics
+            with tempfile.TemporaryDirectory() as tmp:     # the plan just made, not a new one
+                st.slices["optimized"].save(Path(tmp) / "slices.nc")
+                d["onboard"] = {**d.get("onboard", {}), "slices": str(Path(tmp) / "slices.nc")}
+                nom = run_study(parse_scenario(d, "case 9, nominal drops")).campaign.metrics
             results["case9"].update(u1_nominal_drops=nom["optimized"]["fraction_U1"],
                                     u2_nominal_drops=nom["optimized"]["fraction_U2"],
                                     runs_nominal_drops=nom["optimized"]["runs"])
