@@ -401,6 +401,9 @@ class MonteCarloSpec(_Model):
                                              "default the thesis's uniform scale/offset")
     learning_draws: int = Field(64, ge=1, le=4096, description="posterior draws per decision "
                                 "of the learning policy")
+    learning_exclusion_penalty: float = Field(
+        0.0, ge=0.0, le=100.0, description="value of the learning policy's ground map inside "
+        "the exclusion zones, as a negative fraction of its peak (0: phi_PI = 0 there)")
 
     @model_validator(mode="after")
     def _checks(self):

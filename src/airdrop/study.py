@@ -204,7 +204,8 @@ def run_study(sc: Scenario, base: Path | None = None, *, progress=None,
 
             policies[name] = learning_policy(
                 configs["optimized"], distribution, vehicle, uncertainty, mc.perturb,
-                wind_error, estimate=name == "learning", draws=mc.learning_draws, seed=mc.seed)
+                wind_error, estimate=name == "learning", draws=mc.learning_draws, seed=mc.seed,
+                exclusion_penalty=mc.learning_exclusion_penalty)
         else:
             policies[name] = OnboardPolicy(configs[name])
 

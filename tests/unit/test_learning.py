@@ -230,3 +230,22 @@ def test_learning_config_is_checked():
     with pytest.raises(ValueError, match="estimator.length_m"):
         EstimatorConfig(length_m=0.0)
     assert isinstance(c.main, DrogueParams)
+
+
+def test_exclusion_penalty_marks_the_zones_below_zero():
+    """``ground_map(..., exclusion_penalty=p)``: -p times the map's peak inside the exclusion
+    zones, phi_PI unchanged outside; 0 leaves the thesis's map (zero in the zones); a negative
+    penalty is one clear error."""
+    from airdrop.distributions import Gaussian, ImpactDistribution, Region
+    from airdrop.montecarlo.learning import ground_map
+
+    zone = Region.rectangle(60.0, 140.0, -75.0, 75.0)
+    dist = ImpactDistribution([Gaussian((0.0, 0.0), ((1e5, 0.0), (0.0, 1e5)))], exclusions=[zone])
+    plain, pen = ground_map(dist), ground_map(dist, exclusion_penalty=2.0)
+    peak = plain.values.max()
+    assert plain.at(100.0, 0.0) == 0.0
+    np.testing.assert_allclose(pen.at(100.0, 0.0), -2.0 * peak)
+    np.testing.assert_allclose(pen.at(-200.0, 30.0), plain.at(-200.0, 30.0))
+    np.testing.assert_allclose(pen.at(-200.0, 30.0), dist.pdf(-200.0, 30.0), rtol=1e-3)
+    with pytest.raises(InputError, match="learning_exclusion_penalty"):
+        ground_map(dist, exclusion_penalty=-1.0)

@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..distributions import ImpactDistribution
+from ..errors import InputError
 from ..onboard import DrogueParams, OnboardConfig
 from ..onboard.estimator import EstimatorConfig
 from ..onboard.learning import GroundMap, LearningConfig, LearningPolicy
@@ -20,16 +21,36 @@ def _std(law) -> float:
     return float(law.frozen().std())
 
 
-def ground_map(distribution: ImpactDistribution, step_m: float = 5.0) -> GroundMap:
-    """phi_PI on a grid over the distribution's support box (plus one step)."""
+def ground_map(distribution: ImpactDistribution, step_m: float = 5.0,
+               exclusion_penalty: float = 0.0) -> GroundMap:
+    """phi_PI on a grid over the distribution's support box (plus one step).
+
+    ``exclusion_penalty`` (>= 0, a fraction of the map's peak): the value inside the
+    distribution's exclusion zones is ``-exclusion_penalty * max(phi_PI)`` instead of 0, so an
+    expected-value decision weighs a landing in a zone as worse than one outside the support
+    (0: the thesis's phi_PI = 0 there)."""
     x0, x1, y0, y1 = distribution.bounds()
-    return GroundMap.from_function(distribution.pdf, (x0 - step_m, x1 + step_m),
-                                   (y0 - step_m, y1 + step_m), step_m)
+    gm = GroundMap.from_function(distribution.pdf, (x0 - step_m, x1 + step_m),
+                                 (y0 - step_m, y1 + step_m), step_m)
+    if not exclusion_penalty or not distribution.exclusions:
+        return gm
+    if not float(exclusion_penalty) >= 0.0:
+        raise InputError("montecarlo.learning_exclusion_penalty", exclusion_penalty,
+                         "must be >= 0")
+    nx, ny = gm.values.shape
+    X, Y = np.meshgrid(gm.x0_m + gm.dx_m * np.arange(nx), gm.y0_m + gm.dy_m * np.arange(ny),
+                       indexing="ij")
+    inside = np.zeros(X.shape, bool)
+    for r in distribution.exclusions:
+        inside |= r.contains(X.ravel(), Y.ravel()).reshape(X.shape)
+    v = np.where(inside, -float(exclusion_penalty) * float(gm.values.max()), gm.values)
+    return GroundMap(gm.x0_m, gm.y0_m, gm.dx_m, gm.dy_m, v)
 
 
 def learning_config(base: OnboardConfig, distribution: ImpactDistribution, vehicle: Vehicle,
                     uncertainty: Uncertainty, perturb, wind_error=None, *,
-                    estimate: bool = True, draws: int = 64, seed: int = 0) -> LearningConfig:
+                    estimate: bool = True, draws: int = 64, seed: int = 0,
+                    exclusion_penalty: float = 0.0) -> LearningConfig:
     """A :class:`LearningConfig` whose prior matches what the campaign draws.
 
     Parameters
@@ -44,6 +65,8 @@ def learning_config(base: OnboardConfig, distribution: ImpactDistribution, vehic
     wind_error : WindErrorModel, optional
         The truth model: its ``sigma_mps``/``length_m`` (correlated), whether the uniform part is
         kept, and its sensor noise.
+    exclusion_penalty : float
+        See :func:`ground_map` (0: phi_PI = 0 in the exclusion zones, as the thesis).
     """
     perturb = set(perturb)
     uniform = wind_error is None or wind_error.on_top_of_uniform
@@ -63,7 +86,8 @@ def learning_config(base: OnboardConfig, distribution: ImpactDistribution, vehic
     sigma_cd = _std(uncertainty.main_drag_coefficient) if "main_drag_coefficient" in perturb \
         else 0.0
     top = float(np.clip(base.max_altitude_m, base.z_max_m + base.z_inf_m + 100.0, 12000.0))
-    return LearningConfig(base, ground_map(distribution), main, sigma_cd, est,
+    return LearningConfig(base, ground_map(distribution, exclusion_penalty=exclusion_penalty),
+                          main, sigma_cd, est,
                           estimate=estimate, draws=draws, grid_top_m=min(top, 8000.0),
                           seed=seed)
 
