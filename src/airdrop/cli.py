@@ -436,7 +436,8 @@ def reproduce(
         table.add_column(col)
     for c in doc["checks"]:
         table.add_row(Text(c["check"]), Text(c["ours"]),
-                      Text({True: "met", False: "NOT met", None: "blocked"}[c["passed"]]))
+                      Text("out of reach" if c.get("impossible") else
+                           {True: "met", False: "NOT met", None: "blocked"}[c["passed"]]))
     console.print(table)
     console.print(f"report written to {(out / 'report.md').resolve()}, results to "
                   f"{(out / 'results.json').resolve()}; {doc['meta']['seconds']:.0f} s")

@@ -35,6 +35,7 @@ from ..study import run_study
 from .cases import EXCL_RECT, EXCL_TARGET, FIG55_TARGET, Sizes, exclusion_scenario, fig55_scenario
 from .dispersion import calibrate_half_width, nominal_drift_m
 from .exports import write_case
+from . import oracle
 from .part import Part
 from .report import wilson
 
@@ -142,19 +143,6 @@ def irreducible_floor(config_policy, z_t_m: float, z_inf_m: float, *, draws: int
     return float(np.sqrt(np.mean(np.var(drift, axis=0))))
 
 
-def best_altitude_cep50(crosswind_m, unseen_std_m: float, *, samples: int = 200_000,
-                        seed: int = 0) -> float:
-    """50 % CEP [m] of a transition policy that removed every along-wind error except the
-    unseen drift below the deployment (normal, ``unseen_std_m``), with the crosswind errors
-    ``crosswind_m`` as flown (no transition altitude moves an impact across the line of
-    control): a lower bound for any transition policy in that campaign."""
-    c = np.asarray(crosswind_m, float)
-    c = c[np.isfinite(c)]
-    rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(5,)))
-    return float(np.median(np.hypot(rng.choice(c, samples),
-                                    unseen_std_m * rng.standard_normal(samples))))
-
-
 def _run_setup(name, scenario_of, target, excl, downwind_of, sz, out, say, seed):
     """Both truth models for one setup; the slices are planned once."""
     res, figs, diag = {}, [], {}
@@ -203,15 +191,15 @@ def _run_setup(name, scenario_of, target, excl, downwind_of, sz, out, say, seed)
                          seed=seed)
     z_dep = diag["correlated_median_deployment_m"] - study.z_inf_m
     s = irreducible_floor(lp, z_dep, study.z_inf_m)
-    xy = _xy(study.campaign, "learning")
-    cross = (xy - np.asarray(target)) @ np.array([-down[1], down[0]])
     res["correlated"]["floor"] = {
         "deployment_z_t_m": z_dep, "unseen_drift_std_m": s,
         "cep50_floor_m": 1.1774 * s,
-        "best_altitude_policy_cep50_m": best_altitude_cep50(cross, s, seed=seed),
-        "note": "correlated error below the deployment altitude, known exactly at it; "
-                "best_altitude_policy: every along-wind error removed but that, the "
-                "crosswind errors as flown"}
+        "note": "correlated error below the deployment altitude, known exactly at it"}
+    say(f"learning, {name}: the per-drop bounds (every drop flown at every deployment "
+        "altitude of the window)")
+    res["correlated"]["bound"] = oracle.bounds(
+        study, exclusion=EXCL_RECT if excl is not None else None,
+        reference_cep50_m=res["correlated"]["thesis"]["cep50_m"], cut=CEP_CUT)
     tmp.cleanup()
     return res, figs, diag
 
@@ -272,22 +260,19 @@ def checks(results: dict) -> list:
         return out
     f = r["fig55"]["correlated"]["learning_vs_thesis"]
     cut = 1.0 - f["cep50_ratio"]
-    floor = r["fig55"]["correlated"].get("floor", {})
+    bd = r["fig55"]["correlated"].get("bound", {})
+    th = r["fig55"]["correlated"]["thesis"]["cep50_m"]
     out.append({"check": "learning: Fig. 5.5 CEP50 cut, correlated error",
                 "requirement": f">= {CEP_CUT:.0%} of the thesis policy's",
                 "ours": f"{cut:.1%} (ratio {f['cep50_ratio']:.3f}, 95 % {_ci2(f['cep50_ratio_ci'])})",
                 "passed": cut >= CEP_CUT,
-                "why": "" if cut >= CEP_CUT else (
-                    f"crosswind errors (median |crosswind| "
-                    f"{r['fig55']['correlated']['learning']['median_abs_crosswind_m']:.1f} m) "
-                    "cannot be corrected by any transition altitude, and the error below the "
-                    f"deployment is unseen ({floor.get('unseen_drift_std_m', math.nan):.1f} m "
-                    "per component): no transition policy gets below CEP50 "
-                    f"{floor.get('best_altitude_policy_cep50_m', math.nan):.1f} m, a cut of "
-                    f"{1 - floor.get('best_altitude_policy_cep50_m', math.nan) / r['fig55']['correlated']['thesis']['cep50_m']:.0%}")})
+                "impossible": bool(cut < CEP_CUT and bd.get("causal_cep50_m", 0.0)
+                                   > bd.get("target_cep50_m", math.inf)),
+                "why": "" if cut >= CEP_CUT else _cep_why(r, bd, th)})
     t = r["table51"]["correlated"]
     h0, h1 = t["thesis"]["hits"], t["learning"]["hits"]
     hcut = 1.0 - h1 / h0 if h0 else math.nan
+    bt = t.get("bound", {})
     out.append({"check": "learning: Table 5.1 exclusion hits cut, correlated error",
                 "requirement": f">= {HITS_CUT:.0%} of the thesis policy's",
                 "ours": f"{h0} -> {h1} ({hcut:.0%}; difference 95 % "
@@ -295,12 +280,10 @@ def checks(results: dict) -> list:
                 "passed": bool(h0) and hcut >= HITS_CUT,
                 "why": (f"{h0} -> {h1} hits of {t['thesis']['runs']}: paired difference "
                         f"{t['learning_vs_thesis']['hits_difference']:+.0f} (95 % "
-                        f"{_ci(t['learning_vs_thesis']['hits_difference_ci'])}); the remaining "
-                        "hits are impacts that the crosswind placement (median |crosswind| "
-                        f"{t['learning']['median_abs_crosswind_m']:.0f} m) puts in the zone's "
-                        "band, which no transition altitude moves, and the unseen drift below "
-                        f"the deployment ({t.get('floor', {}).get('unseen_drift_std_m', math.nan):.0f} m "
-                        "per component)")})
+                        f"{_ci(t['learning_vs_thesis']['hits_difference_ci'])}); "
+                        + _hits_why(bt, h0))})
+    out[-1]["impossible"] = bool(not out[-1]["passed"] and bt
+                                 and bt["causal_hits"] > (1.0 - HITS_CUT) * h0)
     for setup in ("fig55", "table51"):
         u = r[setup]["uniform"]["learning_vs_thesis"]
         out.append({"check": f"learning: no loss under the uniform error ({setup})",
@@ -325,6 +308,37 @@ def checks(results: dict) -> list:
         if c["passed"]:
             c["why"] = ""
     return out
+
+
+def _cep_why(r, bd, th) -> str:
+    """Why the Fig. 5.5 correlated CEP50 cut falls short, from the per-drop bounds."""
+    if not bd:
+        return "no per-drop bound computed"
+    reach = bd["causal_cep50_m"] > bd["target_cep50_m"]
+    gain = (th - r["fig55"]["correlated"]["learning"]["cep50_m"]) / (th - bd["causal_cep50_m"])
+    return ((f"out of reach of any policy that decides on what it has seen: an oracle knowing "
+             if reach else "within reach in principle: an oracle knowing ")
+            + "each drop's C_d, wind scale and direction and the wind error at its deployment "
+            f"altitude exactly, choosing per drop, lands an expected "
+            f"{bd['causal_fraction_within_target']:.1%} (+-"
+            f"{bd['causal_fraction_within_target_sd']:.1%}) of the runs within the target's "
+            f"{bd['target_cep50_m']:.1f} m (its CEP50 >= {bd['causal_cep50_m']:.1f} m, a cut "
+            f"of {1 - bd['causal_cep50_m'] / th:.0%}); only a clairvoyant that also knows the "
+            f"wind below its deployment reaches {bd['clairvoyant_cep50_m']:.1f} m "
+            f"({1 - bd['clairvoyant_cep50_m'] / th:.0%}); the learning policy gets "
+            f"{gain:.0%} of the gain the oracle bound leaves")
+
+
+def _hits_why(bt, h0) -> str:
+    if not bt:
+        return "no per-drop bound computed"
+    if bt["causal_hits"] > (1.0 - HITS_CUT) * h0:
+        return (f"out of reach: even the per-drop oracle (C_d and the wind at the deployment "
+                f"known) expects {bt['causal_hits']:.1f} hits")
+    return (f"within reach in principle: the per-drop oracle (C_d and the wind at the "
+            f"deployment known) expects {bt['causal_hits']:.2f} hits, so the hits left come "
+            "from the posterior's uncertainty (the lag-limited wind at the deployment, the "
+            "unknown C_d) against the objective's pull towards the target beside the zone")
 
 
 def _ci2(v):
@@ -360,8 +374,20 @@ def render(results: dict, part) -> list:
         if fl:
             L.append(f"- unseen drift below the deployment (z_t ~ {fl['deployment_z_t_m']:.0f} m)"
                      f": {fl['unseen_drift_std_m']:.1f} m per component, CEP50 floor "
-                     f"{fl['cep50_floor_m']:.1f} m; best any transition policy can do with the "
-                     f"crosswind errors as flown: {fl['best_altitude_policy_cep50_m']:.1f} m")
+                     f"{fl['cep50_floor_m']:.1f} m")
+        bd = r[setup]["correlated"].get("bound")
+        if bd:
+            L.append(
+                f"- per-drop bounds (`reproduce.oracle`: the {bd['runs']} drops flown at every "
+                f"deployment altitude of the window, every {bd['deployment_grid_m'][2]:g} m): "
+                f"causal oracle (C_d, wind scale/direction and the error at the deployment "
+                f"known) CEP50 >= {bd['causal_cep50_m']:.1f} m, expected fraction within the "
+                f"30 % target ({bd['target_cep50_m']:.1f} m) "
+                f"{bd['causal_fraction_within_target']:.1%} +- "
+                f"{bd['causal_fraction_within_target_sd']:.1%}; clairvoyant (the whole "
+                f"truth) CEP50 {bd['clairvoyant_cep50_m']:.1f} m"
+                + (f"; hits: causal oracle {bd['causal_hits']:.2f} expected, clairvoyant "
+                   f"{bd['clairvoyant_hits']}" if "causal_hits" in bd else ""))
         L.append("")
     L += [f"Choices: {n}" for n in part.notes] + [""]
     L += [f"![{c}]({p})" for c, p in part.figures] + [""]

@@ -381,6 +381,8 @@ def render(results: dict, parts: dict, checklist: list, verdict_map: dict, meta:
           "|---|---|---|---|---|"]
     for c in checklist:
         res = {True: "met", False: "**NOT met**", None: "blocked"}[c["passed"]]
+        if c.get("impossible"):
+            res = "**NOT met: out of reach** (bound)"
         L.append(f"| {c['check']} | {c['requirement']} | {c['ours']} | {res} | {c['why']} |")
     if quick:
         L += ["", "(--quick: the checks are meant for the full run; with these sizes they show "
