@@ -24,13 +24,20 @@ REQUIRED = (
     + [f"backprop.case2.{k}" for k in ("mean_error_m", "exclusion_fraction")]
     + [f"bvp.{w}.{s}.{k}" for w in ("constant", "stick", "grid3d") for s in ("ssm", "mssm", "fast")
        for k in ("runs", "not_converged", "mean_iterations", "mean_miss_m", "seconds_per_solve")]
-    + [f"dispersion.{p}.{k}" for p in ("fixed", "optimized", "reference") for k in POLICY_KEYS]
+    + [f"dispersion.{p}.{k}" for p in ("fixed", "optimized", "reference",
+                                         "optimized_no_uncertainty") for k in POLICY_KEYS]
     + [f"exclusion.case{c}.{k}" for c in (5, 6, 7, 8) for k in ("cep50_m", "hits", "runs")]
     + [f"multizone.case9.{k}" for k in ("u1", "u2", "runs")]
     + [f"multizone.case10.{k}" for k in ("u1", "u2", "outside", "runs")]
     + [f"roads.{p}.{k}" for p in ("fixed", "optimized")
        for k in ("mean_m", "median_m", "max_m", "runs")]
     + ["roads.median_reduction"]
+    + [f"learning.{s}.{m}.{p}.cep50_m" for s in ("fig55", "table51")
+       for m in ("uniform", "correlated") for p in ("fixed", "thesis", "learning",
+                                                    "learning_prior")]
+    + [f"learning.{s}.correlated.bound.{k}" for s in ("fig55", "table51")
+       for k in ("causal_cep50_m", "clairvoyant_cep50_m", "causal_fraction_within_target")]
+    + ["learning.table51.correlated.bound.causal_hits"]
 )
 FIGURES = ("fig5_1_backprop_case1", "fig5_2_backprop_case2", "fig5_3_altitude_downrange",
            "fig5_4_phi_d", "fig5_5_dispersion", "fig5_5_reference", "fig5_6_trade_study",

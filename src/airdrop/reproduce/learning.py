@@ -55,6 +55,15 @@ POLICIES = ("fixed", "optimized", "learning", "learning_prior")
 #: Names in results.json (``optimized`` is the thesis policy).
 NAMES = {"fixed": "fixed", "optimized": "thesis", "learning": "learning",
          "learning_prior": "learning_prior"}
+#: The learning policies' exclusion penalty in the Table 5.1 setup (a hit valued at minus the
+#: map's peak, :func:`airdrop.montecarlo.learning.ground_map`).  Chosen before this part's runs,
+#: on tuning campaigns of other seeds (1234 and 4321, 500 runs each, correlated error) as the
+#: smallest of 0, 1, 2, 4 whose hits were at most half the thesis policy's: thesis 35 hits,
+#: learning 22 / 14 / 10 for 0 / 1 / 2 (4: 4 hits against 17 on seed 1234 alone), CEP50
+#: ~185 / 192 / 195 m against the thesis's 193 m.
+EXCLUSION_PENALTY = 1.0
+#: Name of the estimation-off policy flown on the thesis's map (no exclusion penalty).
+PLAIN_PRIOR = "learning_prior_thesis_map"
 #: Targets of the issue.
 CEP_CUT, HITS_CUT = 0.30, 0.50
 
@@ -166,10 +175,27 @@ def _run_setup(name, scenario_of, target, excl, downwind_of, sz, out, say, seed)
             study.slices["optimized"].save(slices_path)
         camp = study.campaign
         down = downwind_of(study)
-        entry = {NAMES[p]: _policy_entry(camp, p, target, excl, down) for p in POLICIES}
+        names = list(POLICIES)
+        if d["montecarlo"].get("learning_exclusion_penalty", 0.0) > 0.0:
+            # estimation off on the thesis's own map as well: the only difference from the
+            # thesis policy is then the optimizer
+            d2 = {**d, "montecarlo": {**d["montecarlo"], "policies": ["learning_prior"],
+                                      "learning_exclusion_penalty": 0.0},
+                  "onboard": {**d.get("onboard", {}), "slices": str(slices_path)}}
+            say(f"learning, {name}, {model_name}: estimation off on the thesis's map")
+            extra = run_study(parse_scenario(d2, f"learning {name} {model_name} plain map"))
+            camp.impacts[PLAIN_PRIOR] = extra.campaign.impacts["learning_prior"]
+            camp.metrics[PLAIN_PRIOR] = extra.campaign.metrics["learning_prior"]
+            names.append(PLAIN_PRIOR)
+        entry = {NAMES.get(p, p): _policy_entry(camp, p, target, excl, down) for p in names}
         entry["learning_vs_thesis"] = _paired(camp, "optimized", "learning", target, excl, seed)
         entry["prior_vs_thesis"] = _paired(camp, "optimized", "learning_prior", target, excl,
                                            seed)
+        entry["learning_vs_prior"] = _paired(camp, "learning_prior", "learning", target, excl,
+                                             seed)
+        if PLAIN_PRIOR in names:
+            entry["prior_thesis_map_vs_thesis"] = _paired(camp, "optimized", PLAIN_PRIOR,
+                                                          target, excl, seed)
         entry["model"] = _wind_error_dict(model)
         res[model_name] = entry
         write_case(study, out / f"learning_{name}_{model_name}")
@@ -213,6 +239,12 @@ def _loc_downwind(study):
     return d / np.hypot(*d)
 
 
+def _table51_scenario(sz: Sizes) -> dict:
+    d = exclusion_scenario(sz, with_exclusion=True, policies=["fixed"])
+    d["montecarlo"]["learning_exclusion_penalty"] = EXCLUSION_PENALTY
+    return d
+
+
 def run_learning(sz: Sizes, out: Path, say) -> Part:
     t0 = time.perf_counter()
     drift = nominal_drift_m()
@@ -227,7 +259,7 @@ def run_learning(sz: Sizes, out: Path, say) -> Part:
         FIG55_TARGET, None, _fig55_downwind, sz, out, say, 55)
     figs += f
     results["table51"], f, diag["table51"] = _run_setup(
-        "table51", lambda: exclusion_scenario(sz, with_exclusion=True, policies=["fixed"]),
+        "table51", lambda: _table51_scenario(sz),
         EXCL_TARGET, excl, _loc_downwind, sz, out, say, 58)
     figs += f
     results["release_half_width_m"] = hw
@@ -242,7 +274,15 @@ def run_learning(sz: Sizes, out: Path, say) -> Part:
         "plan (exclusion planned) with the release box about the mid-window CARP (the box "
         "this comparison was measured on; Cases 5-8 now centre it where the fixed drop lands "
         "on the target), `fixed` at 625 m.  Ratios and hit differences: paired "
-        "bootstrap over the same runs."]
+        "bootstrap over the same runs.",
+        f"Table 5.1 setup: the learning policies value a landing in the exclusion zone at "
+        f"{-EXCLUSION_PENALTY:g} times the map's peak (`learning_exclusion_penalty` = "
+        f"{EXCLUSION_PENALTY:g}; the thesis's map has 0 there), chosen before these runs on "
+        "tuning campaigns of other seeds (1234, 4321; 500 runs each, correlated error) as the "
+        "smallest of 0, 1, 2, 4 that halved the thesis policy's hits there (thesis 35, "
+        "learning 22 / 14 / 10 for 0 / 1 / 2) at no CEP50 cost against the thesis (192 m "
+        "against 193 m); `learning_prior` flies the same map, so learning against "
+        "estimation off isolates what the filter learns."]
     return Part("learning", results, figs, notes, diagnostics=diag,
                 seconds=time.perf_counter() - t0)
 
@@ -282,7 +322,7 @@ def checks(results: dict) -> list:
                         f"{t['learning_vs_thesis']['hits_difference']:+.0f} (95 % "
                         f"{_ci(t['learning_vs_thesis']['hits_difference_ci'])}); "
                         + _hits_why(bt, h0))})
-    out[-1]["impossible"] = bool(not out[-1]["passed"] and bt
+    out[-1]["impossible"] = bool(not out[-1]["passed"] and bt and h0
                                  and bt["causal_hits"] > (1.0 - HITS_CUT) * h0)
     for setup in ("fig55", "table51"):
         u = r[setup]["uniform"]["learning_vs_thesis"]
@@ -293,11 +333,20 @@ def checks(results: dict) -> list:
                     "why": f"the learning policy's CEP50 is {u['cep50_ratio']:.2f} times the "
                            f"thesis policy's over {r[setup]['uniform']['thesis']['runs']} runs"})
         for model in ("uniform", "correlated"):
-            p = r[setup][model]["prior_vs_thesis"]
+            e = r[setup][model]
+            plain = "prior_thesis_map_vs_thesis" in e
+            p = e["prior_thesis_map_vs_thesis" if plain else "prior_vs_thesis"]
+            q = e["prior_vs_thesis"]
             out.append({"check": f"learning: estimation off no worse than thesis ({setup}, "
                                  f"{model})",
-                        "requirement": "CEP50 ratio learning_prior/thesis interval reaches <= 1",
-                        "ours": f"{p['cep50_ratio']:.3f} {_ci2(p['cep50_ratio_ci'])}",
+                        "requirement": "CEP50 ratio learning_prior/thesis interval reaches <= 1"
+                                       + (" (on the thesis's map, no exclusion penalty)"
+                                          if plain else ""),
+                        "ours": f"{p['cep50_ratio']:.3f} {_ci2(p['cep50_ratio_ci'])}"
+                                + (f"; with the learning policies' penalty "
+                                   f"{q['cep50_ratio']:.3f} {_ci2(q['cep50_ratio_ci'])}, hits "
+                                   f"{e['learning_prior']['hits']} against the thesis's "
+                                   f"{e['thesis']['hits']}" if plain else ""),
                         "passed": p["cep50_ratio_ci"][0] <= 1.0,
                         "why": "the prior-only expected-value optimizer's drift model (quasi-"
                                "steady, ~3.5 m bias) is cruder than the thesis engine's "
@@ -332,6 +381,8 @@ def _cep_why(r, bd, th) -> str:
 def _hits_why(bt, h0) -> str:
     if not bt:
         return "no per-drop bound computed"
+    if not h0:
+        return "the thesis policy had no hits to cut in these runs"
     if bt["causal_hits"] > (1.0 - HITS_CUT) * h0:
         return (f"out of reach: even the per-drop oracle (C_d and the wind at the deployment "
                 f"known) expects {bt['causal_hits']:.1f} hits")
@@ -356,7 +407,9 @@ def render(results: dict, part) -> list:
               "median abs crosswind [m] | mean along-wind [m] |",
               "|---|---|---:|---|---:|---:|---:|---:|"]
         for model in ("uniform", "correlated"):
-            for pol in ("fixed", "thesis", "learning", "learning_prior"):
+            for pol in ("fixed", "thesis", "learning", "learning_prior", PLAIN_PRIOR):
+                if pol not in r[setup][model]:
+                    continue
                 e = r[setup][model][pol]
                 L.append(f"| {model} | {pol} | {e['cep50_m']:.1f} | {_ci(e['cep50_ci_m'])} | "
                          f"{e['cep90_m']:.1f} | {e.get('hits', '')} | "
@@ -370,6 +423,18 @@ def render(results: dict, part) -> list:
                      f"{q['cep50_ratio']:.3f} {_ci2(q['cep50_ratio_ci'])}"
                      + (f"; hits learning - thesis {p['hits_difference']:+.0f} "
                         f"{_ci(p['hits_difference_ci'])}" if "hits_difference" in p else ""))
+            lp = r[setup][model].get("learning_vs_prior")
+            if lp:
+                L.append(f"- {model}: learning against estimation off (same map): CEP50 ratio "
+                         f"{lp['cep50_ratio']:.3f} {_ci2(lp['cep50_ratio_ci'])}"
+                         + (f", hits {lp['hits_difference']:+.0f} "
+                            f"{_ci(lp['hits_difference_ci'])}" if "hits_difference" in lp
+                            else ""))
+            pm = r[setup][model].get("prior_thesis_map_vs_thesis")
+            if pm:
+                L.append(f"- {model}: estimation off on the thesis's map (no penalty) / thesis: "
+                         f"CEP50 {pm['cep50_ratio']:.3f} {_ci2(pm['cep50_ratio_ci'])}, hits "
+                         f"{pm['hits_difference']:+.0f} {_ci(pm['hits_difference_ci'])}")
         fl = r[setup]["correlated"].get("floor")
         if fl:
             L.append(f"- unseen drift below the deployment (z_t ~ {fl['deployment_z_t_m']:.0f} m)"
