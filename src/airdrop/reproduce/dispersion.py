@@ -102,18 +102,20 @@ def _history_state(history, altitude_m):
     return float(h.time_s.values[r]), s[:3], s[3:], float(alt[r])
 
 
-def _examples(study, centre_y, half_width, params34):
+def _examples(study, centre_y, half_width, params34, config=None):
     """One batched closed-loop call for the figures and the diagnostic: Cases 3 and 4 (drawn
     C_d and wind magnitude, with histories) and three unperturbed drops from the release range
-    (centre and +- half of the half-width).  Returns (histories of Cases 3 and 4, case
-    results, nominal-drop diagnostic)."""
+    (centre and +- half of the half-width), under the optimizer on ``config`` (default the
+    study's ``optimized`` slices).  Returns (histories of Cases 3 and 4, case results,
+    nominal-drop diagnostic)."""
     wind, sc = study.wind, study.scenario
     ys = np.array([centre_y - 0.5 * half_width, centre_y, centre_y + 0.5 * half_width])
     nom = Parameters.nominal(study.vehicle.main.drag_coefficient, ys.size)
     params = Parameters(*(np.concatenate([getattr(params34, k), getattr(nom, k)])
                           for k in Parameters.names()))
     release = Release(np.zeros(2 + ys.size), np.concatenate([[CASE3_Y, CASE4_Y], ys]), 4000.0)
-    r = simulate(release, OnboardPolicy(study.onboard["optimized"]), wind, study.vehicle,
+    r = simulate(release, OnboardPolicy(config or study.onboard["optimized"]), wind,
+                 study.vehicle,
                  params, atmosphere=study.atmosphere, time_step_s=sc.simulation.time_step_s,
                  sensor_rate_hz=sc.transition.sensor_rate_hz, record_history=True)
     imp = r.impacts
@@ -151,13 +153,17 @@ def run_dispersion(sz: Sizes, out: Path, say) -> Part:
     notes.append(FIG55_CHOICE.format(drift=drift, half_width=hw, y0=centre_y - hw,
                                      y1=centre_y + hw, smooth=FIG55_SMOOTH_BINS))
     same = sz.reference_runs == sz.dispersion_runs
-    pols = ["fixed", "optimized"] + (["reference"] if same else [])
+    # no_uncertainty: the same optimizer on slices planned as if every parameter were known
+    # (Case 8's planning), which separates the decision's own bias (predictor, inflation
+    # compensation) from the expected-value optimum under the planned uncertainty
+    pols = ["fixed", "optimized", "no_uncertainty"] + (["reference"] if same else [])
     say(f"Fig. 5.5: {sz.dispersion_runs} runs x {', '.join(pols)}, N = "
         f"{sz.dispersion_samples:,}")
     main = _study(fig55_scenario(sz, centre_y_m=centre_y, half_width_m=hw,
                                  samples=sz.dispersion_samples, policies=pols), "Fig. 5.5", say)
     m = main.campaign.metrics
-    results = {"fixed": _policy_metrics(m["fixed"]), "optimized": _policy_metrics(m["optimized"])}
+    results = {"fixed": _policy_metrics(m["fixed"]), "optimized": _policy_metrics(m["optimized"]),
+               "optimized_no_uncertainty": _policy_metrics(m["no_uncertainty"])}
     results["release"] = {"centre_y_m": centre_y, "half_width_m": hw,
                           "fixed_cep50_predicted_m": cal["predicted_cep50_m"]}
     write_case(main, out / "fig5_5")
@@ -218,6 +224,8 @@ def run_dispersion(sz: Sizes, out: Path, say) -> Part:
     spec = CampaignSpec(runs=2, seed=34, perturb=("main_drag_coefficient", "wind_magnitude_scale"))
     _, params34 = spec.draw(main.scenario.uncertainty.build(main.vehicle.main.drag_coefficient))
     hist, cases, diag["nominal_drops"] = _examples(main, centre_y, hw, params34)
+    diag["nominal_drops_no_uncertainty"] = _examples(main, centre_y, hw, params34,
+                                                     main.onboard["no_uncertainty"])[2]
     results.update(cases)
     figs.append(("Fig. 5.3: altitude vs downrange, Cases 3 and 4 (optimized)",
                  str(plot_altitude_downrange(hist, out / "figures/fig5_3_altitude_downrange.png",

@@ -143,8 +143,26 @@ def checks(results: dict, diagnostics: dict) -> list:
     e = fo.get("mean_along_wind_error_m")
     if _number(e):
         nom = diagnostics.get("dispersion", {}).get("nominal_drops", [])
+        nom0 = diagnostics.get("dispersion", {}).get("nominal_drops_no_uncertainty", [])
         why = ""
-        if nom:
+        if nom and nom0:
+            gaps = [n["deploy_altitude_m"] - n["deploy_altitude_needed_m"] for n in nom]
+            gaps0 = [n["deploy_altitude_m"] - n["deploy_altitude_needed_m"] for n in nom0]
+            miss0 = [n["along_wind_miss_m"] for n in nom0]
+            why = (f"not an inflation bias: on slices planned without uncertainty, unperturbed "
+                   f"drops from three release points deploy {min(gaps0):+.1f} to "
+                   f"{max(gaps0):+.1f} m from the altitude at which the nominal line of control "
+                   f"hits the target and land {min(miss0):+.1f} to {max(miss0):+.1f} m along the "
+                   "wind, so the predictor and the inflation compensation are unbiased; on the "
+                   f"thesis's slices (all three uncertainties planned) they deploy "
+                   f"{min(gaps):+.0f} to {max(gaps):+.0f} m low: the shift is the optimum of "
+                   "the expected inverse cost under the planned uncertainty")
+            nu = d.get("optimized_no_uncertainty", {})
+            if _number(nu.get("mean_along_wind_error_m")):
+                why += (f"; the optimizer on the slices planned without uncertainty flies the "
+                        f"same {nu['runs']} draws to a mean along-wind error of "
+                        f"{nu['mean_along_wind_error_m']:+.1f} m (CEP50 {nu['cep50_m']:.1f} m)")
+        elif nom:
             gaps = [n["deploy_altitude_m"] - n["deploy_altitude_needed_m"] for n in nom]
             miss = [n["along_wind_miss_m"] for n in nom]
             lo, hi = min(gaps), max(gaps)
@@ -435,15 +453,20 @@ def render(results: dict, parts: dict, checklist: list, verdict_map: dict, meta:
             L.append(f"| {r['n']:,} | {r['dr_m']:g} | {r['cep50_m']:.1f} | {r['cep90_m']:.1f} | "
                      f"{r['mean_along_wind_error_m']:+.1f} |")
         nom = p.diagnostics.get("nominal_drops", [])
+        nom0 = p.diagnostics.get("nominal_drops_no_uncertainty") or [{}] * len(nom)
         if nom:
             L += ["", "**Diagnostic: unperturbed drops under the optimizer** (z_inf = "
                   f"{p.diagnostics.get('z_inf_m', math.nan):.1f} m, inflation drift "
-                  f"{p.diagnostics.get('inflation_time_s', math.nan):.2f} s)", "",
-                  "| release y [m] | main deployed at [m] | needed (line of control) [m] | "
-                  "along-wind miss [m] |", "|---:|---:|---:|---:|"]
-            for n in nom:
-                L.append(f"| {n['release_y_m']:.1f} | {n['deploy_altitude_m']:.1f} | "
-                         f"{n['deploy_altitude_needed_m']:.1f} | {n['along_wind_miss_m']:+.1f} |")
+                  f"{p.diagnostics.get('inflation_time_s', math.nan):.2f} s), on the thesis's "
+                  "slices and on slices planned without uncertainty", "",
+                  "| release y [m] | needed (line of control) [m] | main deployed at [m] | "
+                  "along-wind miss [m] | without uncertainty: deployed at [m] | miss [m] |",
+                  "|---:|---:|---:|---:|---:|---:|"]
+            for n, n0 in zip(nom, nom0):
+                L.append(f"| {n['release_y_m']:.1f} | {n['deploy_altitude_needed_m']:.1f} | "
+                         f"{n['deploy_altitude_m']:.1f} | {n['along_wind_miss_m']:+.1f} | "
+                         f"{n0.get('deploy_altitude_m', math.nan):.1f} | "
+                         f"{n0.get('along_wind_miss_m', math.nan):+.1f} |")
         L += [""] + [f"Choices: {n}" for n in p.notes] + [""] + _figures(p)
     p = parts.get("exclusion")
     if p:
