@@ -249,3 +249,69 @@ def test_exclusion_penalty_marks_the_zones_below_zero():
     np.testing.assert_allclose(pen.at(-200.0, 30.0), dist.pdf(-200.0, 30.0), rtol=1e-3)
     with pytest.raises(InputError, match="learning_exclusion_penalty"):
         ground_map(dist, exclusion_penalty=-1.0)
+
+
+def test_sampling_draws_the_posterior_phi_d():
+    """``selection = "sample"`` (Eq. 36): 4,000 drops in the same state draw z_t with the density
+    proportional to the mean phi_PI the policy scores (estimation off: the prior); the share in
+    each of four altitude bands matches the scores' (on an 8 m grid) within 0.03 (sampling sd
+    ~0.008), and a fresh policy draws the same numbers (the uniform is a hash of seed, drop and
+    decision count)."""
+    from dataclasses import replace
+
+    c = _config(estimate=False)
+    c = replace(c, base=replace(c.base, selection="sample"))
+    m = 4000
+    pos = np.tile([0.0, 300.0, 1500.0], (m, 1))
+    vel = np.tile([0.0, 7.0, -45.0], (m, 1))
+    ids = np.arange(m)
+    draws = []
+    for _ in range(2):
+        pol = LearningPolicy(c)
+        pol._ensure(m)
+        draws.append(pol._decide(ids, pos, vel))
+    z = draws[0]
+    np.testing.assert_array_equal(z, draws[1])
+    b = c.base
+    e = c.estimator
+    grid = np.arange(b.z_min_m, b.z_max_m + 1e-9, 8.0)
+    cov = np.diag([e.sigma_scale ** 2, e.sigma_direction_rad ** 2, e.sigma_mps ** 2,
+                   e.sigma_mps ** 2])[None]
+    sv = LearningPolicy(c).scores(pos[:1], vel[:1, :2], np.zeros((1, 4)), cov, grid[None])[0]
+    assert sv.max() > 2.0 * sv.min()            # the density is far from flat
+    edges = np.linspace(b.z_min_m, b.z_max_m, 5)
+    for lo, hi in zip(edges[:-1], edges[1:]):
+        want = sv[(grid >= lo) & (grid < hi)].sum() / sv.sum()
+        got = np.mean((z >= lo) & (z < hi))
+        assert abs(got - want) < 0.03, (lo, hi, got, want)
+
+
+def test_sampled_deployments_follow_the_drawn_density():
+    """Eq. (36) as a stopping rule: 1,500 drops released together in a known 7 m/s wind
+    (perfect sensors) over a ground map whose value is 2 below the impact of a z_t = 620 m
+    deployment and 1 above it, across the whole reach of the window.  The deployed z_t must
+    fall below 620 m in 2/3 of the drops (2 x 380 m against 1 x 380 m of window), within 0.035
+    (3.3 sampling sd).  A held draw redrawn before it fires, or bands of altitude covered by
+    two decisions, bias this by 3 points or more (seen while building it)."""
+    from dataclasses import replace
+
+    c = _config()
+    b = c.base
+    wind = ad.ConstantWind(list(WIND))
+    yb = float(ad.simulate(ad.Release(0.0, 0.0, 2500.0), ad.FixedAltitude(620.0 + b.z_inf_m),
+                           wind).impact_xy[0, 1])
+    lo = float(ad.simulate(ad.Release(0.0, 0.0, 2500.0), ad.FixedAltitude(200.0), wind)
+               .impact_xy[0, 1])
+
+    def step(x, y):
+        return np.where(y < yb, 2.0, 1.0) * (y > lo - 300.0) * (y < yb + 1500.0)
+
+    ground = GroundMap.from_function(step, (-600.0, 600.0), (lo - 400.0, yb + 1600.0), 5.0)
+    c = replace(c, ground=ground, base=replace(b, selection="sample"),
+                estimator=EstimatorConfig(sigma_mps=0.0, sigma_scale=0.05,
+                                          sigma_direction_rad=0.05))
+    n = 1500
+    r = ad.simulate(ad.Release(np.zeros(n), np.zeros(n), 2500.0), LearningPolicy(c), wind)
+    zt = r.impacts.transition_altitude_m.values - b.z_inf_m
+    assert np.all((zt > b.z_min_m - 30.0) & (zt < b.z_max_m + 30.0))
+    assert abs(np.mean(zt < 620.0) - 2.0 / 3.0) < 0.035

@@ -4,7 +4,12 @@ wind posterior of :mod:`.estimator`, with the thesis optimizer as fallback.
 At a decision, for every candidate ``z_t`` (``z_min, z_min + step, ... <= h - z_inf`` and "now"),
 ``D`` posterior draws of the wind below the package and of the main canopy's drag coefficient are
 carried to the ground with a cheap drift model, and the candidate with the largest mean
-``phi_PI`` at the landings is taken (ties: middle of the plateau).  The drift model, per draw:
+``phi_PI`` at the landings is taken (ties: middle of the plateau).  Where the thesis samples
+(``selection = "sample"``, Eq. (36): a desired statistical distribution), z_t is instead drawn
+from the density proportional to that mean on ``[z_min, top]`` at every decision, held until the
+next (a hazard process whose deployment altitude has that density, as the thesis engine's
+sampling rule), the uniform a hash of ``(seed, drop, decision count)``.  The drift model, per
+draw:
 
 * drogue, from the measured state ``(x, h, v)`` to the deployment altitude ``h_d = z_t + z_inf``:
   ``x + int_{h_d}^{h} w(h') / v_d(h') dh' + tau(h) (v - w(h_d))`` (quasi-steady descent at the
@@ -38,7 +43,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .config import OnboardConfig
-from .engine import to_float
+from .engine import counter_uniform, to_float
 from .estimator import EstimatorConfig, WindEstimator
 from .physics import DrogueParams
 from .policy import OnboardPolicy
@@ -160,6 +165,27 @@ def _cumtrapz(f, dz):
     return out
 
 
+def _draw(z, score, z_min, top, u):
+    """Eq. (36) on the posterior: a draw from the density proportional to ``score`` on
+    ``[z_min, top]``, piecewise constant on cells about the ascending candidates ``z`` (cell
+    edges halfway between them, cut at ``top``), by inversion of the uniform ``u``."""
+    if not top > z_min:
+        return float(z_min)
+    mid = 0.5 * (z[1:] + z[:-1])
+    lo = np.concatenate([[z_min], mid])
+    hi = np.minimum(np.concatenate([mid, [max(top, z[-1])]]), top)
+    mass = np.maximum(score, 0.0) * np.maximum(hi - lo, 0.0)
+    cdf = np.cumsum(mass)
+    total = cdf[-1]
+    if not total > 0:
+        return float(z[int(np.argmax(score))])
+    x = u * total
+    k = min(int(np.searchsorted(cdf, x, side="right")), z.size - 1)
+    before = cdf[k] - mass[k]
+    frac = (x - before) / mass[k] if mass[k] > 0 else 0.5
+    return float(lo[k] + min(max(frac, 0.0), 1.0) * (hi[k] - lo[k]))
+
+
 class LearningPolicy:
     """The learning optimizer as a transition policy of ``airdrop.simulate`` (``static =
     False``), vectorized over drops keyed by the simulator's drop index."""
@@ -224,6 +250,7 @@ class LearningPolicy:
         self.estimator.reset()
         self.z = np.zeros(0)
         self.t_dec = np.zeros(0)
+        self.n_dec = np.zeros(0, dtype=np.int64)
         self.used = np.zeros(0, dtype=bool)
         self.decisions = 0
         self.learned_rows = 0
@@ -236,6 +263,7 @@ class LearningPolicy:
         m = max(n, 2 * k)
         self.z = np.concatenate([self.z, np.full(m - k, np.nan)])
         self.t_dec = np.concatenate([self.t_dec, np.full(m - k, -np.inf)])
+        self.n_dec = np.concatenate([self.n_dec, np.zeros(m - k, dtype=np.int64)])
         self.used = np.concatenate([self.used, np.zeros(m - k, dtype=bool)])
 
     # -- interpolation on the altitude grid -----------------------------------------------------
@@ -328,6 +356,11 @@ class LearningPolicy:
                                   (ids.size, 4, 4)).copy()
         sc = self.scores(pos, vel[:, :2], mean, cov, cand)
         out = np.full(ids.size, np.nan)
+        sample = b.selection == "sample"
+        if sample:
+            # this drop's own uniform for this decision (as the thesis engine's sampling rule)
+            u = counter_uniform(self.config.seed, ids, self.n_dec[ids])
+            self.n_dec[ids] += 1
         for r in range(ids.size):
             s = sc[r]
             ok = np.isfinite(s)
@@ -339,6 +372,12 @@ class LearningPolicy:
             zc, sv = zc[order], sv[order]
             best = sv.max()
             if not best > 0:
+                continue
+            if sample:
+                # drawn below the half update's fall at which a held draw fires early: each
+                # decision then covers the altitudes down to the next one's, no gap, no overlap
+                half = 0.5 * abs(vel[r, 2]) * b.update_interval_s
+                out[r] = _draw(zc, sv, b.z_min_m, top[r] - half, u[r])
                 continue
             tied = np.flatnonzero(sv >= best * (1 - 1e-9))
             out[r] = zc[tied[tied.size // 2]]
@@ -372,9 +411,18 @@ class LearningPolicy:
                 fall = np.abs(s[:, 5]) * c.decide_every_s
                 zc = self.z[ids]
                 near = trusted & (h - b.z_inf_m <= b.z_max_m + 2.0 * fall + 1e-9)
-                due = near & ((t - self.t_dec[ids] >= c.decide_every_s - 1e-9)
-                              | ~np.isfinite(zc)
-                              | (h - b.z_inf_m - zc <= 2.0 * fall))
+                # arg max refines its choice at every update near the deployment; a draw
+                # (Eq. 36) is held until the next decision, or the redraws would replace it
+                # before it is reached and the hazard would no longer follow the density
+                # (nor redrawn at the update at which it fires)
+                half = 0.5 * np.abs(s[:, 5]) * b.update_interval_s
+                sample = b.selection == "sample"
+                close = (h - b.z_inf_m - zc <= 2.0 * fall) if not sample \
+                    else np.zeros(zc.shape, bool)
+                firing = np.isfinite(zc) & (h <= zc + b.z_inf_m + half) if sample \
+                    else np.zeros(zc.shape, bool)
+                due = near & ~firing & ((t - self.t_dec[ids] >= c.decide_every_s - 1e-9)
+                                        | ~np.isfinite(zc) | close)
                 if due.any():
                     r = np.flatnonzero(due)
                     znew = self._decide(ids[r], s[r, :3], s[r, 3:])
@@ -385,7 +433,6 @@ class LearningPolicy:
                 use = near & np.isfinite(zc)
                 dep = zc + b.z_inf_m
                 # fire at the update nearest to z_t* + z_inf (half an update's fall early)
-                half = 0.5 * np.abs(s[:, 5]) * b.update_interval_s
                 fire = use & (h <= dep + half)
                 dep = np.where(fire, np.maximum(dep, h), dep)
                 out[use] = dep[use]
