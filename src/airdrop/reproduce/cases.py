@@ -25,6 +25,14 @@ FIG55_CEP50_M = 81.0          # what the release range is calibrated to (thesis,
 #: thesis's: docs/scenario.md, "2 removes most estimator noise for broad inverse-cost maps";
 #: not used where zones have sharp edges, Cases 5-10).
 FIG55_SMOOTH_BINS = 2.0
+#: The learning policy's exclusion penalty wherever it flies beside an exclusion zone (Case 7,
+#: the learning part's Table 5.1 setup): a hit valued at minus the map's peak
+#: (:func:`airdrop.montecarlo.learning.ground_map`).  Chosen on tuning campaigns of other seeds
+#: (1234 and 4321, 500 runs each, the learning part's Table 5.1 setup, correlated error) as the
+#: smallest of 0, 1, 2, 4 whose hits were at most half the thesis policy's: thesis 35 hits,
+#: learning 22 / 14 / 10 for 0 / 1 / 2 (4: 4 hits against 17 on seed 1234 alone), CEP50
+#: ~185 / 192 / 195 m against the thesis's 193 m.
+EXCLUSION_PENALTY = 1.0
 #: Cases 3 and 4 (Fig. 5.3): release y of the two example trajectories [m] (thesis text).
 CASE3_Y, CASE4_Y = 150.0, 350.0
 #: Fig. 5.4: phi_d(z) is shown at this altitude of Case 4's drogue descent [m].
@@ -208,7 +216,8 @@ def multizone_scenario(sz: Sizes, case: int, span_y_m, boundary_y_m: float) -> d
         "planner": _planner(sz.multizone_samples, comps, purpose="distribution"),
         "montecarlo": {"runs": sz.case9_runs if case == 9 else sz.case10_runs,
                        "seed": 90 + case, "release_centre": "release",
-                       "release_area_m": [0.0, 0.0], "policies": ["fixed", "optimized"],
+                       "release_area_m": [0.0, 0.0],
+                       "policies": ["fixed", "optimized", "learning"],
                        "target_m": [0.0, float(boundary_y_m)],
                        "regions": {k: {"rectangle_m": list(v)} for k, v in geo.items()},
                        "workers": sz.workers},
@@ -302,7 +311,7 @@ def roads_scenario(sz: Sizes, *, release_centre=None) -> dict:
     """Table 5.2: the bundled Kotka road scenario (``airdrop/examples/roads_kotka.toml``,
     the demo's) at the sizes of ``sz`` (N, p x q bins, runs), released uniformly over 500 m x
     500 m about ``release_centre`` ((north, east) [m]; default the file's release point),
-    fixed 625 m against optimized (Eq. 35).  ``montecarlo.roads_m`` is left to the caller
+    fixed 625 m against optimized (Eq. 35), and the learning policy beyond the thesis.  ``montecarlo.roads_m`` is left to the caller
     (the cost map's road polylines, :func:`airdrop.reproduce.roads.road_polylines`)."""
     import tomllib
     from importlib import resources
@@ -317,7 +326,7 @@ def roads_scenario(sz: Sizes, *, release_centre=None) -> dict:
     mc = data["montecarlo"]
     mc["runs"] = int(sz.roads_runs)
     mc["workers"] = sz.workers
-    mc["policies"] = ["fixed", "optimized"]
+    mc["policies"] = ["fixed", "optimized", "learning"]
     if release_centre is not None:
         mc["release_centre"] = [float(v) for v in release_centre]
     if mc.get("workers") is None:

@@ -22,7 +22,8 @@ from ..simulate import Release, simulate
 from ..plotting import plot_campaign
 from ..scenario import parse_scenario
 from ..study import run_study
-from .cases import EXCL_RECT, EXCL_TARGET, EXCLUSION_CHOICE, Sizes, exclusion_scenario
+from .cases import (EXCL_RECT, EXCL_TARGET, EXCLUSION_CHOICE, EXCLUSION_PENALTY, Sizes,
+                    exclusion_scenario)
 from .figures import save, wind_geometry_figure
 from .exports import write_case
 from .part import Part
@@ -74,12 +75,14 @@ def run_exclusion(sz: Sizes, out: Path, say) -> Part:
     def progress(tag):
         return lambda stage, done=None, total=None: say(f"{tag}: {stage}", done, total)
 
-    say(f"Cases 5, 7, 8: {sz.exclusion_runs} runs x fixed, optimized, no-uncertainty")
-    a = run_study(parse_scenario(exclusion_scenario(sz, with_exclusion=True,
-                                                    policies=["fixed", "optimized",
-                                                              "no_uncertainty"],
-                                                    release_centre=centre), "cases 5-8"),
-                  progress=progress("Cases 5, 7, 8"))
+    say(f"Cases 5, 7, 8: {sz.exclusion_runs} runs x fixed, optimized, no-uncertainty, "
+        "learning")
+    d = exclusion_scenario(sz, with_exclusion=True,
+                           policies=["fixed", "optimized", "no_uncertainty", "learning"],
+                           release_centre=centre)
+    # beyond the thesis: the learning policy on Case 7's plan (docs/learning.md)
+    d["montecarlo"]["learning_exclusion_penalty"] = EXCLUSION_PENALTY
+    a = run_study(parse_scenario(d, "cases 5-8"), progress=progress("Cases 5, 7, 8"))
     say(f"Case 6: {sz.exclusion_runs} runs, optimized without the exclusion")
     b = run_study(parse_scenario(exclusion_scenario(sz, with_exclusion=False,
                                                     policies=["optimized"],
@@ -91,7 +94,8 @@ def run_exclusion(sz: Sizes, out: Path, say) -> Part:
     results = {"case5": _case(a.campaign, "fixed", excl, down),
                "case6": _case(b.campaign, "optimized", excl, down),
                "case7": _case(a.campaign, "optimized", excl, down),
-               "case8": _case(a.campaign, "no_uncertainty", excl, down)}
+               "case8": _case(a.campaign, "no_uncertainty", excl, down),
+               "case7_learning": _case(a.campaign, "learning", excl, down)}
     same = bool(np.array_equal(a.campaign.impacts["fixed"].release_y_m.values,
                                b.campaign.impacts["optimized"].release_y_m.values))
     cx, cy = a.release_centre_xy_m

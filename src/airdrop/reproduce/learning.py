@@ -32,7 +32,8 @@ from ..montecarlo.wind_error import WindErrorModel
 from ..plotting import plot_campaign
 from ..scenario import parse_scenario
 from ..study import run_study
-from .cases import EXCL_RECT, EXCL_TARGET, FIG55_TARGET, Sizes, exclusion_scenario, fig55_scenario
+from .cases import (EXCL_RECT, EXCL_TARGET, EXCLUSION_PENALTY, FIG55_TARGET, Sizes,
+                    exclusion_scenario, fig55_scenario)
 from .dispersion import calibrate_half_width, nominal_drift_m
 from .exports import write_case
 from . import oracle
@@ -55,13 +56,6 @@ POLICIES = ("fixed", "optimized", "learning", "learning_prior")
 #: Names in results.json (``optimized`` is the thesis policy).
 NAMES = {"fixed": "fixed", "optimized": "thesis", "learning": "learning",
          "learning_prior": "learning_prior"}
-#: The learning policies' exclusion penalty in the Table 5.1 setup (a hit valued at minus the
-#: map's peak, :func:`airdrop.montecarlo.learning.ground_map`).  Chosen before this part's runs,
-#: on tuning campaigns of other seeds (1234 and 4321, 500 runs each, correlated error) as the
-#: smallest of 0, 1, 2, 4 whose hits were at most half the thesis policy's: thesis 35 hits,
-#: learning 22 / 14 / 10 for 0 / 1 / 2 (4: 4 hits against 17 on seed 1234 alone), CEP50
-#: ~185 / 192 / 195 m against the thesis's 193 m.
-EXCLUSION_PENALTY = 1.0
 #: Name of the estimation-off policy flown on the thesis's map (no exclusion penalty).
 PLAIN_PRIOR = "learning_prior_thesis_map"
 #: Targets of the issue.

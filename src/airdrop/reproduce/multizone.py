@@ -47,17 +47,22 @@ def run_multizone(sz: Sizes, out: Path, say) -> Part:
     results, figs, diag = {}, [], {}
     for case in (9, 10):
         runs = sz.case9_runs if case == 9 else sz.case10_runs
-        say(f"Case {case}: {runs} runs x fixed {MZ_FIXED_M:g} m, optimized (Eq. 36)")
+        say(f"Case {case}: {runs} runs x fixed {MZ_FIXED_M:g} m, optimized (Eq. 36), learning")
         st = run_study(parse_scenario(multizone_scenario(sz, case, span, yb), f"case {case}"),
                        progress=lambda stage, done=None, total=None, c=case:
                        say(f"Case {c}: {stage}", done, total))
         write_case(st, out / f"case{case}")
         m = st.campaign.metrics
-        o, f = m["optimized"], m["fixed"]
+        o, f, lr = m["optimized"], m["fixed"], m["learning"]
         results[f"case{case}"] = {"u1": o["fraction_U1"], "u2": o["fraction_U2"],
                                   "outside": o["fraction_outside"], "runs": o["runs"],
                                   "fixed_u1": f["fraction_U1"], "fixed_u2": f["fraction_U2"],
-                                  "fixed_outside": f["fraction_outside"]}
+                                  "fixed_outside": f["fraction_outside"],
+                                  # beyond the thesis: Eq. 36 on the learning policy's
+                                  # posterior (docs/learning.md)
+                                  "learning_u1": lr["fraction_U1"],
+                                  "learning_u2": lr["fraction_U2"],
+                                  "learning_outside": lr["fraction_outside"]}
         if case == 9:
             # the same plan and sampler with every drop nominal (no parameter drawn): how much
             # of the split's shortfall is the flight's own scatter after deployment
@@ -94,6 +99,12 @@ def run_multizone(sz: Sizes, out: Path, say) -> Part:
                       title=f"Case {case}: U1 (level 2) and U2 (level 1), {runs} runs")
         figs.append((f"Fig. 5.{12 + case - 9}: Case {case}, fixed {MZ_FIXED_M:g} m (left) and "
                      "optimized with Eq. 36 (right)", str(path.relative_to(out))))
+        path = out / f"figures/case{case}_learning.png"
+        plot_campaign(st.campaign, st.target_xy_m, path, distribution=st.distribution,
+                      regions=st.regions, line_of_control=loc, policies=["learning"],
+                      title=f"Case {case}: learning policy, Eq. 36 on its posterior ({runs} runs)")
+        figs.append((f"Beyond the thesis: Case {case} under the learning policy "
+                     "(docs/learning.md)", str(path.relative_to(out))))
     g10 = multizone_geometry(10, span)
     note = MULTIZONE_CHOICE.format(zmin=240, zmax=1000, lo=span[0], hi=span[1],
                                    w=MZ_HALF_WIDTH_M, b9=0.5 * (span[0] + span[1]),

@@ -110,6 +110,53 @@ def verdicts(results: dict) -> dict:
 
 
 # -- checks ---------------------------------------------------------------------------------------
+def _learning_rows(results) -> list:
+    """The same checks met by the learning policy (beyond the thesis, docs/learning.md), flown
+    on the same draws as the thesis policy in parts 3-6 and 7."""
+    out = []
+    tag = " (learning policy, beyond the thesis)"
+    lf = results.get("learning", {}).get("fig55", {}).get("uniform", {}).get("learning", {})
+    if _number(lf.get("mean_along_wind_error_m")):
+        e, c = lf["mean_along_wind_error_m"], lf["cep50_m"]
+        out.append(_check("Fig. 5.5: CEP and along-wind bias" + tag, "50 % CEP <= 25 m, mean "
+                          "along-wind error within +-5 m",
+                          f"CEP {c:.1f} m, {e:+.1f} m ({lf['runs']} runs of part 7's Fig. 5.5 "
+                          "setup, uniform error, sensor noise)", c <= 25.0 and abs(e) <= 5.0,
+                          "see part 7"))
+    c7 = results.get("exclusion", {}).get("case7_learning", {})
+    if _number(c7.get("hits")):
+        rate = c7["hits"] / c7["runs"]
+        out.append(_check("Table 5.1: Case 7" + tag, "hits <= 9 of 500 and 50 % CEP <= 153 m",
+                          f"{c7['hits']} of {c7['runs']}, CEP {c7['cep50_m']:.1f} m (Case 7's "
+                          "plan and draws)", rate <= 9 / 500 and c7["cep50_m"] <= 153.0,
+                          "see part 4"))
+    mz = results.get("multizone", {})
+    c9 = mz.get("case9", {})
+    if _number(c9.get("learning_u1")):
+        noise = 100 * Z95 * math.sqrt(2 / 9 / max(c9["runs"], 1))
+        ok = abs(c9["learning_u1"] - 2 / 3) <= 0.03 and abs(c9["learning_u2"] - 1 / 3) <= 0.03
+        out.append(_check("Case 9 split" + tag, "U1 within 3 points of 2/3 and U2 of 1/3",
+                          f"U1 {c9['learning_u1']:.1%}, U2 {c9['learning_u2']:.1%} "
+                          f"({c9['runs']} runs; Eq. 36 on its posterior)", ok,
+                          f"95 % binomial noise of {c9['runs']} runs: +-{noise:.1f} points"))
+    c10 = mz.get("case10", {})
+    if _number(c10.get("learning_outside")):
+        out.append(_check("Case 10 outside both" + tag, "<= 10 %",
+                          f"{c10['learning_outside']:.1%} (U1 {c10['learning_u1']:.1%}, U2 "
+                          f"{c10['learning_u2']:.1%}; {c10['runs']} runs)",
+                          c10["learning_outside"] <= 0.10, "see part 5"))
+    rd = results.get("roads", {})
+    rl, rf = rd.get("learning", {}), rd.get("fixed", {})
+    if _number(rl.get("median_m")) and _number(rf.get("median_m")):
+        red = 1.0 - rl["median_m"] / rf["median_m"]
+        out.append(_check("Table 5.2: road median reduced by >= 71 %" + tag,
+                          "median distance to road reduced by >= 71 %",
+                          f"{rf['median_m']:.1f} -> {rl['median_m']:.1f} m ({red:.0%}; mean "
+                          f"{rl['mean_m']:.1f} m, max {rl['max_m']:.0f} m)", red >= 0.71,
+                          "see part 6"))
+    return out
+
+
 def _check(name, requirement, ours, passed, why=""):
     return {"check": name, "requirement": requirement, "ours": ours,
             "passed": None if passed is None else bool(passed), "why": why if not passed else ""}
@@ -274,6 +321,7 @@ def checks(results: dict, diagnostics: dict) -> list:
             f"(fixed {_f(100 * rf.get('beyond_50m', math.nan), '{:.0f}')} %) still land more "
             "than 50 m from a road: those whose line of control crosses no road within reach, "
             "or that drift off it under the main after deployment" + inside))
+    out += _learning_rows(results)
     bp = results.get("backprop", {})
     c1 = bp.get("case1", {})
     if _number(c1.get("mean_error_m")):

@@ -123,6 +123,14 @@ def run_roads(sz: Sizes, out: Path, say) -> Part:
                                                                sc.montecarlo.seed)),
                "mean_reduction": 1.0 - opt["mean_m"] / fixed["mean_m"],
                "max_reduction": 1.0 - opt["max_m"] / fixed["max_m"]}
+    if "learning" in st.campaign.impacts:
+        # beyond the thesis (docs/learning.md): the same draws, decided on the wind posterior
+        d_lrn = _distances(st.campaign, "learning", roads)
+        lrn = _policy(st.campaign, "learning", d_lrn, sc.montecarlo.seed)
+        results["learning"] = lrn
+        results["learning_median_reduction"] = 1.0 - lrn["median_m"] / fixed["median_m"]
+        results["learning_median_reduction_ci"] = list(median_reduction_ci(
+            d_fixed, d_lrn, sc.montecarlo.seed))
     cm = compute_costmap(sc.costmap, origin=site_origin(sc))
     md = load_map(cm.spec.map, cm.origin)
     target = np.asarray(st.target_xy_m, float)
@@ -145,6 +153,14 @@ def run_roads(sz: Sizes, out: Path, say) -> Part:
                       roads_credit=OSM_CREDIT,
                       title=f"Table 5.2: {what} ({sz.roads_runs} runs)")
         figs.append((f"Fig. 5.{16 + k}: road case, {what}", str(path.relative_to(out))))
+    if "learning" in st.campaign.impacts:
+        path = out / "figures/roads_learning.png"
+        plot_campaign(st.campaign, target, path, distribution=st.distribution, roads=roads,
+                      line_of_control=st.line_of_control, policies=["learning"],
+                      roads_credit=OSM_CREDIT,
+                      title=f"Road case: learning policy ({sz.roads_runs} runs)")
+        figs.append(("Beyond the thesis: the road case under the learning policy "
+                     "(docs/learning.md)", str(path.relative_to(out))))
     note = ROADS_CHOICE.format(n_roads=len(roads), ax=target[0], ay=target[1],
                                nx=cm.values.shape[0], ny=cm.values.shape[1],
                                cell=float(cm.x[1] - cm.x[0]), cx=cx, cy=cy)
