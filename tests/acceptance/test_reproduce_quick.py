@@ -112,7 +112,10 @@ def test_thesis_values_verdicts_and_checks(quick):
         # a check that is not met says why
         assert c["passed"] is not False or c["why"], c
     road = [c for c in doc["checks"] if c["check"].startswith("Table 5.2")]
-    assert len(road) == 1 and road[0]["passed"] in (True, False)
+    assert len(road) == 2 and all(c["passed"] in (True, False) for c in road)
+    # the same targets checked for the learning policy flown on the same draws
+    beyond = [c["check"] for c in doc["checks"] if "learning policy, beyond" in c["check"]]
+    assert len(beyond) == 5, beyond
     assert get(doc, "thesis.roads.optimized.median_m") == 16.0
     assert "roads.optimized.median_m" in doc["verdicts"]
 

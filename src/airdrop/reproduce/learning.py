@@ -358,7 +358,9 @@ def _cep_why(r, bd, th) -> str:
     if not bd:
         return "no per-drop bound computed"
     reach = bd["causal_cep50_m"] > bd["target_cep50_m"]
-    gain = (th - r["fig55"]["correlated"]["learning"]["cep50_m"]) / (th - bd["causal_cep50_m"])
+    room = th - bd["causal_cep50_m"]
+    gain = ((th - r["fig55"]["correlated"]["learning"]["cep50_m"]) / room if room > 0
+            else math.nan)
     return ((f"out of reach of any policy that decides on what it has seen: an oracle knowing "
              if reach else "within reach in principle: an oracle knowing ")
             + "each drop's C_d, wind scale and direction and the wind error at its deployment "
