@@ -209,10 +209,7 @@ def run_study(sc: Scenario, base: Path | None = None, *, progress=None,
         else:
             policies[name] = OnboardPolicy(configs[name])
 
-    spec = CampaignSpec(runs=mc.runs, seed=mc.seed, release_xy_m=centre,
-                        release_half_width_m=(0.5 * mc.release_area_m[0],
-                                              0.5 * mc.release_area_m[1]),
-                        release_altitude_m=sc.release.altitude_m, perturb=tuple(mc.perturb))
+    spec = campaign_spec(sc, centre)
     regions = {name: r.build() for name, r in mc.regions.items()}
     roads = [np.asarray(r, float) for r in mc.roads_m]
     say("flying", 0, mc.runs * len(policies))
@@ -231,6 +228,31 @@ def run_study(sc: Scenario, base: Path | None = None, *, progress=None,
     return MonteCarloStudy(sc, campaign, target, centre, found, loc, distribution, regions,
                            roads, slices, configs, z_inf, t_inf, wind, vehicle, atmosphere,
                            seconds, warnings)
+
+
+def campaign_spec(sc: Scenario, centre) -> CampaignSpec:
+    """What the scenario's campaign draws, released about ``centre`` (north, east) [m]."""
+    mc = sc.montecarlo
+    return CampaignSpec(runs=mc.runs, seed=mc.seed, release_xy_m=tuple(centre),
+                        release_half_width_m=(0.5 * mc.release_area_m[0],
+                                              0.5 * mc.release_area_m[1]),
+                        release_altitude_m=sc.release.altitude_m, perturb=tuple(mc.perturb))
+
+
+def fly_on_study_draws(study: MonteCarloStudy, policies: dict, *, workers=None,
+                       ci: bool = False) -> CampaignResult:
+    """Fly more ``policies`` (name -> TransitionPolicy) on a finished study's own draws: the
+    same release points, parameters and truth winds as its campaign (bootstrap intervals of
+    the CEPs with ``ci``).  ``workers`` defaults to the scenario's."""
+    sc = study.scenario
+    mc = sc.montecarlo
+    return run_campaign(
+        policies, study.wind, campaign_spec(sc, study.release_centre_xy_m),
+        target_xy=study.target_xy_m, vehicle=study.vehicle,
+        uncertainty=sc.uncertainty.build(study.vehicle.main.drag_coefficient),
+        atmosphere=study.atmosphere, ci=ci, workers=mc.workers if workers is None else workers,
+        time_step_s=sc.simulation.time_step_s, sensor_rate_hz=sc.transition.sensor_rate_hz,
+        wind_error=mc.wind_error.build() if mc.wind_error is not None else None)
 
 
 def montecarlo_overrides(spec, policies=None, wind_error=None) -> dict:

@@ -29,14 +29,14 @@ def ground_map(distribution: ImpactDistribution, step_m: float = 5.0,
     distribution's exclusion zones is ``-exclusion_penalty * max(phi_PI)`` instead of 0, so an
     expected-value decision weighs a landing in a zone as worse than one outside the support
     (0: the thesis's phi_PI = 0 there)."""
+    if not float(exclusion_penalty) >= 0.0:
+        raise InputError("montecarlo.learning_exclusion_penalty", exclusion_penalty,
+                         "must be >= 0")
     x0, x1, y0, y1 = distribution.bounds()
     gm = GroundMap.from_function(distribution.pdf, (x0 - step_m, x1 + step_m),
                                  (y0 - step_m, y1 + step_m), step_m)
     if not exclusion_penalty or not distribution.exclusions:
         return gm
-    if not float(exclusion_penalty) >= 0.0:
-        raise InputError("montecarlo.learning_exclusion_penalty", exclusion_penalty,
-                         "must be >= 0")
     nx, ny = gm.values.shape
     X, Y = np.meshgrid(gm.x0_m + gm.dx_m * np.arange(nx), gm.y0_m + gm.dy_m * np.arange(ny),
                        indexing="ij")

@@ -102,22 +102,22 @@ def _history_state(history, altitude_m):
     return float(h.time_s.values[r]), s[:3], s[3:], float(alt[r])
 
 
-def _examples(study, centre_y, half_width, params34, config=None):
+def _examples(study, centre_y, half_width, params34, others=()):
     """One batched closed-loop call for the figures and the diagnostic: Cases 3 and 4 (drawn
     C_d and wind magnitude, with histories) and three unperturbed drops from the release range
-    (centre and +- half of the half-width), under the optimizer on ``config`` (default the
-    study's ``optimized`` slices).  Returns (histories of Cases 3 and 4, case results,
-    nominal-drop diagnostic)."""
+    (centre and +- half of the half-width), under the study's ``optimized`` slices; the same
+    three drops again under each OnboardConfig of ``others``.  Returns (histories of Cases 3
+    and 4, case results, nominal-drop diagnostic, one diagnostic per config of ``others``)."""
     wind, sc = study.wind, study.scenario
     ys = np.array([centre_y - 0.5 * half_width, centre_y, centre_y + 0.5 * half_width])
     nom = Parameters.nominal(study.vehicle.main.drag_coefficient, ys.size)
+    kw = dict(atmosphere=study.atmosphere, time_step_s=sc.simulation.time_step_s,
+              sensor_rate_hz=sc.transition.sensor_rate_hz)
     params = Parameters(*(np.concatenate([getattr(params34, k), getattr(nom, k)])
                           for k in Parameters.names()))
     release = Release(np.zeros(2 + ys.size), np.concatenate([[CASE3_Y, CASE4_Y], ys]), 4000.0)
-    r = simulate(release, OnboardPolicy(config or study.onboard["optimized"]), wind,
-                 study.vehicle,
-                 params, atmosphere=study.atmosphere, time_step_s=sc.simulation.time_step_s,
-                 sensor_rate_hz=sc.transition.sensor_rate_hz, record_history=True)
+    r = simulate(release, OnboardPolicy(study.onboard["optimized"]), wind, study.vehicle,
+                 params, record_history=True, **kw)
     imp = r.impacts
     hist, cases = {}, {}
     for k, (case, y) in enumerate(((3, CASE3_Y), (4, CASE4_Y))):
@@ -128,19 +128,26 @@ def _examples(study, centre_y, half_width, params34, config=None):
             "transition_altitude_m": float(imp.transition_altitude_m[k]),
             "main_drag_coefficient": float(params34.main_drag_coefficient[k]),
             "wind_magnitude_scale": float(params34.wind_magnitude_scale[k])}
-    diag = []
-    for i, y in enumerate(ys):
+    needed = []
+    for y in ys:
         loc = line_of_control((0.0, y), 4000.0, wind, vehicle=study.vehicle,
                               atmosphere=study.atmosphere, z_inf_m=study.z_inf_m, count=96)
         # impact y grows with the deployment altitude: invert by linear interpolation (8 m
         # steps of a smooth curve)
-        needed = float(np.interp(FIG55_TARGET[1], loc.impact_xy_m[:, 1],
-                                 loc.deployment_altitude_m, left=np.nan, right=np.nan))
-        diag.append({"release_y_m": float(y),
-                     "deploy_altitude_m": float(imp.transition_altitude_m[2 + i]),
-                     "deploy_altitude_needed_m": needed,
-                     "along_wind_miss_m": float(imp.impact_y_m[2 + i]) - FIG55_TARGET[1]})
-    return hist, cases, diag
+        needed.append(float(np.interp(FIG55_TARGET[1], loc.impact_xy_m[:, 1],
+                                      loc.deployment_altitude_m, left=np.nan, right=np.nan)))
+
+    def diagnostic(deployed, impact_y):
+        return [{"release_y_m": float(y), "deploy_altitude_m": float(d),
+                 "deploy_altitude_needed_m": n, "along_wind_miss_m": float(iy) - FIG55_TARGET[1]}
+                for y, d, n, iy in zip(ys, deployed, needed, impact_y)]
+
+    diags = [diagnostic(imp.transition_altitude_m.values[2:], imp.impact_y_m.values[2:])]
+    for config in others:
+        o = simulate(Release(np.zeros(ys.size), ys, 4000.0), OnboardPolicy(config), wind,
+                     study.vehicle, nom, **kw).impacts
+        diags.append(diagnostic(o.transition_altitude_m.values, o.impact_y_m.values))
+    return (hist, cases, *diags)
 
 
 def run_dispersion(sz: Sizes, out: Path, say) -> Part:
@@ -223,9 +230,8 @@ def run_dispersion(sz: Sizes, out: Path, say) -> Part:
     say("Fig. 5.3: Cases 3 and 4, and unperturbed drops")
     spec = CampaignSpec(runs=2, seed=34, perturb=("main_drag_coefficient", "wind_magnitude_scale"))
     _, params34 = spec.draw(main.scenario.uncertainty.build(main.vehicle.main.drag_coefficient))
-    hist, cases, diag["nominal_drops"] = _examples(main, centre_y, hw, params34)
-    diag["nominal_drops_no_uncertainty"] = _examples(main, centre_y, hw, params34,
-                                                     main.onboard["no_uncertainty"])[2]
+    hist, cases, diag["nominal_drops"], diag["nominal_drops_no_uncertainty"] = _examples(
+        main, centre_y, hw, params34, others=[main.onboard["no_uncertainty"]])
     results.update(cases)
     figs.append(("Fig. 5.3: altitude vs downrange, Cases 3 and 4 (optimized)",
                  str(plot_altitude_downrange(hist, out / "figures/fig5_3_altitude_downrange.png",

@@ -31,7 +31,7 @@ from ..montecarlo.learning import learning_policy
 from ..montecarlo.wind_error import WindErrorModel
 from ..plotting import plot_campaign
 from ..scenario import parse_scenario
-from ..study import run_study
+from ..study import fly_on_study_draws, run_study
 from .cases import (EXCL_RECT, EXCL_TARGET, EXCLUSION_PENALTY, FIG55_TARGET, Sizes,
                     exclusion_scenario, fig55_scenario)
 from .dispersion import calibrate_half_width, nominal_drift_m
@@ -173,13 +173,16 @@ def _run_setup(name, scenario_of, target, excl, downwind_of, sz, out, say, seed)
         if d["montecarlo"].get("learning_exclusion_penalty", 0.0) > 0.0:
             # estimation off on the thesis's own map as well: the only difference from the
             # thesis policy is then the optimizer
-            d2 = {**d, "montecarlo": {**d["montecarlo"], "policies": ["learning_prior"],
-                                      "learning_exclusion_penalty": 0.0},
-                  "onboard": {**d.get("onboard", {}), "slices": str(slices_path)}}
             say(f"learning, {name}, {model_name}: estimation off on the thesis's map")
-            extra = run_study(parse_scenario(d2, f"learning {name} {model_name} plain map"))
-            camp.impacts[PLAIN_PRIOR] = extra.campaign.impacts["learning_prior"]
-            camp.metrics[PLAIN_PRIOR] = extra.campaign.metrics["learning_prior"]
+            mc = study.scenario.montecarlo
+            plain = learning_policy(
+                study.onboard["optimized"], study.distribution, study.vehicle,
+                study.scenario.uncertainty.build(study.vehicle.main.drag_coefficient),
+                mc.perturb, mc.wind_error.build(), estimate=False, draws=mc.learning_draws,
+                seed=mc.seed, exclusion_penalty=0.0)
+            extra = fly_on_study_draws(study, {"learning_prior": plain}, ci=True)
+            camp.impacts[PLAIN_PRIOR] = extra.impacts["learning_prior"]
+            camp.metrics[PLAIN_PRIOR] = extra.metrics["learning_prior"]
             names.append(PLAIN_PRIOR)
         entry = {NAMES.get(p, p): _policy_entry(camp, p, target, excl, down) for p in names}
         entry["learning_vs_thesis"] = _paired(camp, "optimized", "learning", target, excl, seed)
@@ -361,10 +364,10 @@ def _cep_why(r, bd, th) -> str:
     room = th - bd["causal_cep50_m"]
     gain = ((th - r["fig55"]["correlated"]["learning"]["cep50_m"]) / room if room > 0
             else math.nan)
-    return ((f"out of reach of any policy that decides on what it has seen: an oracle knowing "
+    return (("out of reach of any policy that decides on what it has seen: an oracle knowing "
              if reach else "within reach in principle: an oracle knowing ")
             + "each drop's C_d, wind scale and direction and the wind error at its deployment "
-            f"altitude exactly, choosing per drop, lands an expected "
+            "altitude exactly, choosing per drop, lands an expected "
             f"{bd['causal_fraction_within_target']:.1%} (+-"
             f"{bd['causal_fraction_within_target_sd']:.1%}) of the runs within the target's "
             f"{bd['target_cep50_m']:.1f} m (its CEP50 >= {bd['causal_cep50_m']:.1f} m, a cut "

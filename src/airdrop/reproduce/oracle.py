@@ -38,8 +38,8 @@ from __future__ import annotations
 import numpy as np
 from scipy import stats
 
-from ..montecarlo import CampaignSpec, run_campaign
 from ..policy import FixedAltitude
+from ..study import fly_on_study_draws
 from ..vehicle import steady_descent_rate
 
 #: Altitude step of the deployment grid [m] (the learning policy's candidate step).
@@ -55,25 +55,13 @@ def fly_window(study, step_m: float = GRID_STEP_M, workers=None):
     deployment altitudes ``(n, K)`` [m], the impacts ``(n, K, 2)`` [m] and the drops' main
     C_d ``(n,)``.
     """
-    sc = study.scenario
-    mc, ps = sc.montecarlo, sc.planner
+    ps = study.scenario.planner
     lo, hi = ps.z_min_m + study.z_inf_m, ps.z_max_m + study.z_inf_m
     h = np.arange(lo, hi + 1e-9, step_m)
     if h[-1] < hi - 1e-9:
         h = np.append(h, hi)
-    spec = CampaignSpec(runs=mc.runs, seed=mc.seed, release_xy_m=study.release_centre_xy_m,
-                        release_half_width_m=(0.5 * mc.release_area_m[0],
-                                              0.5 * mc.release_area_m[1]),
-                        release_altitude_m=sc.release.altitude_m, perturb=tuple(mc.perturb))
-    policies = {f"h{k}": FixedAltitude(float(v)) for k, v in enumerate(h)}
-    camp = run_campaign(policies, study.wind, spec, target_xy=study.target_xy_m,
-                        vehicle=study.vehicle,
-                        uncertainty=sc.uncertainty.build(study.vehicle.main.drag_coefficient),
-                        atmosphere=study.atmosphere, ci=False,
-                        workers=mc.workers if workers is None else workers,
-                        time_step_s=sc.simulation.time_step_s,
-                        sensor_rate_hz=sc.transition.sensor_rate_hz,
-                        wind_error=mc.wind_error.build() if mc.wind_error is not None else None)
+    camp = fly_on_study_draws(study, {f"h{k}": FixedAltitude(float(v)) for k, v in enumerate(h)},
+                              workers=workers)
     dep = np.column_stack([camp.impacts[f"h{k}"].transition_altitude_m.values
                            for k in range(h.size)])
     xy = np.stack([np.column_stack([camp.impacts[f"h{k}"].impact_x_m.values,

@@ -110,6 +110,21 @@ def verdicts(results: dict) -> dict:
 
 
 # -- checks ---------------------------------------------------------------------------------------
+#: The reproduction issue's targets, shared by the thesis algorithm's rows and the learning
+#: policy's.
+CEP_MAX_M, ALONG_WIND_MAX_M = 25.0, 5.0
+CASE7_HITS_PER_500, CASE7_CEP_MAX_M = 9, 153.0
+SPLIT_POINTS, OUTSIDE_MAX, ROAD_CUT = 0.03, 0.10, 0.71
+
+
+def _case7_ok(hits, runs, cep50_m) -> bool:
+    return hits / runs <= CASE7_HITS_PER_500 / 500 and cep50_m <= CASE7_CEP_MAX_M
+
+
+def _case9_ok(u1, u2) -> bool:
+    return abs(u1 - 2 / 3) <= SPLIT_POINTS and abs(u2 - 1 / 3) <= SPLIT_POINTS
+
+
 def _learning_rows(results) -> list:
     """The same checks met by the learning policy (beyond the thesis, docs/learning.md), flown
     on the same draws as the thesis policy in parts 3-6 and 7."""
@@ -121,20 +136,20 @@ def _learning_rows(results) -> list:
         out.append(_check("Fig. 5.5: CEP and along-wind bias" + tag, "50 % CEP <= 25 m, mean "
                           "along-wind error within +-5 m",
                           f"CEP {c:.1f} m, {e:+.1f} m ({lf['runs']} runs of part 7's Fig. 5.5 "
-                          "setup, uniform error, sensor noise)", c <= 25.0 and abs(e) <= 5.0,
+                          "setup, uniform error, sensor noise)",
+                          c <= CEP_MAX_M and abs(e) <= ALONG_WIND_MAX_M,
                           "see part 7"))
     c7 = results.get("exclusion", {}).get("case7_learning", {})
     if _number(c7.get("hits")):
-        rate = c7["hits"] / c7["runs"]
         out.append(_check("Table 5.1: Case 7" + tag, "hits <= 9 of 500 and 50 % CEP <= 153 m",
                           f"{c7['hits']} of {c7['runs']}, CEP {c7['cep50_m']:.1f} m (Case 7's "
-                          "plan and draws)", rate <= 9 / 500 and c7["cep50_m"] <= 153.0,
+                          "plan and draws)", _case7_ok(c7["hits"], c7["runs"], c7["cep50_m"]),
                           "see part 4"))
     mz = results.get("multizone", {})
     c9 = mz.get("case9", {})
     if _number(c9.get("learning_u1")):
         noise = 100 * Z95 * math.sqrt(2 / 9 / max(c9["runs"], 1))
-        ok = abs(c9["learning_u1"] - 2 / 3) <= 0.03 and abs(c9["learning_u2"] - 1 / 3) <= 0.03
+        ok = _case9_ok(c9["learning_u1"], c9["learning_u2"])
         out.append(_check("Case 9 split" + tag, "U1 within 3 points of 2/3 and U2 of 1/3",
                           f"U1 {c9['learning_u1']:.1%}, U2 {c9['learning_u2']:.1%} "
                           f"({c9['runs']} runs; Eq. 36 on its posterior)", ok,
@@ -144,7 +159,7 @@ def _learning_rows(results) -> list:
         out.append(_check("Case 10 outside both" + tag, "<= 10 %",
                           f"{c10['learning_outside']:.1%} (U1 {c10['learning_u1']:.1%}, U2 "
                           f"{c10['learning_u2']:.1%}; {c10['runs']} runs)",
-                          c10["learning_outside"] <= 0.10, "see part 5"))
+                          c10["learning_outside"] <= OUTSIDE_MAX, "see part 5"))
     rd = results.get("roads", {})
     rl, rf = rd.get("learning", {}), rd.get("fixed", {})
     if _number(rl.get("median_m")) and _number(rf.get("median_m")):
@@ -152,7 +167,7 @@ def _learning_rows(results) -> list:
         out.append(_check("Table 5.2: road median reduced by >= 71 %" + tag,
                           "median distance to road reduced by >= 71 %",
                           f"{rf['median_m']:.1f} -> {rl['median_m']:.1f} m ({red:.0%}; mean "
-                          f"{rl['mean_m']:.1f} m, max {rl['max_m']:.0f} m)", red >= 0.71,
+                          f"{rl['mean_m']:.1f} m, max {rl['max_m']:.0f} m)", red >= ROAD_CUT,
                           "see part 6"))
     return out
 
@@ -185,7 +200,7 @@ def checks(results: dict, diagnostics: dict) -> list:
         ci = fo.get("cep50_ci_m") or [math.nan, math.nan]
         out.append(_check("Fig. 5.5: optimized 50 % CEP", "<= 25 m (thesis 19 m from 50 runs)",
                           f"{fo['cep50_m']:.1f} m (95 % CI {_f(ci[0])}-{_f(ci[1])} m, "
-                          f"{fo['runs']} runs)", fo["cep50_m"] <= 25.0,
+                          f"{fo['runs']} runs)", fo["cep50_m"] <= CEP_MAX_M,
                           "see the along-wind bias and the nominal-drop diagnostic"))
     e = fo.get("mean_along_wind_error_m")
     if _number(e):
@@ -236,7 +251,7 @@ def checks(results: dict, diagnostics: dict) -> list:
                     f"Fig. 5.5 runs do not draw (the thesis plans with all three), the "
                     f"optimizer's mean along-wind error is {mv:+.1f} m")
         out.append(_check("Fig. 5.5: along-wind bias", "optimized mean along-wind error "
-                          "within +-5 m", f"{e:+.1f} m", abs(e) <= 5.0, why))
+                          "within +-5 m", f"{e:+.1f} m", abs(e) <= ALONG_WIND_MAX_M, why))
     ex = results.get("exclusion", {})
     c7 = ex.get("case7", {})
     if _number(c7.get("hits")):
@@ -260,7 +275,7 @@ def checks(results: dict, diagnostics: dict) -> list:
                     "drift), which no z_t changes")
         out.append(_check("Table 5.1: Case 7", "hits <= 9 of 500 and 50 % CEP <= 153 m",
                           f"{c7['hits']} of {c7['runs']} ({500 * rate:.1f} per 500), CEP "
-                          f"{c7['cep50_m']:.1f} m", rate <= 9 / 500 and c7["cep50_m"] <= 153.0,
+                          f"{c7['cep50_m']:.1f} m", _case7_ok(c7["hits"], c7["runs"], c7["cep50_m"]),
                           why))
     mz = results.get("multizone", {})
 
@@ -287,7 +302,7 @@ def checks(results: dict, diagnostics: dict) -> list:
         noise = 100 * Z95 * math.sqrt(2 / 9 / max(c9["runs"], 1))
         out.append(_check("Case 9 split", "U1 within 3 points of 2/3 and U2 of 1/3",
                           f"U1 {c9['u1']:.1%}, U2 {c9['u2']:.1%} ({c9['runs']} runs)",
-                          abs(c9["u1"] - 2 / 3) <= 0.03 and abs(c9["u2"] - 1 / 3) <= 0.03,
+                          _case9_ok(c9["u1"], c9["u2"]),
                           f"U1/U2 = {c9['u1'] / max(c9['u2'], 1e-9):.2f} (ideal 2): sampling "
                           "z_t* from phi_d (Eq. 36) matches the zones' masses only as well as "
                           "the slices, diffused at altitude, resolve the zones' edges"
@@ -296,7 +311,7 @@ def checks(results: dict, diagnostics: dict) -> list:
     c10 = mz.get("case10", {})
     if _number(c10.get("outside")):
         out.append(_check("Case 10 outside both", "<= 10 %", f"{c10['outside']:.1%} "
-                          f"({c10['runs']} runs)", c10["outside"] <= 0.10,
+                          f"({c10['runs']} runs)", c10["outside"] <= OUTSIDE_MAX,
                           "the zones are smaller and apart" + spill(c10)))
     rd = results.get("roads", {})
     rf, ro = rd.get("fixed", {}), rd.get("optimized", {})
@@ -314,7 +329,7 @@ def checks(results: dict, diagnostics: dict) -> list:
             f"{_f(100 * rci[0], '{:.0f}')}-{_f(100 * rci[1], '{:.0f}')} %; optimized median "
             f"95 % CI {_f(ci[0])}-{_f(ci[1])} m, {ro['runs']} runs); mean {rf['mean_m']:.1f} -> "
             f"{ro['mean_m']:.1f} m, max {rf['max_m']:.0f} -> {ro['max_m']:.0f} m",
-            red >= 0.71,
+            red >= ROAD_CUT,
             "the optimizer moves an impact only along its line of control, which the release "
             "box and the C_d, wind-scale and direction draws scatter; "
             f"{_f(100 * ro.get('beyond_50m', math.nan), '{:.0f}')} % of the optimized impacts "
