@@ -16,6 +16,7 @@ sides must agree on.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Callable
 
 import numpy as np
@@ -170,3 +171,16 @@ def input_error():
             return suppressed
 
     return _Check
+
+
+#: The project's shared real data (``../shared/data`` beside the clone; README there gives the
+#: provenance and licence of every file).  CI has it; elsewhere the tests that need it skip.
+SHARED_DATA = (Path(__file__).resolve().parents[1] / ".." / "shared" / "data").resolve()
+
+
+@pytest.fixture(scope="session")
+def shared_data() -> Path:
+    """``../shared/data`` (real files read in place, never copied into the repository)."""
+    if not SHARED_DATA.is_dir():
+        pytest.skip(f"the shared real data folder ../shared/data is absent ({SHARED_DATA})")
+    return SHARED_DATA
