@@ -2,23 +2,49 @@
 
 The frame is documented once, in :mod:`airdrop.frame`: x north, y east, altitude above ground
 positive up, SI units.
+
+The top-level names are loaded on first use (module ``__getattr__``, PEP 562), so that
+``import airdrop.onboard`` on a flight computer loads numpy and nothing else of the package's
+heavy dependencies (numba, scipy, xarray, pandas).
 """
 
-from .atmosphere import Atmosphere, ConstantAtmosphere, TabulatedAtmosphere, ThesisAtmosphere
-from .descent import MainDescent, descend_main
-from .errors import InputError
-from .policy import FixedAltitude, TransitionPolicy
-from .simulate import DropResult, Release, inflation_distance, simulate
-from .uncertainty import Distribution, Parameters, Uncertainty, normal
-from .vehicle import Canopy, InflationModel, Vehicle, steady_descent_rate
-from .wind import ConstantWind, GridWind, WindField, WindProfile
+from __future__ import annotations
+
+import importlib
 
 from ._version import __version__
 
-__all__ = [
-    "Atmosphere", "ConstantAtmosphere", "TabulatedAtmosphere", "ThesisAtmosphere",
-    "MainDescent", "descend_main", "InputError", "FixedAltitude", "TransitionPolicy",
-    "DropResult", "Release", "simulate", "inflation_distance", "Distribution", "Parameters", "Uncertainty", "normal",
-    "Canopy", "InflationModel", "Vehicle", "steady_descent_rate", "ConstantWind", "GridWind",
-    "WindField", "WindProfile", "__version__",
-]
+#: Public name -> the module that holds it (one home each).
+_NAMES = {
+    "Atmosphere": "atmosphere", "ConstantAtmosphere": "atmosphere",
+    "TabulatedAtmosphere": "atmosphere", "ThesisAtmosphere": "atmosphere",
+    "MainDescent": "descent", "descend_main": "descent",
+    "InputError": "errors",
+    "FixedAltitude": "policy", "TransitionPolicy": "policy",
+    "DropResult": "simulate", "Release": "simulate", "inflation_distance": "simulate",
+    "simulate": "simulate",
+    "Distribution": "uncertainty", "Parameters": "uncertainty", "Uncertainty": "uncertainty",
+    "normal": "uncertainty",
+    "Canopy": "vehicle", "InflationModel": "vehicle", "Vehicle": "vehicle",
+    "steady_descent_rate": "vehicle",
+    "ConstantWind": "wind", "GridWind": "wind", "WindField": "wind", "WindProfile": "wind",
+}
+
+__all__ = [*_NAMES, "__version__"]
+
+
+def __getattr__(name: str):
+    if name in _NAMES:
+        value = getattr(importlib.import_module(f".{_NAMES[name]}", __name__), name)
+        globals()[name] = value  # later look-ups skip this function
+        return value
+    try:  # a subpackage used as an attribute (``airdrop.weather.read_wind``)
+        return importlib.import_module(f".{name}", __name__)
+    except ModuleNotFoundError as exc:
+        if exc.name != f"{__name__}.{name}":
+            raise
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(set(globals()) | set(__all__))

@@ -24,3 +24,27 @@ def test_core_imports_nothing_of_the_package():
         text = f.read_text()
         assert "from airdrop" not in text and "import airdrop" not in text, f
         assert "from .." not in text, f
+
+
+def test_onboard_imports_only_numpy_in_a_fresh_interpreter():
+    """Issue 17 item 6: a flight computer importing ``airdrop.onboard`` loads numpy and the
+    standard library only; the package's top level is lazy (PEP 562), so none of numba, scipy,
+    xarray, pandas or matplotlib, and no other airdrop module, comes along."""
+    code = ("import sys, airdrop.onboard\n"
+            "heavy = sorted({m.split('.')[0] for m in sys.modules} & "
+            "{'numba', 'scipy', 'xarray', 'pandas', 'matplotlib', 'netCDF4', 'shapely'})\n"
+            "ours = sorted(m for m in sys.modules if m.startswith('airdrop') and m not in "
+            "('airdrop', 'airdrop._version') and not m.startswith('airdrop.onboard'))\n"
+            "print(heavy, ours)\n")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert r.stdout.strip() == "[] []", r.stdout
+
+
+def test_lazy_top_level_names_resolve():
+    import airdrop
+
+    for name in airdrop.__all__:
+        assert getattr(airdrop, name) is not None, name
+    assert airdrop.weather.read_wind is not None  # a subpackage as an attribute
+    with pytest.raises(AttributeError):
+        airdrop.no_such_name
