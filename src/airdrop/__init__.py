@@ -11,6 +11,8 @@ heavy dependencies (numba, scipy, xarray, pandas).
 from __future__ import annotations
 
 import importlib
+import sys
+import types
 
 from ._version import __version__
 
@@ -31,6 +33,22 @@ _NAMES = {
 }
 
 __all__ = [*_NAMES, "__version__"]
+
+#: Public names that are also the names of submodules (``airdrop.simulate`` the function and
+#: ``airdrop/simulate.py``): importing the submodule must not bind the module over the name.
+_SHADOWED = frozenset(name for name, module in _NAMES.items() if name == module)
+
+
+class _Package(types.ModuleType):
+    """The package module: keeps ``airdrop.simulate`` the function, as the eager imports did."""
+
+    def __setattr__(self, name, value):
+        if name in _SHADOWED and isinstance(value, types.ModuleType):
+            return  # the submodule stays reachable as sys.modules["airdrop.simulate"]
+        super().__setattr__(name, value)
+
+
+sys.modules[__name__].__class__ = _Package
 
 
 def __getattr__(name: str):

@@ -1,6 +1,9 @@
-"""Atomic output files: write to a temporary sibling, then rename over the target.
+"""File locations and atomic output files.
 
-A failed or interrupted write never leaves a half-written output behind.
+Inputs: ``bundled:NAME`` names a file shipped in the package's ``data`` folder
+(:func:`bundled_file`), anything else a path relative to the file that names it
+(:func:`resolve_path`).  Outputs are written to a temporary sibling, then renamed over the
+target, so a failed or interrupted write never leaves a half-written output behind.
 """
 
 from __future__ import annotations
@@ -8,7 +11,27 @@ from __future__ import annotations
 import os
 import tempfile
 from contextlib import contextmanager
+from importlib import resources
 from pathlib import Path
+
+#: Prefix of a file shipped with the package (``bundled:p3_dropsonde_20200117.csv``).
+BUNDLED_PREFIX = "bundled:"
+
+
+def bundled_file(name: str) -> Path:
+    """The path of a data file shipped in the package (``"p3_dropsonde_20200117.csv"``, with or
+    without the ``bundled:`` prefix)."""
+    if name.startswith(BUNDLED_PREFIX):
+        name = name[len(BUNDLED_PREFIX):]
+    return Path(str(resources.files("airdrop") / "data" / name))
+
+
+def resolve_path(name: str, base) -> Path:
+    """Resolve ``bundled:NAME`` or a path relative to the folder ``base`` (None: as given)."""
+    if name.startswith(BUNDLED_PREFIX):
+        return bundled_file(name)
+    p = Path(name).expanduser()
+    return p if p.is_absolute() or base is None else (Path(base) / p)
 
 
 def _umask() -> int:

@@ -11,7 +11,6 @@ shipped in ``airdrop/data``.
 from __future__ import annotations
 
 import tomllib
-from importlib import resources
 from pathlib import Path
 from typing import Literal
 
@@ -22,12 +21,12 @@ from . import atmosphere as atm
 from . import uncertainty as unc
 from .costmap.spec import CostmapSpec, parse_costmap
 from .errors import InputError
+from .io import resolve_path
 from .policy import FixedAltitude
 from .simulate import Release
 from .vehicle import Canopy, InflationModel, Vehicle
 from .wind import ConstantWind, GridWind, WindField, WindProfile
 
-BUNDLED_PREFIX = "bundled:"
 
 
 class _Model(BaseModel):
@@ -524,14 +523,6 @@ class Scenario(_Model):
     def to_toml(self) -> str:
         """The scenario as TOML text (round-trips through :func:`load_scenario`)."""
         return _to_toml(self.model_dump(exclude_none=True))
-
-
-def resolve_path(name: str, base: Path) -> Path:
-    """Resolve ``bundled:NAME`` or a path relative to ``base``."""
-    if name.startswith(BUNDLED_PREFIX):
-        return Path(str(resources.files("airdrop") / "data" / name[len(BUNDLED_PREFIX):]))
-    p = Path(name).expanduser()
-    return p if p.is_absolute() else (base / p)
 
 
 def parse_scenario(data: dict, source: str = "scenario") -> Scenario:

@@ -42,7 +42,9 @@ def test_onboard_imports_only_numpy_in_a_fresh_interpreter():
 
 def test_lazy_top_level_names_resolve():
     import airdrop
+    import airdrop.montecarlo  # imports the submodule airdrop/simulate.py
 
+    assert callable(airdrop.simulate) and airdrop.simulate.__name__ == "simulate"
     for name in airdrop.__all__:
         assert getattr(airdrop, name) is not None, name
     assert airdrop.weather.read_wind is not None  # a subpackage as an attribute

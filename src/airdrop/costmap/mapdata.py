@@ -20,12 +20,12 @@ from __future__ import annotations
 import threading
 from collections import OrderedDict
 from dataclasses import dataclass, field
-from importlib import resources
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import InputError
+from ..io import bundled_file, resolve_path
 from .geo import LocalFrame
 from .spec import BUILTIN_KOTKA
 
@@ -122,13 +122,8 @@ def resolve_map_path(name: str, base_dir=None) -> Path:
     """``builtin:kotka`` (or ``bundled:FILE``) -> the packaged file; else a path relative to
     ``base_dir``."""
     if name in BUILTIN_FILES:
-        return Path(str(resources.files("airdrop") / "data" / BUILTIN_FILES[name]))
-    if name.startswith("bundled:"):
-        return Path(str(resources.files("airdrop") / "data" / name[len("bundled:"):]))
-    p = Path(name).expanduser()
-    if not p.is_absolute() and base_dir is not None:
-        p = Path(base_dir) / p
-    return p
+        return bundled_file(BUILTIN_FILES[name])
+    return resolve_path(name, base_dir)
 
 
 _CACHE: OrderedDict = OrderedDict()

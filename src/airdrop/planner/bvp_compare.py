@@ -23,12 +23,11 @@ something.
 
 from __future__ import annotations
 
-from importlib import resources
-from pathlib import Path
 
 import numpy as np
 
 from ..distributions import Gaussian, ImpactDistribution
+from ..io import bundled_file
 from ..uncertainty import Uncertainty
 from ..wind import ConstantWind, GridWind, WindProfile
 from .bvp import solve_fast
@@ -111,9 +110,7 @@ def analytic_field(half_width_m: float = 8000.0, spacing_m: float = 200.0,
 
 def comparison_winds() -> dict:
     """The three winds of the comparison, by name."""
-    # the file airdrop.scenario.resolve_path("bundled:...") names; the scenario layer sits above
-    # the planner (import-linter contract), so the bundled path is built here the same way
-    stick = Path(str(resources.files("airdrop") / "data" / STICK_FILE))
+    stick = bundled_file(STICK_FILE)
     return {"constant": ConstantWind((7.0, 0.0, 0.0)),
             "stick": WindProfile.read_csv(stick),
             "field3d": analytic_field()}
