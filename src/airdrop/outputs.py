@@ -28,18 +28,15 @@ import numpy as np
 
 from .io import write_text
 from .montecarlo import impacts_to_csv, impacts_to_geojson
-from .onboard import OnboardOptimizer, OnboardPolicy
+from .onboard import OnboardOptimizer
 from .plotting import plot_altitude_downrange, plot_campaign, plot_phi_d
-from .policy import FixedAltitude
+from .policy_registry import REGISTRY, label as policy_label
 from .simulate import Release, simulate
 from .study import MonteCarloStudy
 
 #: Altitudes [m] of the nominal descent at which phi_d(z) is shown.
 PHI_D_ALTITUDES_M = (3000.0, 2000.0, 1400.0)
 
-_LABELS = {"fixed": "fixed z_t", "optimized": "optimized", "no_uncertainty":
-           "optimized, no uncertainty in planning (Case 8)", "reference":
-           "brute-force expected value"}
 
 
 def _jsonable(v):
@@ -60,12 +57,10 @@ def _nominal_histories(study: MonteCarloStudy) -> dict:
     vehicle, atmosphere, wind = study.vehicle, study.atmosphere, study.wind
     out = {}
     for name in study.campaign.impacts:
-        if name == "fixed":
-            policy = FixedAltitude(sc.transition.altitude_m)
-        elif name in study.onboard:
-            policy = OnboardPolicy(study.onboard[name])
-        else:
+        entry = REGISTRY.get(name)
+        if entry is None or not entry.nominal:
             continue
+        policy = entry.build(study.policy_context)
         r = simulate(Release(*study.release_centre_xy_m, sc.release.altitude_m), policy, wind,
                      vehicle, atmosphere=atmosphere, time_step_s=sc.simulation.time_step_s,
                      sensor_rate_hz=sc.transition.sensor_rate_hz, record_history=True)
@@ -123,7 +118,7 @@ def write_study(study: MonteCarloStudy, out_dir, *, figures: bool = True) -> dic
         hist = _nominal_histories(study)
         if hist:
             paths["altitude_downrange"] = plot_altitude_downrange(
-                {_LABELS.get(k, k): v for k, v in hist.items()}, out / "altitude_downrange.png",
+                {policy_label(k): v for k, v in hist.items()}, out / "altitude_downrange.png",
                 title=f"{sc.name}: nominal drop from the release centre")
         if "optimized" in hist:
             decisions = _decisions(study, hist["optimized"])
@@ -159,7 +154,7 @@ def summary_markdown(study: MonteCarloStudy) -> str:
              f"({study.target_xy_m[0]:.1f}, {study.target_xy_m[1]:.1f}) m; fixed policy deploys "
              f"at {sc.transition.altitude_m:g} m; optimizer z_inf = {study.z_inf_m:.1f} m, "
              f"inflation drift {study.inflation_time_s:.2f} s.", "",
-             "| metric | " + " | ".join(_LABELS.get(n, n) for n in names) + " |",
+             "| metric | " + " | ".join(policy_label(n) for n in names) + " |",
              "|---|" + "---:|" * len(names)]
     for label, key, fmt in rows:
         if not any(key in m[n] for n in names):
@@ -171,7 +166,7 @@ def summary_markdown(study: MonteCarloStudy) -> str:
         lines.append(f"| {label} | " + " | ".join(cells) + " |")
     if any("cep50_ci_m" in m[n] for n in names):
         lines += ["", "95 % bootstrap intervals of the 50 % CEP: " + "; ".join(
-            f"{_LABELS.get(n, n)} {m[n]['cep50_ci_m'][0]:.1f}-{m[n]['cep50_ci_m'][1]:.1f} m"
+            f"{policy_label(n)} {m[n]['cep50_ci_m'][0]:.1f}-{m[n]['cep50_ci_m'][1]:.1f} m"
             for n in names if "cep50_ci_m" in m[n]) + "."]
     if study.warnings:
         lines += ["", "Warnings:", ""] + [f"- {w}" for w in study.warnings]

@@ -23,6 +23,7 @@ from .costmap.spec import CostmapSpec, parse_costmap
 from .errors import InputError
 from .io import resolve_path
 from .policy import FixedAltitude
+from .policy_registry import NAMES as POLICY_NAMES, REGISTRY as POLICY_REGISTRY
 from .simulate import Release
 from .vehicle import Canopy, InflationModel, Vehicle
 from .wind import ConstantWind, GridWind, WindField, WindProfile
@@ -344,7 +345,7 @@ class OnboardSpec(_Model):
 
 
 PERTURBABLE = ("main_drag_coefficient", "wind_magnitude_scale", "wind_direction_offset_rad")
-POLICIES = ("fixed", "optimized", "reference", "no_uncertainty", "learning", "learning_prior")
+POLICIES = POLICY_NAMES  # the registry's names (airdrop.policy_registry)
 
 
 class WindErrorSpec(_Model):
@@ -380,9 +381,8 @@ class MonteCarloSpec(_Model):
         list(PERTURBABLE), description="parameters drawn per run (Appendix B laws of "
         "[uncertainty]); the others stay nominal")
     policies: list[Literal[POLICIES]] = Field(
-        ["fixed", "optimized"], description='"fixed": deploy at transition.altitude_m; '
-        '"optimized": the onboard optimizer; "no_uncertainty": the optimizer on slices planned '
-        'without parameter uncertainty (thesis Case 8); "reference": brute-force expected value')
+        ["fixed", "optimized"], description="; ".join(
+            f'"{e.name}": {e.description}' for e in POLICY_REGISTRY.values()))
     target_m: tuple[float, float] | None = Field(
         None, description="centre of the CEPs [x, y] [m]; default: the distribution's highest "
         "value")

@@ -17,9 +17,9 @@ import numpy as np
 
 from .errors import InputError
 from .montecarlo import CampaignResult, CampaignSpec, run_campaign
-from .onboard import DrogueParams, OnboardConfig, OnboardPolicy, SliceTable, WindColumn
+from .onboard import DrogueParams, OnboardConfig, SliceTable, WindColumn
 from .planner import carp, inflation_equivalent, line_of_control, open_slices, peak_of, plan
-from .policy import FixedAltitude
+from .policy_registry import PolicyContext, build_policies, check_names, slices_needed
 from .scenario import Scenario, WindErrorSpec, resolve_path
 from .uncertainty import Uncertainty
 
@@ -57,6 +57,8 @@ class MonteCarloStudy:
     seconds : dict
         Wall time per stage [s].
     warnings : list of str
+    policy_context : PolicyContext
+        What the policies were built from (:mod:`airdrop.policy_registry`), to build them again.
     """
 
     scenario: Scenario
@@ -77,6 +79,7 @@ class MonteCarloStudy:
     atmosphere: object = None
     seconds: dict = field(default_factory=dict)
     warnings: list = field(default_factory=list)
+    policy_context: object = None
 
 
 def _column(wind, x, y) -> WindColumn:
@@ -152,8 +155,8 @@ def run_study(sc: Scenario, base: Path | None = None, *, progress=None,
     seconds["setup"] = time.perf_counter() - t0
 
     slices = {}
-    wants = set(mc.policies)
-    if wants & {"optimized", "learning", "learning_prior"}:
+    wants = slices_needed(mc.policies)
+    if "optimized" in wants:
         t1 = time.perf_counter()
         if ob.slices is not None:
             say("reading the slices")
@@ -187,27 +190,9 @@ def run_study(sc: Scenario, base: Path | None = None, *, progress=None,
         for name, s in slices.items()}
 
     wind_error = mc.wind_error.build() if mc.wind_error is not None else None
-    policies = {}
-    for name in mc.policies:
-        if name == "fixed":
-            policies[name] = FixedAltitude(sc.transition.altitude_m)
-        elif name == "reference":
-            from .montecarlo import ExpectedValuePolicy
-
-            policies[name] = ExpectedValuePolicy(
-                distribution, wind, vehicle=vehicle, atmosphere=atmosphere,
-                uncertainty=uncertainty, draws=mc.reference_draws, z_inf_m=z_inf, seed=mc.seed,
-                time_step_s=sc.simulation.time_step_s,
-                sensor_rate_hz=sc.transition.sensor_rate_hz, **window)
-        elif name in ("learning", "learning_prior"):
-            from .montecarlo.learning import learning_policy
-
-            policies[name] = learning_policy(
-                configs["optimized"], distribution, vehicle, uncertainty, mc.perturb,
-                wind_error, estimate=name == "learning", draws=mc.learning_draws, seed=mc.seed,
-                exclusion_penalty=mc.learning_exclusion_penalty)
-        else:
-            policies[name] = OnboardPolicy(configs[name])
+    context = PolicyContext(sc, distribution, wind, vehicle, atmosphere, uncertainty, z_inf,
+                            window, configs, wind_error)
+    policies = build_policies(mc.policies, context)
 
     spec = campaign_spec(sc, centre)
     regions = {name: r.build() for name, r in mc.regions.items()}
@@ -227,7 +212,7 @@ def run_study(sc: Scenario, base: Path | None = None, *, progress=None,
         warnings += [f"{name}: {w}" for w in ws]
     return MonteCarloStudy(sc, campaign, target, centre, found, loc, distribution, regions,
                            roads, slices, configs, z_inf, t_inf, wind, vehicle, atmosphere,
-                           seconds, warnings)
+                           seconds, warnings, context)
 
 
 def campaign_spec(sc: Scenario, centre) -> CampaignSpec:
@@ -263,13 +248,7 @@ def montecarlo_overrides(spec, policies=None, wind_error=None) -> dict:
     """
     out = {}
     if policies:
-        known = ("fixed", "optimized", "reference", "no_uncertainty", "learning",
-                 "learning_prior")
-        bad = [p for p in policies if p not in known]
-        if bad or len(set(policies)) != len(policies):
-            raise InputError("--policy", list(policies),
-                             f"must be distinct names among {', '.join(known)}")
-        out["policies"] = list(policies)
+        out["policies"] = check_names("--policy", policies)
     if wind_error is not None:
         if wind_error not in ("uniform", "correlated"):
             raise InputError("--wind-error", wind_error, "must be 'uniform' or 'correlated'")
