@@ -32,7 +32,7 @@ def _cli(capsys, *args):
 
 
 @pytest.mark.parametrize("path, expect", [
-    (DATA / "D20200117_143249.1", ["dropsonde_dfile", "2176", "drift track"]),
+    (DATA / "D20200117_143249.1", ["dropsonde_dfile", "GPS at splash", "drift track"]),
     (DATA / "metpy_20110522_OUN_12Z.txt", ["wyoming", "0.0 to 16065.0", "345.0"]),
     (DATA / "met_em.d01.2005-08-28_12-00-00.nc", ["met_em", "41 x 41", "2994.93"]),
 ])

@@ -92,10 +92,12 @@ def test_dfile_uses_only_sonde_records_after_launch():
     assert speed.max() < 15.0
     n_wind = sum(1 for r in sonde if float(r[9]) != 999.0)
     assert prof.source["samples"] <= n_wind
-    # spot value: a sonde record with its own geopotential altitude, converted independently
-    r = next(r for r in sonde[200:] if float(r[13]) != 99999.0 and float(r[9]) != 999.0)
+    # spot value: a sonde record with its own GPS altitude (the default altitude source, above
+    # the ground the reader found), converted independently
+    r = next(r for r in sonde[200:] if r[1] == "S00" and float(r[19]) != 99999.0
+             and float(r[9]) != 999.0)
     d, s = np.radians(float(r[8])), float(r[9])
-    w = _at(prof, float(r[13]))[0]
+    w = _at(prof, float(r[19]) - prof.source["ground_elevation_m"])[0]
     assert w[0] == pytest.approx(-s * np.cos(d), abs=1e-6)   # north = v = -s cos(from)
     assert w[1] == pytest.approx(-s * np.sin(d), abs=1e-6)   # east = u = -s sin(from)
 

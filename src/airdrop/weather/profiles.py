@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..errors import InputError
 from ..wind import WindProfile
 from .checks import MAX_GROUND_GAP_M, altitude_reach, some_valid
 
@@ -35,9 +36,9 @@ class MeasuredProfile(WindProfile):
 
 def profile_from_samples(name, altitude_m, north_ms, east_ms, up_ms=None, *, source=None,
                          track=None, out_of_bounds="error", drop_altitude_m=None,
-                         max_ground_gap_m=MAX_GROUND_GAP_M,
-                         bin_m: float = 0.0) -> MeasuredProfile:
-    """Build a profile from scattered samples.
+                         max_ground_gap_m=MAX_GROUND_GAP_M, bin_m: float = 0.0,
+                         qc=None, listed_levels: bool = False) -> MeasuredProfile:
+    """Build a profile from scattered samples, recording what was dropped in its QC report.
 
     Parameters
     ----------
@@ -52,19 +53,84 @@ def profile_from_samples(name, altitude_m, north_ms, east_ms, up_ms=None, *, sou
         Average the samples in altitude bins this deep [m] (0: only identical altitudes).
     drop_altitude_m, max_ground_gap_m
         See :func:`airdrop.weather.checks.altitude_reach`.
+    qc : QCReport, optional
+        The reader's report so far; the checks here are appended to it (a new one is made when
+        it is omitted).
+    listed_levels : bool
+        The samples are a table's levels (a sounding, a CSV), expected in altitude order: levels
+        out of order are reported.  A sonde's samples are in time order and need no such check.
+
+    Returns
+    -------
+    MeasuredProfile
+        With ``qc``: non-finite samples (a missing component, or no altitude), samples below the
+        ground, implausible speeds (over :data:`~airdrop.quality.MAX_PLAUSIBLE_WIND_MS`) and
+        vertical winds, and levels merged because they repeat an altitude, each with its count
+        and altitudes.  Nothing non-finite or implausible is in the profile.
     """
-    h = np.asarray(altitude_m, float)
-    n = np.asarray(north_ms, float)
-    e = np.asarray(east_ms, float)
-    u = np.zeros_like(h) if up_ms is None else np.nan_to_num(np.asarray(up_ms, float), nan=0.0)
-    ok = np.isfinite(h) & np.isfinite(n) & np.isfinite(e)
-    some_valid(name, ok)
+    from ..quality import MAX_PLAUSIBLE_VERTICAL_WIND_MS, MAX_PLAUSIBLE_WIND_MS, QCReport
+
+    qc = QCReport(str(name), "AGL") if qc is None else qc
+    h = np.asarray(altitude_m, float).ravel()
+    n = np.asarray(north_ms, float).ravel()
+    e = np.asarray(east_ms, float).ravel()
+    if up_ms is None:
+        u = np.zeros_like(h)
+    else:
+        u = np.asarray(up_ms, float).ravel()
+        if np.isfinite(u).any():
+            qc.add("non_finite", "repaired", h[~np.isfinite(u) & np.isfinite(h)],
+                   detail="vertical wind missing: taken as zero")
+        u = np.nan_to_num(u, nan=0.0, posinf=0.0, neginf=0.0)
+    wind = np.isfinite(n) & np.isfinite(e)
+    no_alt = wind & ~np.isfinite(h)
+    qc.add("non_finite", "dropped", count=int(no_alt.sum()),
+           detail="wind without an altitude")
+    ok = wind & np.isfinite(h)
+    _explained(qc, some_valid, name, ok)
+    below = ok & (h < 0.0)
+    qc.add("below_ground", "dropped", h[below], detail="altitude below the ground")
+    ok &= ~below
+    fast = ok & (np.hypot(n, e) > MAX_PLAUSIBLE_WIND_MS)
+    qc.add("implausible_speed", "dropped", h[fast],
+           detail=f"over {MAX_PLAUSIBLE_WIND_MS:g} m/s")
+    ok &= ~fast
+    updraft = ok & (np.abs(u) > MAX_PLAUSIBLE_VERTICAL_WIND_MS)
+    qc.add("implausible_vertical_wind", "repaired", h[updraft],
+           detail=f"over {MAX_PLAUSIBLE_VERTICAL_WIND_MS:g} m/s: taken as zero")
+    u = np.where(updraft, 0.0, u)
+    _explained(qc, some_valid, name, ok)
     h, n, e, u = h[ok], n[ok], e[ok], u[ok]
+    if listed_levels and h.size > 2:
+        step = np.sign(np.diff(h))
+        main = 1.0 if (step > 0).sum() >= (step < 0).sum() else -1.0
+        back = np.flatnonzero(step == -main) + 1
+        qc.add("unordered", "repaired", h[back], detail="levels out of altitude order: sorted")
     key = np.round(h / bin_m) * bin_m if bin_m > 0 else h
     levels, inverse, counts = np.unique(key, return_inverse=True, return_counts=True)
     if bin_m > 0:  # the level is the mean altitude of the bin's samples
         levels = np.bincount(inverse, h) / counts
+    elif (counts > 1).any():
+        qc.add("duplicate_level", "repaired", levels[counts > 1],
+               count=int((counts[counts > 1] - 1).sum()),
+               detail="samples at the same altitude averaged")
     mean = [np.bincount(inverse, c) / counts for c in (n, e, u)]
-    altitude_reach(name, float(levels[0]), float(levels[-1]), drop_altitude_m, max_ground_gap_m)
+    _explained(qc, altitude_reach, name, float(levels[0]), float(levels[-1]), drop_altitude_m,
+               max_ground_gap_m)
     src = {"levels": int(levels.size), "samples": int(h.size), **(source or {})}
-    return MeasuredProfile(levels, *mean, out_of_bounds=out_of_bounds, source=src, track=track)
+    prof = MeasuredProfile(levels, *mean, out_of_bounds=out_of_bounds, source=src, track=track)
+    prof.qc = qc
+    return prof
+
+
+def _explained(qc, check, *args):
+    """Run ``check(*args)``; a refusal it raises says what QC had dropped before it."""
+    try:
+        check(*args)
+    except InputError as err:
+        if qc.clean:
+            raise
+        dropped = "; ".join(f"{it.count} {it.check.replace('_', ' ')} {it.action} at {it.span()}"
+                            for it in qc.items)
+        raise InputError(err.field, err.value, f"{err.allowed}; before that, QC found: "
+                         f"{dropped}") from None
