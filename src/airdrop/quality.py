@@ -114,6 +114,16 @@ class QCReport:
         """Append the items of another report (e.g. of a reader this one called)."""
         self.items.extend(other.items)
 
+    def rebased(self, offset_m: float, altitude_reference: str) -> "QCReport":
+        """The same report with every altitude moved by ``-offset_m`` into another reference
+        (e.g. from above sea level to above the ground at ``offset_m`` [m])."""
+        def move(h):
+            return None if h is None else h - offset_m
+
+        items = [QCItem(it.check, it.action, it.count, move(it.altitude_lo_m),
+                        move(it.altitude_hi_m), it.detail) for it in self.items]
+        return QCReport(self.source, altitude_reference, items)
+
     @property
     def clean(self) -> bool:
         """True when no problem was found."""

@@ -62,14 +62,29 @@ class VehicleSpec(_Model):
 class AtmosphereSpec(_Model):
     model: Literal["thesis", "constant"] = Field(
         "thesis", description="'thesis': Eq. (21); 'constant': uniform density")
-    ground_elevation_m: float = Field(0.0, ge=-500, le=9000,
-                                      description="ground above sea level [m] (thesis model)")
+    ground_elevation_m: float | None = Field(
+        None, ge=-500, le=9000, description="ground above sea level [m] (thesis model); "
+        "default: the wind file's ground elevation where it has one (Wyoming station "
+        "elevation, dropsonde surface), else 0")
     density_kg_m3: float = Field(atm.RHO0_KG_M3, gt=0, description="for model = 'constant'")
 
-    def build(self) -> atm.Atmosphere:
+    def ground_for(self, wind=None) -> tuple[float, str]:
+        """The ground elevation the density is taken at [m above sea level] and where it comes
+        from: this section's ``ground_elevation_m``, else the wind file's (its
+        ``source["ground_elevation_m"]``), else sea level."""
+        if self.ground_elevation_m is not None:
+            return float(self.ground_elevation_m), "[atmosphere] ground_elevation_m"
+        g = getattr(wind, "source", {}).get("ground_elevation_m") if wind is not None else None
+        if g is not None and np.isfinite(g) and -500.0 <= g <= 9000.0:
+            return float(g), "the wind file's ground elevation"
+        return 0.0, "sea level (default)"
+
+    def build(self, wind=None) -> atm.Atmosphere:
+        """The atmosphere; ``wind`` (the scenario's wind field) supplies the ground elevation
+        when this section does not give one."""
         if self.model == "constant":
             return atm.ConstantAtmosphere(self.density_kg_m3)
-        return atm.ThesisAtmosphere(self.ground_elevation_m)
+        return atm.ThesisAtmosphere(self.ground_for(wind)[0])
 
 
 class WindSpec(_Model):
@@ -96,6 +111,12 @@ class WindSpec(_Model):
                                        "horizontal spacing [m]; default the model's")
     altitude_step_m: float = Field(100.0, gt=0, description="kind = 'file', gridded data: "
                                    "vertical spacing [m]")
+    qc: Literal["repair", "strict"] = Field(
+        "repair", description="kind = 'file': 'repair' keeps data the reader repaired (and "
+        "warns), 'strict' refuses a file with any QC problem (docs/weather.md)")
+    vertical: bool | None = Field(
+        None, description="kind = 'file': fly the file's vertical wind (true) or not (false); "
+        "default: the reader's (grids yes, ASPEN dropsonde w_wind no)")
 
     @model_validator(mode="after")
     def _needs_file(self):
@@ -120,7 +141,8 @@ class WindSpec(_Model):
                 fmt = detect_kind(path)
             if fmt not in ("wrfout", "met_em", "cf", "grib"):
                 gridded = {k: v for k, v in gridded.items() if k != "altitude_step_m"}
-            return read_wind(path, fmt, out_of_bounds=self.out_of_bounds,
+            return read_wind(path, fmt, qc=self.qc, vertical=self.vertical,
+                             out_of_bounds=self.out_of_bounds,
                              drop_altitude_m=drop_altitude_m, **gridded)
         if self.kind == "profile":
             return WindProfile.read_csv(path, self.out_of_bounds)

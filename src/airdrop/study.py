@@ -119,8 +119,8 @@ def run_study(sc: Scenario, base: Path | None = None, *, progress=None,
     t0 = time.perf_counter()
     seconds, warnings = {}, []
     vehicle = sc.vehicle.build()
-    atmosphere = sc.atmosphere.build()
     wind = sc.wind.build(base)
+    atmosphere = sc.atmosphere.build(wind)  # density above the wind file's ground if it has one
     uncertainty = sc.uncertainty.build(vehicle.main.drag_coefficient)
     distribution = sc.build_distribution(base)
     window = dict(z_min_m=ps.z_min_m, z_max_m=ps.z_max_m)

@@ -162,35 +162,42 @@ class WindProfile(WindField):
         ``speed_ms, direction_deg`` (meteorological direction, blowing *from*, degrees clockwise
         from north).  Rows may come in any altitude order; they are sorted.
         """
-        path = Path(path)
-        if not path.is_file():
-            raise InputError("wind.file", str(path), "must be an existing CSV file")
-        with path.open(newline="") as fh:
-            rows = list(csv.DictReader(_skip_comments(fh)))
-        if not rows:
-            raise InputError("wind.file", str(path), "must hold a header row and data rows")
-        cols = set(rows[0])
-
-        def column(name):
-            try:
-                return np.array([float(r[name]) for r in rows])
-            except (TypeError, ValueError):
-                raise InputError(f"{path.name}:{name}", "non-numeric entry",
-                                 "every entry must be a number") from None
-
-        if "altitude_m" not in cols:
-            raise InputError(f"{path.name}: columns", sorted(cols), "must include altitude_m")
-        h = column("altitude_m")
-        if {"north_ms", "east_ms"} <= cols:
-            n, e = column("north_ms"), column("east_ms")
-        elif {"speed_ms", "direction_deg"} <= cols:
-            n, e = frame.from_speed_direction(column("speed_ms"), column("direction_deg"))
-        else:
-            raise InputError(f"{path.name}: columns", sorted(cols),
-                             "must include north_ms,east_ms or speed_ms,direction_deg")
-        up = column("up_ms") if "up_ms" in cols else None
+        h, n, e, up = read_profile_columns(path)
         order = np.argsort(h, kind="stable")
         return cls(h[order], n[order], e[order], None if up is None else up[order], out_of_bounds)
+
+
+def read_profile_columns(path):
+    """The columns of a profile CSV (see :meth:`WindProfile.read_csv`) in file order:
+    ``(altitude_m, north_ms, east_ms, up_ms or None)``, unchecked (NaN stays NaN)."""
+    path = Path(path)
+    if not path.is_file():
+        raise InputError("wind.file", str(path), "must be an existing CSV file")
+    with path.open(newline="") as fh:
+        rows = list(csv.DictReader(_skip_comments(fh)))
+    if not rows:
+        raise InputError("wind.file", str(path), "must hold a header row and data rows")
+    cols = set(rows[0])
+
+    def column(name):
+        try:
+            return np.array([float(r[name]) for r in rows])
+        except (TypeError, ValueError):
+            raise InputError(f"{path.name}:{name}", "non-numeric entry",
+                             "every entry must be a number") from None
+
+    if "altitude_m" not in cols:
+        raise InputError(f"{path.name}: columns", sorted(cols), "must include altitude_m")
+    h = column("altitude_m")
+    if {"north_ms", "east_ms"} <= cols:
+        n, e = column("north_ms"), column("east_ms")
+    elif {"speed_ms", "direction_deg"} <= cols:
+        n, e = frame.from_speed_direction(column("speed_ms"), column("direction_deg"))
+    else:
+        raise InputError(f"{path.name}: columns", sorted(cols),
+                         "must include north_ms,east_ms or speed_ms,direction_deg")
+    up = column("up_ms") if "up_ms" in cols else None
+    return h, n, e, up
 
 
 class GridWind(WindField):

@@ -22,7 +22,10 @@ kind                      file                                        result
 from __future__ import annotations
 
 import inspect
+import logging
 from pathlib import Path
+
+import numpy as np
 
 from ..errors import InputError
 from ..wind import GridWind, WindField, WindProfile
@@ -30,7 +33,7 @@ from .cf import read_cf, read_grib
 from .checks import existing_file
 from .dropsonde import is_dfile, read_aspen_netcdf, read_dfile
 from .metgrid import is_met_em, read_met_em
-from .profiles import MeasuredProfile
+from .profiles import MeasuredProfile, profile_from_samples
 from .wrf import is_wrfout, read_wrfout
 from .wyoming import is_wyoming, read_wyoming
 
@@ -40,13 +43,14 @@ __all__ = ["KINDS", "MeasuredProfile", "detect_kind", "read_aspen_netcdf", "read
 
 
 def _read_csv(path, *, out_of_bounds="error", drop_altitude_m=None, max_ground_gap_m=100.0):
-    from .checks import altitude_reach
+    from ..wind import read_profile_columns
 
-    p = WindProfile.read_csv(path, out_of_bounds)
-    altitude_reach(Path(path).name, float(p.altitude_m[0]), float(p.altitude_m[-1]),
-                   drop_altitude_m, max_ground_gap_m)
-    p.source = {"kind": "csv", "path": str(path), "levels": int(p.altitude_m.size)}
-    return p
+    h, n, e, up = read_profile_columns(path)
+    source = {"kind": "csv", "path": str(path), "altitude_reference": "AGL",
+              "ground_elevation_m": None, "ground_elevation_source": "unknown (AGL file)"}
+    return profile_from_samples(Path(path).name, h, n, e, up, source=source,
+                                out_of_bounds=out_of_bounds, drop_altitude_m=drop_altitude_m,
+                                max_ground_gap_m=max_ground_gap_m, listed_levels=True)
 
 
 def _read_grid(path, *, out_of_bounds="error", drop_altitude_m=None, max_ground_gap_m=100.0):
@@ -55,7 +59,8 @@ def _read_grid(path, *, out_of_bounds="error", drop_altitude_m=None, max_ground_
     g = GridWind.open_netcdf(path, out_of_bounds)
     altitude_reach(Path(path).name, float(g.altitude_m[0]), float(g.altitude_m[-1]),
                    drop_altitude_m, max_ground_gap_m)
-    g.source = {"kind": "grid", "path": str(path)}
+    g.source = {"kind": "grid", "path": str(path), "altitude_reference": "AGL",
+                "ground_elevation_m": None, "ground_elevation_source": "unknown (AGL file)"}
     return g
 
 
@@ -102,8 +107,9 @@ def detect_kind(path) -> str:
                      "netCDF, GRIB)")
 
 
-def read_wind(path, kind: str = "auto", **options) -> WindField:
-    """Read any supported wind file as a :class:`~airdrop.wind.WindField`.
+def read_wind(path, kind: str = "auto", *, qc: str = "repair", vertical: bool | None = None,
+              **options) -> WindField:
+    """Read any supported wind file as a :class:`~airdrop.wind.WindField`, quality-controlled.
 
     Parameters
     ----------
@@ -111,6 +117,17 @@ def read_wind(path, kind: str = "auto", **options) -> WindField:
         The file.
     kind : str
         ``"auto"`` (sniff the content) or one of :data:`KINDS`.
+    qc : {"repair", "strict"}
+        What to do with data the reader had to repair (see :mod:`airdrop.quality`): keep the
+        repaired data and log a one-line warning on the ``airdrop.weather`` logger
+        (``"repair"``), or refuse it (``"strict"``).  Either way the field's ``qc`` attribute
+        holds the :class:`~airdrop.quality.QCReport`; a reader that reports none is taken as
+        clean.
+    vertical : bool, optional
+        Fly the file's vertical wind (``True``) or not (``False``: the field's vertical
+        component is set to zero); ``None`` keeps each reader's default (grids: their vertical
+        wind; ASPEN dropsonde netCDF: off, see :func:`read_aspen_netcdf`; D-files, soundings
+        and CSVs without one: none).
     **options
         Passed to the reader; options set to ``None`` are ignored, options the reader does not
         take are an error.  Common ones: ``drop_altitude_m`` (the data must reach it [m]),
@@ -118,11 +135,24 @@ def read_wind(path, kind: str = "auto", **options) -> WindField:
         ``out_of_bounds``; for grids ``time``, ``origin`` (lat, lon), ``box_m``,
         ``resolution_m``, ``altitude_step_m``, ``top_m``.
 
+    Returns
+    -------
+    WindField
+        With ``qc`` (:class:`~airdrop.quality.QCReport`) and ``source`` (``kind``, ``path``,
+        ``altitude_reference``: the file's heights, ``"MSL"`` or ``"AGL"``;
+        ``ground_elevation_m``: the ground above sea level [m], ``None`` where unknown;
+        ``ground_elevation_source``: how it was found).  The field's own altitudes are always
+        above the ground.
+
     Raises
     ------
     InputError
         One line naming the file, the value and what is allowed.
     """
+    from ..quality import QC_MODES, QCReport
+
+    if qc not in QC_MODES:
+        raise InputError("wind.qc", qc, f"must be one of {', '.join(QC_MODES)}")
     if kind == "auto":
         kind = detect_kind(path)
     if kind not in KINDS:
@@ -134,4 +164,20 @@ def read_wind(path, kind: str = "auto", **options) -> WindField:
     if extra and kind != "grib":
         raise InputError(f"wind option {extra[0]!r}", given[extra[0]],
                          f"does not apply to a {kind} file (allowed: {', '.join(allowed)})")
-    return reader(path, **given)
+    if vertical and "vertical" in allowed:
+        given["vertical"] = True
+    field = reader(path, **given)
+    if vertical is False and np.any(field.velocity_ms[..., 2] != 0.0):
+        field.velocity_ms[..., 2] = 0.0
+        field._pack = None
+        getattr(field, "source", {})["vertical_wind"] = False
+    report = getattr(field, "qc", None)
+    if report is None:  # a reader that reports nothing found nothing to repair
+        report = field.qc = QCReport(Path(path).name, "AGL")
+    report.enforce(qc)
+    if not report.clean:
+        _log.warning("%s: %s", report.source, report.verdict())
+    return field
+
+
+_log = logging.getLogger("airdrop.weather")

@@ -43,25 +43,38 @@ def inspect_cmd(
     resolution: Optional[float] = typer.Option(None, help="gridded data: horizontal spacing "
                                                "[m]"),
     altitude: Optional[float] = typer.Option(None, help="altitude of the plotted slice [m]"),
+    qc: str = typer.Option("repair", help="repair (keep repaired data) or strict (refuse a "
+                           "file with any QC problem)"),
 ):
-    """Print what a wind file holds (kind, levels, altitude range, extent, min/max speed)."""
+    """Print what a wind file holds (kind, levels, altitude range, extent, min/max speed), its
+    altitude reference and the reader's quality-control table with a verdict."""
     from rich.console import Console
     from rich.table import Table
     from rich.text import Text
 
     from . import read_wind
-    from .summary import describe, plot_wind
+    from .summary import describe, plot_wind, qc_rows, qc_verdict
 
     if plot is not None and plot.suffix != ".png":
         raise InputError("--plot", str(plot), "must end in .png")
-    field = read_wind(file, kind, time=_time(time), origin=_origin(origin),
+    field = read_wind(file, kind, qc=qc, time=_time(time), origin=_origin(origin),
                       resolution_m=resolution)
     table = Table(title=f"{file.name}")
     table.add_column("quantity")
     table.add_column("value")
     for row in describe(field):
         table.add_row(*(Text(c) for c in row))
-    Console().print(table)
+    console = Console()
+    console.print(table)
+    rows = qc_rows(field)
+    if rows:
+        qt = Table(title="quality control (what the reader dropped or repaired)")
+        for name in ("check", "action", "count", "altitudes", "detail"):
+            qt.add_column(name)
+        for row in rows:
+            qt.add_row(*(Text(c) for c in row))
+        console.print(qt)
+    console.print(Text(f"QC verdict: {qc_verdict(field)}"))
     if plot is not None:
         plot_wind(field, plot, altitude, title=None)
-        Console().print(f"figure written to {plot}")
+        console.print(f"figure written to {plot}")

@@ -58,8 +58,9 @@ _D_MISSING = {"pressure_hpa": 9999.0, "wdir_deg": 999.0, "wspd_ms": 999.0, "vvel
 
 
 def read_aspen_netcdf(path, *, altitude_variable: str = "alt", ground_elevation_m=None,
-                      out_of_bounds: str = "error", drop_altitude_m=None,
-                      max_ground_gap_m: float = MAX_GROUND_GAP_M, bin_m: float = 0.0):
+                      vertical: bool = False, out_of_bounds: str = "error",
+                      drop_altitude_m=None, max_ground_gap_m: float = MAX_GROUND_GAP_M,
+                      bin_m: float = 0.0):
     """Read an ASPEN-processed dropsonde netCDF file into a wind profile.
 
     Parameters
@@ -70,6 +71,12 @@ def read_aspen_netcdf(path, *, altitude_variable: str = "alt", ground_elevation_
         Geopotential (default) or GPS altitude.
     ground_elevation_m : float, optional
         Surface elevation [m above sea level]; default the file's ``SfcAltitude`` (else 0).
+    vertical : bool
+        Fly ASPEN's ``w_wind`` (interpolated in time onto the 4 Hz wind samples; it is given at
+        the 2 Hz PTU samples only).  Off by default: ``w_wind`` is the sonde's measured fall
+        minus the fall its drag model predicts, and over 0-1 km its mean is -0.7 to +0.3 m/s
+        on the shared sondes, a fall-model bias rather than air motion, which moves a 1,000 m
+        main descent by 5-118 m (``docs/weather.md``).
     bin_m : float
         Average samples in altitude bins this deep [m]; 0 keeps every altitude (repeated
         altitudes are averaged).
@@ -98,12 +105,21 @@ def read_aspen_netcdf(path, *, altitude_variable: str = "alt", ground_elevation_
         lon = masked_to_nan(ds["lon"][:]) if "lon" in names else np.full_like(t, np.nan)
         attrs = {a: ds.getncattr(a) for a in ds.ncattrs()}
         launch = str(getattr(ds["time"], "units", "")).replace("seconds since ", "")
+    if ground_elevation_m is not None:
+        how = "given"
+    elif np.isfinite(_float_or(attrs.get("SfcAltitude"), np.nan)):
+        how = "ASPEN's SfcAltitude attribute"
+    else:
+        how = "sea level (no SfcAltitude attribute)"
     if ground_elevation_m is None:
         ground_elevation_m = _float_or(attrs.get("SfcAltitude"), 0.0)
     h = _altitude_in_time(t, alt) - float(ground_elevation_m)
     north, east = frame.from_meteo_uv(u, v)
+    w = _altitude_in_time(t, w) if (vertical and w is not None) else None
     source = {"kind": "dropsonde_netcdf", "path": str(path), "launch": launch,
-              "altitude_variable": alt_name, "ground_elevation_m": float(ground_elevation_m),
+              "altitude_variable": alt_name, "altitude_reference": "MSL",
+              "ground_elevation_m": float(ground_elevation_m), "ground_elevation_source": how,
+              "vertical_wind": bool(vertical and w is not None),
               "description": str(attrs.get("SoundingDescription", ""))}
     return profile_from_samples(path.name, h, north, east, w, source=source,
                                 track=_track(t, lat, lon, h), out_of_bounds=out_of_bounds,
@@ -252,6 +268,7 @@ def read_dfile(path, *, altitude_column: str = "auto", ground_elevation_m=None,
     alive = ~flagged & (np.isfinite(spd) | np.isfinite(cols["pressure_hpa"]))
     t_end = float(t[alive][-1]) if alive.any() else float(t[-1])
     ground, ground_source = _dfile_ground(t, z, falling, t_end, ground_elevation_m, qc)
+    qc = qc.rebased(ground, "AGL")  # the profile's (and the rest of the report's) reference
     h = z - ground
     north, east = frame.from_meteo_uv(u_east, v_north)
     source = {"kind": "dropsonde_dfile", "path": str(path),

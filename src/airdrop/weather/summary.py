@@ -44,11 +44,42 @@ def describe(field) -> list[tuple[str, str]]:
                      f"{float(track.longitude_deg.min()):.3f} to "
                      f"{float(track.longitude_deg.max()):.3f}"))
     src.pop("times_in_file", None)
+    rows.append(("altitude reference", altitude_reference(field)))
+    for k in ("altitude_reference", "ground_elevation_m", "ground_elevation_source"):
+        src.pop(k, None)
     for k, v in src.items():
         if isinstance(v, tuple):
             v = ", ".join(f"{x:.6g}" if isinstance(x, float) else str(x) for x in v)
         rows.append((k, str(v)))
     return rows
+
+
+def altitude_reference(field) -> str:
+    """One line: the reference of the field's altitudes, the file's, the ground elevation and
+    how to override it (for ``wind inspect`` and the docs)."""
+    src = getattr(field, "source", {})
+    ref = src.get("altitude_reference")
+    g = src.get("ground_elevation_m")
+    if ref is None:
+        return "levels above ground (the file does not say its reference)"
+    if g is None:
+        return (f"levels above ground (file: {ref}, ground elevation unknown); air density at "
+                "[atmosphere] ground_elevation_m (default 0 m)")
+    how = src.get("ground_elevation_source", "")
+    return (f"levels above ground = file {ref} heights - ground {g:.1f} m ({how}); air density "
+            "at that ground unless [atmosphere] ground_elevation_m is given")
+
+
+def qc_rows(field) -> list[tuple[str, str, str, str, str]]:
+    """The reader's QC table, rows ``(check, action, count, altitudes, detail)``."""
+    report = getattr(field, "qc", None)
+    return [] if report is None else report.rows()
+
+
+def qc_verdict(field) -> str:
+    """The reader's QC verdict line (``clean`` when it reported nothing)."""
+    report = getattr(field, "qc", None)
+    return "clean: no problems found" if report is None else report.verdict()
 
 
 def _step(a) -> float:

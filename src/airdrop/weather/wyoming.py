@@ -63,18 +63,29 @@ def read_wyoming(path, *, station_elevation_m=None, out_of_bounds: str = "error"
     a = np.array(rows)
     hght, drct, sknt = a[:, idx["HGHT"]], a[:, idx["DRCT"]], a[:, idx["SKNT"]]
     has_wind = np.isfinite(hght) & np.isfinite(drct) & np.isfinite(sknt)
+    given = station_elevation_m
     if station_elevation_m is None:
         station_elevation_m = elevation if elevation is not None else \
             (float(hght[has_wind][0]) if has_wind.any() else 0.0)
     north, east = frame.from_speed_direction(sknt * KNOT_MS, drct)
     h = hght - float(station_elevation_m)
-    keep = has_wind & (h >= 0)
+    # levels without a wind (thermodynamic-only levels, or pressures below the ground whose
+    # height is extrapolated) are not wind data: they are left out, not reported
+    keep = has_wind
+    if given is not None:
+        how = "given"
+    elif elevation is not None:
+        how = "file's Station elevation line"
+    else:
+        how = "lowest level with a wind (surface observation)"
     source = {"kind": "wyoming", "path": str(path), "title": lines[0].strip(),
-              "station_elevation_m": float(station_elevation_m)}
-    return profile_from_samples(path.name, np.where(keep, h, np.nan), north, east,
+              "station_elevation_m": float(station_elevation_m), "altitude_reference": "MSL",
+              "ground_elevation_m": float(station_elevation_m), "ground_elevation_source": how}
+    return profile_from_samples(path.name, np.where(keep, h, np.nan),
+                                np.where(keep, north, np.nan), np.where(keep, east, np.nan),
                                 source=source, out_of_bounds=out_of_bounds,
                                 drop_altitude_m=drop_altitude_m,
-                                max_ground_gap_m=max_ground_gap_m)
+                                max_ground_gap_m=max_ground_gap_m, listed_levels=True)
 
 
 def is_wyoming(path) -> bool:
