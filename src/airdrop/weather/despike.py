@@ -6,8 +6,9 @@ median absolute deviation, MAD).  The classic Hampel filter takes the MAD of the
 on a falling sonde's altitude (a ramp of 10-25 m/s) that is the ramp's own spread and hides any
 spike smaller than the window's altitude span.  Here the MAD is taken of the *residuals* from the
 running median, which are zero on a straight ramp, and the series is extended past its ends by
-point reflection (``2 x[0] - x[k]``), which keeps a ramp straight, so the first and last samples
-are judged like the others.
+point reflection (``2 x0 - x[k]``, ``x0`` the end value of a robust line through the first
+samples, so that a spike at the end is not mirrored), which keeps a ramp straight, so the first
+and last samples are judged like the others.
 
 Hampel, F. R. (1974), *J. Amer. Stat. Assoc.* 69, 383-393; Pearson et al. (2016), "Generalized
 Hampel filters", *EURASIP J. Adv. Signal Process.* 2016:87.
@@ -51,7 +52,8 @@ def hampel_outliers(x, half_window: int, n_sigma: float = 3.0, floor: float = 0.
         return out
     v = x[ok]
     w = min(w, v.size - 1)
-    pad = np.concatenate([2 * v[0] - v[w:0:-1], v, 2 * v[-1] - v[-2:-w - 2:-1]])
+    pad = np.concatenate([2 * _robust_end(v[:w + 1]) - v[w:0:-1], v,
+                          2 * _robust_end(v[::-1][:w + 1]) - v[-2:-w - 2:-1]])
     size = 2 * w + 1
     med = median_filter(pad, size=size, mode="nearest")
     resid = pad - med
@@ -60,3 +62,11 @@ def hampel_outliers(x, half_window: int, n_sigma: float = 3.0, floor: float = 0.
     bad = np.abs(resid) > n_sigma * sigma
     out[ok] = bad[w:w + v.size]
     return out
+
+
+def _robust_end(v) -> float:
+    """Value at ``v[0]`` of a robust line through ``v`` (slope: median step; offset: median)."""
+    if v.size < 3:
+        return float(v[0])
+    slope = np.median(np.diff(v))
+    return float(np.median(v - slope * np.arange(v.size)))

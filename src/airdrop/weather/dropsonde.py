@@ -222,7 +222,8 @@ def read_dfile(path, *, altitude_column: str = "auto", ground_elevation_m=None,
               _float_or(launch[_D_COLUMNS["gps_alt_m"]], np.nan))
     if np.isfinite(top) and top < _D_MISSING["gps_alt_m"]:  # a falling sonde cannot climb
         glitch = gps > top + LAUNCH_MARGIN_M
-        qc.add("spike", "dropped", gps[glitch], detail="GPS altitude far above the launch")
+        qc.add("altitude_spike", "dropped", gps[glitch],
+               detail="GPS altitude far above the launch")
         gps[glitch] = np.nan
         geo[geo > top + LAUNCH_MARGIN_M] = np.nan
     # records AVAPS marked as received with errors: nothing in them is used
@@ -235,7 +236,7 @@ def read_dfile(path, *, altitude_column: str = "auto", ground_elevation_m=None,
     fix = np.isfinite(gps)
     spikes = np.zeros_like(fix)
     spikes[fix] = hampel_outliers(gps[fix], ALT_HALF_WINDOW, floor=ALT_NOISE_M)
-    qc.add("spike", "dropped", gps[spikes], detail="GPS altitude (Hampel filter)")
+    qc.add("altitude_spike", "dropped", gps[spikes], detail="GPS altitude (Hampel filter)")
     gps[spikes] = np.nan
     if altitude_column == "gps":
         z = gps
@@ -262,7 +263,7 @@ def read_dfile(path, *, altitude_column: str = "auto", ground_elevation_m=None,
     spiky = np.zeros_like(wind)
     for c in (u_east, v_north):
         spiky[wind] |= hampel_outliers(c[wind], WIND_HALF_WINDOW, floor=WIND_NOISE_MS)
-    qc.add("spike", "dropped", z[spiky], detail="wind (Hampel filter)")
+    qc.add("wind_spike", "dropped", z[spiky], detail="wind (Hampel filter)")
     wind &= ~spiky
     u_east[~wind] = np.nan
     alive = ~flagged & (np.isfinite(spd) | np.isfinite(cols["pressure_hpa"]))

@@ -83,6 +83,16 @@ def profile_from_samples(name, altitude_m, north_ms, east_ms, up_ms=None, *, sou
                    detail="vertical wind missing: taken as zero")
         u = np.nan_to_num(u, nan=0.0, posinf=0.0, neginf=0.0)
     wind = np.isfinite(n) & np.isfinite(e)
+    if listed_levels:  # a table's levels: a half-missing wind or an out-of-order level is news
+        half = np.isfinite(h) & (np.isfinite(n) != np.isfinite(e))
+        qc.add("non_finite", "dropped", h[half], detail="level with one wind component missing")
+        hl = h[np.isfinite(h)]
+        if hl.size > 2:
+            step = np.sign(np.diff(hl))
+            main = 1.0 if (step > 0).sum() >= (step < 0).sum() else -1.0
+            back = np.flatnonzero(step == -main) + 1
+            qc.add("unordered", "repaired", hl[back],
+                   detail="levels out of altitude order: sorted")
     no_alt = wind & ~np.isfinite(h)
     qc.add("non_finite", "dropped", count=int(no_alt.sum()),
            detail="wind without an altitude")
@@ -101,11 +111,6 @@ def profile_from_samples(name, altitude_m, north_ms, east_ms, up_ms=None, *, sou
     u = np.where(updraft, 0.0, u)
     _explained(qc, some_valid, name, ok)
     h, n, e, u = h[ok], n[ok], e[ok], u[ok]
-    if listed_levels and h.size > 2:
-        step = np.sign(np.diff(h))
-        main = 1.0 if (step > 0).sum() >= (step < 0).sum() else -1.0
-        back = np.flatnonzero(step == -main) + 1
-        qc.add("unordered", "repaired", h[back], detail="levels out of altitude order: sorted")
     key = np.round(h / bin_m) * bin_m if bin_m > 0 else h
     levels, inverse, counts = np.unique(key, return_inverse=True, return_counts=True)
     if bin_m > 0:  # the level is the mean altitude of the bin's samples
