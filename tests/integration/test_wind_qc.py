@@ -163,3 +163,36 @@ def test_hampel_finds_spikes_on_a_falling_ramp_and_nothing_on_a_clean_one():
     with_gaps = spiky.copy()
     with_gaps[100:110] = np.nan                             # missing samples are not outliers
     assert not hampel_outliers(with_gaps, 10, floor=10.0)[100:110].any()
+
+
+def _inspect(capsys, *args):
+    from airdrop.cli import main
+
+    try:
+        main(["wind", "inspect", *map(str, args)])
+        code = 0
+    except SystemExit as exc:
+        code = exc.code
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
+@pytest.mark.parametrize("name", ["D20200117_143249.1", "halo_20240811/D20240811_173334.4",
+                                  "halo_20240811/D20240811_174332.7"])
+def test_inspect_prints_the_qc_table_verdict_and_reference(capsys, shared_data, name,
+                                                           monkeypatch):
+    monkeypatch.setenv("COLUMNS", "200")
+    code, out, err = _inspect(capsys, shared_data / "sounding" / name)
+    assert code == 0, err
+    assert "quality control" in out and "flagged_record" in out
+    assert "QC verdict: repaired:" in out
+    assert "GPS at splash" in out and "[atmosphere] ground_elevation_m" in out
+    code, out, err = _inspect(capsys, shared_data / "sounding" / name, "--qc", "strict")
+    assert code == 2 and "qc = 'strict' is not allowed" in err and "Traceback" not in err
+
+
+def test_inspect_refuses_the_stopped_sonde_in_one_line(capsys, shared_data):
+    code, out, err = _inspect(capsys, shared_data / "sounding/halo_20240811/D20240811_173838.6")
+    assert code == 2 and "Traceback" not in err
+    line = [ln for ln in err.splitlines() if ln.startswith("error:")]
+    assert len(line) == 1 and "does not reach the ground" in line[0]
