@@ -1,11 +1,13 @@
 """GPS dropsondes: ASPEN-processed netCDF and raw AVAPS "D-files" -> wind-stick profile.
 
 Both end as a :class:`~airdrop.weather.profiles.MeasuredProfile` whose ``track`` holds the
-sonde's drift (time since launch, latitude, longitude, altitude).  Altitudes are the sonde's
-geopotential altitude (``alt``; the D-file's "Geopoten Altitude" column), above sea level, made
-above-ground by subtracting the surface elevation (ASPEN's ``SfcAltitude``, zero over the ocean).
-Samples whose altitude is missing (the 4 Hz wind records alternate with 2 Hz PTU records) take it
-by linear interpolation in time between the nearest samples that have one.
+sonde's drift (time since launch, latitude, longitude, altitude) and whose ``qc`` says what was
+dropped or repaired.  ASPEN netCDF altitudes are ASPEN's ``alt`` (hydrostatic, integrated up from
+the surface) minus the surface elevation (``SfcAltitude``, zero over the ocean); D-file altitudes
+are the GPS altitude, with the geopotential column only filling GPS gaps where it agrees, minus
+the ground found from the splash (:func:`read_dfile`; record types in ``docs/weather.md``).
+Samples whose altitude is missing (the 4 Hz wind records alternate with 2 Hz PTU records) take
+it by linear interpolation in time between the nearest samples that have one.
 
 D-file winds are "from" directions [deg] and speeds [m s-1]: ``u = -s sin(d)`` (east),
 ``v = -s cos(d)`` (north), then :func:`airdrop.frame.from_meteo_uv` gives ``(north, east)``.
