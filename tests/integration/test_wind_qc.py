@@ -196,3 +196,13 @@ def test_inspect_refuses_the_stopped_sonde_in_one_line(capsys, shared_data):
     assert code == 2 and "Traceback" not in err
     line = [ln for ln in err.splitlines() if ln.startswith("error:")]
     assert len(line) == 1 and "does not reach the ground" in line[0]
+
+
+def test_gaps_are_flagged_with_their_span(tmp_path):
+    p = tmp_path / "gappy.csv"
+    p.write_text("altitude_m,north_ms,east_ms\n0,1,2\n500,2,3\n3000,3,4\n3500,3,4\n")
+    prof = read_wind(p)
+    gap = _items(prof)["gap"]
+    assert gap.action == "flagged" and (gap.altitude_lo_m, gap.altitude_hi_m) == (500, 3000)
+    with pytest.raises(InputError, match="gap"):
+        read_wind(p, qc="strict")

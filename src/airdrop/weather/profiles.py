@@ -15,6 +15,15 @@ from ..wind import WindProfile
 from .checks import MAX_GROUND_GAP_M, altitude_reach, some_valid
 
 
+#: A sonde's samples (4 Hz, 2-6 m apart) further apart than this [m] leave a gap worth
+#: flagging: 10-25 s of fall without a wind.
+MAX_GAP_SAMPLES_M = 250.0
+
+#: A table's levels (a sounding, a CSV) further apart than this [m]: coarser than the mandatory
+#: pressure levels below 10 km (at most about 1.6 km apart, 500 to 400 hPa).
+MAX_GAP_LEVELS_M = 2000.0
+
+
 class MeasuredProfile(WindProfile):
     """A :class:`~airdrop.wind.WindProfile` that remembers where it came from.
 
@@ -120,6 +129,12 @@ def profile_from_samples(name, altitude_m, north_ms, east_ms, up_ms=None, *, sou
                count=int((counts[counts > 1] - 1).sum()),
                detail="samples at the same altitude averaged")
     mean = [np.bincount(inverse, c) / counts for c in (n, e, u)]
+    limit = MAX_GAP_LEVELS_M if listed_levels else MAX_GAP_SAMPLES_M
+    wide = np.flatnonzero(np.diff(levels) > limit)
+    for i in wide:
+        qc.add("gap", "flagged", levels[[i, i + 1]], count=1,
+               detail=f"{levels[i + 1] - levels[i]:.0f} m without wind (over {limit:g} m): "
+                      "interpolated linearly")
     _explained(qc, altitude_reach, name, float(levels[0]), float(levels[-1]), drop_altitude_m,
                max_ground_gap_m)
     src = {"levels": int(levels.size), "samples": int(h.size), **(source or {})}
