@@ -96,3 +96,28 @@ def test_sonde_aspen_gave_up_on_is_refused_with_the_reason(shared_data):
         read_wind(shared_data / "sounding" / STOPPED)
     msg = str(info.value)
     assert "does not reach the ground" in msg and "not falling" in msg and "\n" not in msg
+
+
+def _qc_reaches_ground(qc_path) -> bool:
+    ref = aspen_profile(qc_path)
+    return ref.altitude_m[0] <= 100.0
+
+
+def test_every_dfile_with_a_qc_file_agrees_or_is_refused(shared_data):
+    """The same check on every D-file / QC pair under ``sounding/`` (more sondes added there are
+    checked too): where ASPEN's winds reach the ground the D-file must agree as above; where
+    they do not (ASPEN gave up), the reader must refuse the file, never fill it in."""
+    pairs = [(d, _qc_file(d)) for d in sorted((shared_data / "sounding").rglob("D*.*"))
+             if not d.name.endswith(".nc") and _qc_file(d).is_file()]
+    assert len(pairs) >= 4
+    bad = []
+    for dfile, qc_path in pairs:
+        if _qc_reaches_ground(qc_path):
+            m = agreement(dfile)
+            if not (m["rms_ms"] <= 1.0 and m["max_ms"] <= 5.0 and m["lowest_m"] >= -20.0
+                    and m["impact_miss_m"] <= 10.0):
+                bad.append((dfile.name, {k: v for k, v in m.items() if k != "profile"}))
+        else:
+            with pytest.raises(InputError):
+                read_wind(dfile)
+    assert not bad, bad
