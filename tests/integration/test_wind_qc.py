@@ -206,3 +206,58 @@ def test_gaps_are_flagged_with_their_span(tmp_path):
     assert gap.action == "flagged" and (gap.altitude_lo_m, gap.altitude_hi_m) == (500, 3000)
     with pytest.raises(InputError, match="gap"):
         read_wind(p, qc="strict")
+
+
+def _p3_lines(shared_data):
+    return (shared_data / "sounding" / "D20200117_143249.1").read_text().splitlines()
+
+
+def _with_time(line, seconds_after):
+    """An S00 line of the P-3 file moved to 14:42:17.25 + ``seconds_after`` (same day)."""
+    p = line.split()
+    secs = 14 * 3600 + 42 * 60 + 17.25 + seconds_after
+    p[4] = f"{int(secs // 3600):02d}{int(secs % 3600 // 60):02d}{secs % 60:05.2f}"
+    return " ".join(p)
+
+
+def test_dfile_ground_from_surface_records(shared_data, tmp_path):
+    """A sonde that keeps transmitting at rest where its fall ended (over land): the ground is
+    the GPS altitude of those surface records.  Made from the real P-3 file by appending 20 s
+    of its last PTU record, at rest 300 m above sea level."""
+    lines = _p3_lines(shared_data)
+    last = next(ln for ln in reversed(lines) if ln.split()[1] == "S00")
+    assert last.split()[4] == "144217.25"
+    rest = []
+    for k in range(1, 41):
+        p = _with_time(last, 0.5 * k).split()
+        p[19] = "290.00"   # GPS altitude [m] at rest, below the last falling fix (-10 m + 300 m)
+        rest.append(" ".join(p))
+    shifted = []
+    for ln in lines:  # lift the whole drop by 300 m so the rest lies at its bottom
+        p = ln.split()
+        if ln.startswith("AVAPS-D") and p[1].startswith("S") and p[19] != "99999.00":
+            p[19] = f"{float(p[19]) + 300.0:.2f}"
+            ln = " ".join(p)
+        shifted.append(ln)
+    f = tmp_path / "D_rest.1"
+    f.write_text("\n".join(shifted + rest) + "\n")
+    prof = read_wind(f)
+    assert prof.source["ground_elevation_source"] == "surface records (sonde at rest)"
+    assert prof.source["ground_elevation_m"] == pytest.approx(290.0)
+    assert _items(prof)["not_falling"].count >= 20   # the records at rest are not winds
+    assert 0.0 <= prof.altitude_m[0] < 20.0
+
+
+def test_dfile_that_ends_aloft_has_no_ground(shared_data, tmp_path, input_error):
+    """A sonde whose data end 2 km up: no splash, no surface records: refused as not reaching
+    the ground, with the unknown ground in the reason; given a ground it reads."""
+    lines = _p3_lines(shared_data)
+    cut = [ln for ln in lines if not (ln.startswith("AVAPS-D") and ln.split()[1][0] == "S"
+                                      and ln.split()[4] > "143900.00")]
+    f = tmp_path / "D_aloft.1"
+    f.write_text("\n".join(cut) + "\n")
+    with input_error("D_aloft.1: altitude range") as info:
+        read_wind(f)
+    assert "ground unknown" in str(info.value)
+    prof = read_wind(f, ground_elevation_m=0.0, max_ground_gap_m=5000.0)
+    assert prof.source["ground_elevation_source"] == "given" and prof.altitude_m[0] > 1000.0

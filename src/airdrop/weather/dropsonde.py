@@ -333,7 +333,7 @@ def _dfile_ground(t, z, falling, t_end, given, qc):
     if not ok.any():
         return 0.0, "sea level (assumed)"
     last = np.flatnonzero(ok)[-1]
-    rest = ok & ~falling & (t > t[last] - FALL_WINDOW_S) & (np.arange(t.size) > 0)
+    rest = ok & ~falling & (t > t[last] - FALL_WINDOW_S)  # the last 20 s, if at rest
     fell = ok & falling
     if rest.sum() >= 4 and not falling[last] and fell.any() and \
             np.median(z[rest]) <= np.min(z[fell]) + SPLASH_MSL_M:  # at rest where it fell to
