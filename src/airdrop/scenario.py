@@ -506,10 +506,10 @@ class Scenario(_Model):
 
         base = Path(".") if base is None else base
         vehicle = self.vehicle.build()
+        wind = self.wind.build(base, self.release.altitude_m)
         result = simulate(self.build_release(), FixedAltitude(self.transition.altitude_m),
-                          self.wind.build(base, self.release.altitude_m), vehicle,
-                          self.build_parameters(vehicle),
-                          atmosphere=self.atmosphere.build(),
+                          wind, vehicle, self.build_parameters(vehicle),
+                          atmosphere=self.atmosphere.build(wind),
                           time_step_s=self.simulation.time_step_s,
                           sensor_rate_hz=self.transition.sensor_rate_hz,
                           max_time_s=self.simulation.max_time_s, record_history=record_history)
@@ -526,9 +526,10 @@ class Scenario(_Model):
         vehicle = self.vehicle.build()
         ps = self.planner
         settings = self.planner_settings()
-        result = plan(self.build_distribution(base), self.wind.build(base),
+        wind = self.wind.build(base)
+        result = plan(self.build_distribution(base), wind,
                       uncertainty=self.uncertainty.build(vehicle.main.drag_coefficient),
-                      vehicle=vehicle, atmosphere=self.atmosphere.build(), settings=settings,
+                      vehicle=vehicle, atmosphere=self.atmosphere.build(wind), settings=settings,
                       progress=progress, executor=executor)
         result.slices.attrs["scenario"] = self.to_toml()
         result.slices.attrs["scenario_name"] = self.name

@@ -261,3 +261,21 @@ def test_dfile_that_ends_aloft_has_no_ground(shared_data, tmp_path, input_error)
     assert "ground unknown" in str(info.value)
     prof = read_wind(f, ground_elevation_m=0.0, max_ground_gap_m=5000.0)
     assert prof.source["ground_elevation_source"] == "given" and prof.altitude_m[0] > 1000.0
+
+
+def test_scenario_simulate_flies_the_density_of_the_soundings_ground(shared_data):
+    """A drop through the Norman sounding (ground 345 m) reaches the ground at the Eq. (31)
+    rate of 345 m above sea level (7.44 m/s), not of sea level (7.32 m/s), unless
+    ``[atmosphere] ground_elevation_m`` says otherwise."""
+    v = ad.Vehicle()
+    spec = {"wind": {"kind": "file",
+                     "file": str(shared_data / "sounding" / "metpy_20110522_OUN_12Z.txt")},
+            "release": {"altitude_m": 3000.0}, "transition": {"altitude_m": 600.0},
+            "simulation": {"runs": 1, "perturb": False}}
+    for given, ground in ((None, 345.0), (0.0, 0.0)):
+        sc = parse_scenario({**spec, **({} if given is None else
+                                        {"atmosphere": {"ground_elevation_m": given}})})
+        vz = float(sc.simulate().impacts["impact_velocity_ms"].values[0, 2])
+        steady = steady_descent_rate(v.main, v.mass_kg, 0.0, ad.ThesisAtmosphere(ground))
+        assert -vz == pytest.approx(steady, abs=0.01)   # quasi-steady at the ground
+    assert steady_descent_rate(v.main, v.mass_kg, 0.0, ad.ThesisAtmosphere(345.0)) > 7.43
