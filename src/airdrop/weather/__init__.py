@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError
-from ..wind import GridWind, WindField, WindProfile
+from ..wind import GridWind, WindField
 from .cf import read_cf, read_grib
 from .checks import existing_file
 from .dropsonde import is_dfile, read_aspen_netcdf, read_dfile

@@ -218,7 +218,6 @@ def read_dfile(path, *, altitude_column: str = "auto", ground_elevation_m=None,
     t = t[order]
     cols = {k: v[order] for k, v in cols.items()}
     flagged = np.array([r[1][2:3] == "1" for r in rows])[order]
-    ptu = np.array([r[1][1:2] == "0" for r in rows])[order]
     gps, geo = cols["gps_alt_m"], cols["geo_alt_m"]
     top = max(_float_or(launch[_D_COLUMNS["geo_alt_m"]], np.nan),
               _float_or(launch[_D_COLUMNS["gps_alt_m"]], np.nan))
@@ -252,6 +251,8 @@ def read_dfile(path, *, altitude_column: str = "auto", ground_elevation_m=None,
     u_east, v_north = -spd * np.sin(d), -spd * np.cos(d)
     wind = np.isfinite(u_east) & np.isfinite(v_north) & ~flagged
     settling = wind & (t < wind_settle_s)
+    qc.add("launch_settling", "dropped", z[settling],
+           detail=f"first {wind_settle_s:g} s after launch (the aircraft's motion)")
     wind &= ~settling
     falling = _falling(t, z)
     still = wind & ~falling & np.isfinite(z)
