@@ -38,7 +38,8 @@ Figures (higher is better):
     server started in a subprocess, timed over HTTP with alpha changed each time, warm (the
     map and the road layers cached: median of 5) and cold (the first request) [s].
 ``wrf_read_s``
-    Reading the bundled WRF Katrina sample (``wrfout``) and resampling it, with a time between
+    Reading the WRF Katrina sample (``wrfout``, from ``../shared/data``: it is not shipped;
+    ``{"skipped": reason}`` where that folder is absent) and resampling it, with a time between
     two outputs (13:30 UTC, so two outputs are read and blended), onto the 2 km grid over
     60 km x 60 km x 0-5,500 m of ``examples/wrf_katrina.toml`` (31 x 31 x 56 nodes) [s]; the
     budget is 5 s.
@@ -54,6 +55,7 @@ from __future__ import annotations
 import os
 import platform
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -353,10 +355,18 @@ def _studio_figures() -> dict:
     return {"studio_preview_s": float(np.median(warm)), "studio_preview_cold_s": cold}
 
 
-def _wrf_read_s(repeat: int) -> float:
+#: The project's shared real data beside the clone (``../shared/data``; not in the package).
+SHARED_DATA = Path(__file__).resolve().parents[2] / ".." / "shared" / "data"
+
+
+def _wrf_read_s(repeat: int):
+    """Seconds to read the Katrina sample, or ``{"skipped": reason}`` where it is absent."""
     from .weather import read_wrfout
 
-    path = resolve_path("bundled:mercator_sample_wrfout.nc", None)
+    path = SHARED_DATA / "wind3d" / "mercator_sample_wrfout.nc"
+    if not path.is_file():
+        return {"skipped": f"the WRF Katrina sample is read from ../shared/data, absent here "
+                           f"({path.resolve()})"}
     return _best(lambda: read_wrfout(path, time="2005-08-28T13:30", origin=(22.8, -90.5),
                                      box_m=(-30000.0, 30000.0, -30000.0, 30000.0),
                                      resolution_m=2000.0), repeat)

@@ -18,7 +18,24 @@ from airdrop.wind import GridWind, WindProfile
 ROOT = Path(__file__).resolve().parents[2]
 EXAMPLES = ROOT / "src/airdrop/examples"
 DATA = ROOT / "tests/data/weather"
-WRF = ROOT / "src/airdrop/data/mercator_sample_wrfout.nc"
+SHARED = {"wyoming": "sounding/metpy_20110522_OUN_12Z.txt",     # ../shared/data (shared_data):
+          "met_em": "wind3d/met_em.d01.2005-08-28_12-00-00.nc",  # from no package distribution
+          "wrf": "wind3d/mercator_sample_wrfout.nc"}
+
+
+@pytest.fixture(scope="module")
+def wrf(shared_data):
+    return shared_data / SHARED["wrf"]
+
+
+def _katrina(shared_data):
+    """examples/wrf_katrina.toml pointed at the shared Katrina wrfout (the example takes the
+    user's file, which airdrop does not ship)."""
+    import tomllib
+
+    data = tomllib.loads((EXAMPLES / "wrf_katrina.toml").read_text())
+    data["wind"]["file"] = str(shared_data / SHARED["wrf"])
+    return data
 
 
 def _cli(capsys, *args):
@@ -33,10 +50,11 @@ def _cli(capsys, *args):
 
 @pytest.mark.parametrize("path, expect", [
     (DATA / "D20200117_143249.1", ["dropsonde_dfile", "2176", "drift track"]),
-    (DATA / "metpy_20110522_OUN_12Z.txt", ["wyoming", "0.0 to 16065.0", "345.0"]),
-    (DATA / "met_em.d01.2005-08-28_12-00-00.nc", ["met_em", "41 x 41", "2994.93"]),
+    ("wyoming", ["wyoming", "0.0 to 16065.0", "345.0"]),
+    ("met_em", ["met_em", "41 x 41", "2994.93"]),
 ])
-def test_inspect_prints_what_was_read(capsys, path, expect):
+def test_inspect_prints_what_was_read(capsys, path, expect, shared_data):
+    path = shared_data / SHARED[path] if path in SHARED else path
     code, out, err = _cli(capsys, "wind", "inspect", path)
     assert code == 0, err
     for text in expect:
@@ -44,9 +62,9 @@ def test_inspect_prints_what_was_read(capsys, path, expect):
     assert "max speed [m/s]" in out
 
 
-def test_inspect_wrf_with_time_origin_and_plot(capsys, tmp_path):
+def test_inspect_wrf_with_time_origin_and_plot(capsys, tmp_path, wrf):
     png = tmp_path / "slice.png"
-    code, out, err = _cli(capsys, "wind", "inspect", WRF, "--time", "2005-08-28T15:00",
+    code, out, err = _cli(capsys, "wind", "inspect", wrf, "--time", "2005-08-28T15:00",
                           "--origin", "22.8,-90.5", "--resolution", "5000", "--plot", png,
                           "--altitude", "2000")
     assert code == 0, err
@@ -60,14 +78,15 @@ def test_inspect_wrf_with_time_origin_and_plot(capsys, tmp_path):
 
 @pytest.mark.parametrize("args, message", [
     (["README.md"], "is not a wind file"),
-    ([WRF, "--time", "2005-09-01T00:00"], "within the file's times"),
-    ([WRF, "--origin", "north"], "--origin"),
-    ([WRF, "--plot", "x.jpg"], "--plot"),
-    ([WRF, "--kind", "grib2"], "wind.format"),
+    (["wrf", "--time", "2005-09-01T00:00"], "within the file's times"),
+    (["wrf", "--origin", "north"], "--origin"),
+    (["wrf", "--plot", "x.jpg"], "--plot"),
+    (["wrf", "--kind", "grib2"], "wind.format"),
     ([DATA / "D20200117_143249.1", "--time", "1"], "does not apply"),
 ])
-def test_inspect_bad_input_exits_2_with_one_line(capsys, tmp_path, args, message):
+def test_inspect_bad_input_exits_2_with_one_line(capsys, tmp_path, args, message, shared_data):
     args = [tmp_path / a if a == "README.md" else a for a in args]
+    args = [shared_data / SHARED[a] if a == "wrf" else a for a in args]
     if args[0] == tmp_path / "README.md":
         args[0].write_text("# not wind data\n")
     code, out, err = _cli(capsys, "wind", "inspect", *args)
@@ -76,8 +95,8 @@ def test_inspect_bad_input_exits_2_with_one_line(capsys, tmp_path, args, message
     assert "Traceback" not in err
 
 
-def test_example_scenarios_build_their_winds():
-    kat = load_scenario(EXAMPLES / "wrf_katrina.toml")
+def test_example_scenarios_build_their_winds(shared_data):
+    kat = parse_scenario(_katrina(shared_data))
     w = kat.wind.build(EXAMPLES, kat.release.altitude_m)
     assert isinstance(w, GridWind) and w.source["time"] == "2005-08-28T15:00:00"
     assert w.x_m[0] == -30000 and w.x_m[-1] == 30000 and w.altitude_m[-1] >= 4000
@@ -90,15 +109,14 @@ def test_example_scenarios_build_their_winds():
         p3.wind.build(EXAMPLES, 7000.0)
 
 
-def test_file_wind_spec_validation():
-    sc = parse_scenario({"wind": {"kind": "file", "file": str(DATA / "metpy_20110522_OUN_12Z.txt"),
-                                  "format": "auto"}})
+def test_file_wind_spec_validation(shared_data):
+    wyoming = str(shared_data / SHARED["wyoming"])
+    sc = parse_scenario({"wind": {"kind": "file", "file": wyoming, "format": "auto"}})
     w = sc.wind.build(ROOT)
     assert w.source["kind"] == "wyoming"
     with pytest.raises(InputError, match="wind.file is required"):
         parse_scenario({"wind": {"kind": "file"}})
-    sc = parse_scenario({"wind": {"kind": "file", "file": str(DATA / "metpy_20110522_OUN_12Z.txt"),
-                                  "time": 3}})
+    sc = parse_scenario({"wind": {"kind": "file", "file": wyoming, "time": 3}})
     with pytest.raises(InputError, match="does not apply"):
         sc.wind.build(ROOT)
 
@@ -110,9 +128,12 @@ def _run(*args, cwd):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("example", ["wrf_katrina.toml", "dropsonde_p3.toml"])
-def test_plan_and_100_run_montecarlo_end_to_end(tmp_path, example):
+def test_plan_and_100_run_montecarlo_end_to_end(tmp_path, example, shared_data):
     """~30-70 s per command on 2 busy cores (numba cache warm)."""
     sc = EXAMPLES / example
+    if example == "wrf_katrina.toml":  # the example takes the user's wrfout: the shared one
+        sc = tmp_path / example
+        sc.write_text(parse_scenario(_katrina(shared_data)).to_toml())
     r = _run("plan", sc, "-o", tmp_path / "slices.nc", "--samples", "20000", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     assert (tmp_path / "slices.nc").stat().st_size > 10_000

@@ -1,5 +1,5 @@
-"""Every airdrop.weather reader on its real file (tests/data/weather, src/airdrop/data): levels,
-ranges and spot values checked against the file's own variables, read here independently with
+"""Every airdrop.weather reader on its real file (tests/data/weather, src/airdrop/data, and
+../shared/data for the files from no package distribution): levels, ranges and spot values checked against the file's own variables, read here independently with
 netCDF4 or as plain text; the D-file and the ASPEN netCDF of the same drop agree; and bad input.
 """
 
@@ -19,9 +19,6 @@ DATA = ROOT / "tests/data/weather"
 BUNDLED = ROOT / "src/airdrop/data"
 ASPEN = BUNDLED / "D20200117_143249QC.nc"
 DFILE = DATA / "D20200117_143249.1"
-WYOMING = DATA / "metpy_20110522_OUN_12Z.txt"
-WRF = BUNDLED / "mercator_sample_wrfout.nc"
-MET_EM = DATA / "met_em.d01.2005-08-28_12-00-00.nc"
 KATRINA = dict(origin=(22.8, -90.5), box_m=(-30000.0, 30000.0, -30000.0, 30000.0),
                resolution_m=2000.0)
 
@@ -31,11 +28,31 @@ def _at(field, h):
     return field.velocity(np.zeros_like(h), np.zeros_like(h), h)
 
 
+@pytest.fixture(scope="module")
+def wyoming(shared_data):
+    """MetPy's Wyoming sounding (read from ../shared/data: from no package distribution)."""
+    return shared_data / "sounding" / "metpy_20110522_OUN_12Z.txt"
+
+
+@pytest.fixture(scope="module")
+def wrf(shared_data):
+    """The WRF Katrina sample (xwrf-data; read from ../shared/data, not shipped)."""
+    return shared_data / "wind3d" / "mercator_sample_wrfout.nc"
+
+
+@pytest.fixture(scope="module")
+def met_em(shared_data):
+    """The WPS met_em sample (xwrf-data; read from ../shared/data, not shipped)."""
+    return shared_data / "wind3d" / "met_em.d01.2005-08-28_12-00-00.nc"
+
+
 @pytest.mark.parametrize("path, kind", [(ASPEN, "dropsonde"), (DFILE, "dfile"),
-                                        (WYOMING, "wyoming"), (WRF, "wrfout"),
-                                        (MET_EM, "met_em"),
+                                        ("wyoming", "wyoming"), ("wrf", "wrfout"),
+                                        ("met_em", "met_em"),
                                         (BUNDLED / "p3_dropsonde_20200117.csv", "csv")])
-def test_kind_is_sniffed_from_the_content(path, kind):
+def test_kind_is_sniffed_from_the_content(path, kind, request):
+    if isinstance(path, str):  # a fixture name: a file of ../shared/data
+        path = request.getfixturevalue(path)
     assert detect_kind(path) == kind
 
 
@@ -130,9 +147,9 @@ def test_dfile_gps_altitude_glitch_is_dropped():
 
 
 # -- Wyoming ------------------------------------------------------------------------------------
-def test_wyoming_levels_units_and_station_elevation():
-    prof = read_wind(WYOMING)
-    text = WYOMING.read_text().splitlines()
+def test_wyoming_levels_units_and_station_elevation(wyoming):
+    prof = read_wind(wyoming)
+    text = wyoming.read_text().splitlines()
     table = [ln for ln in text[5:] if ln.strip() and not ln.startswith("-")]
     with_wind = [ln for ln in table if ln[42:49].strip() and ln[49:56].strip()]
     assert prof.altitude_m.size == len(with_wind) == 70
@@ -147,8 +164,8 @@ def test_wyoming_levels_units_and_station_elevation():
 
 # -- WRF ----------------------------------------------------------------------------------------
 @pytest.fixture(scope="module")
-def wrf_raw():
-    with netCDF4.Dataset(WRF) as ds:
+def wrf_raw(wrf):
+    with netCDF4.Dataset(wrf) as ds:
         ds.set_auto_mask(False)
         return {k: ds[k][:].astype(float) for k in
                 ("U", "V", "W", "PH", "PHB", "HGT", "XLAT", "XLONG")}
@@ -163,10 +180,10 @@ def _wrf_column(raw, t, j, i):
     return u, v, w, 0.5 * (z[:-1] + z[1:]) - raw["HGT"][t, j, i]
 
 
-def test_wrfout_grid_matches_the_file_at_a_model_column(wrf_raw):
+def test_wrfout_grid_matches_the_file_at_a_model_column(wrf_raw, wrf):
     j, i, t = 20, 14, 1
     origin = (wrf_raw["XLAT"][t, j, i], wrf_raw["XLONG"][t, j, i])
-    g = read_wind(WRF, time=t, origin=origin, box_m=(-20000, 20000, -20000, 20000),
+    g = read_wind(wrf, time=t, origin=origin, box_m=(-20000, 20000, -20000, 20000),
                   resolution_m=5000.0)
     assert isinstance(g, GridWind) and g.source["model_levels"] == 14
     assert g.source["time"] == "2005-08-28T15:00:00" and g.source["map_proj"] == 3
@@ -180,8 +197,8 @@ def test_wrfout_grid_matches_the_file_at_a_model_column(wrf_raw):
     np.testing.assert_allclose(node[:, 2], np.interp(g.altitude_m, z, w), atol=1e-4)
 
 
-def test_wrfout_ranges_and_speeds(wrf_raw):
-    g = read_wind(WRF, time=0)
+def test_wrfout_ranges_and_speeds(wrf_raw, wrf):
+    g = read_wind(wrf, time=0)
     zstag = (wrf_raw["PH"][0] + wrf_raw["PHB"][0]) / 9.81
     tops = 0.5 * (zstag[-1] + zstag[-2]) - wrf_raw["HGT"][0]
     assert g.altitude_m[0] == 0.0 and g.altitude_m[-1] == np.floor(tops.min() / 100) * 100
@@ -194,35 +211,35 @@ def test_wrfout_ranges_and_speeds(wrf_raw):
     assert s_grid <= s_file + 1e-9 and s_grid > 0.85 * s_file  # linear interpolation bounds
 
 
-def test_wrfout_time_selection_and_interpolation(wrf_raw):
-    a = read_wind(WRF, time=1, **KATRINA)
-    b = read_wind(WRF, time="2005-08-28T15:00", **KATRINA)
+def test_wrfout_time_selection_and_interpolation(wrf_raw, wrf):
+    a = read_wind(wrf, time=1, **KATRINA)
+    b = read_wind(wrf, time="2005-08-28T15:00", **KATRINA)
     np.testing.assert_array_equal(a.velocity_ms, b.velocity_ms)
     # the sample is a moving nest that follows the storm (XLAT/XLONG change between outputs),
     # so a time between outputs blends the two outputs at fixed points of the resampled grid;
     # 14:15 is three quarters of the way from 12Z to 15Z
     assert wrf_raw["XLAT"][1, 0, 0] - wrf_raw["XLAT"][0, 0, 0] > 0.2
-    mid = read_wind(WRF, time="2005-08-28T14:15:00", **KATRINA)
+    mid = read_wind(wrf, time="2005-08-28T14:15:00", **KATRINA)
     assert mid.source["time"] == "2005-08-28T14:15:00"
-    t0 = read_wind(WRF, time=0, **KATRINA)
+    t0 = read_wind(wrf, time=0, **KATRINA)
     np.testing.assert_allclose(mid.velocity_ms, 0.25 * t0.velocity_ms + 0.75 * a.velocity_ms,
                                atol=1e-12)
     assert np.abs(t0.velocity_ms - a.velocity_ms).mean() > 0.3
     with pytest.raises(InputError, match="within the file's times"):
-        read_wind(WRF, time="2005-08-29T00:00", **KATRINA)
+        read_wind(wrf, time="2005-08-29T00:00", **KATRINA)
     with pytest.raises(InputError, match="index"):
-        read_wind(WRF, time=4, **KATRINA)
+        read_wind(wrf, time=4, **KATRINA)
 
 
 # -- met_em -------------------------------------------------------------------------------------
-def test_met_em_uses_only_levels_above_the_terrain():
-    with netCDF4.Dataset(MET_EM) as ds:
+def test_met_em_uses_only_levels_above_the_terrain(met_em):
+    with netCDF4.Dataset(met_em) as ds:
         ds.set_auto_mask(False)
         raw = {k: ds[k][0].astype(float) for k in
                ("UU", "VV", "GHT", "HGT_M", "XLAT_M", "XLONG_M")}
         attrs = {a: ds.getncattr(a) for a in ("TRUELAT1", "STAND_LON")}
     j, i = 20, 17
-    g = read_wind(MET_EM, origin=(raw["XLAT_M"][j, i], raw["XLONG_M"][j, i]),
+    g = read_wind(met_em, origin=(raw["XLAT_M"][j, i], raw["XLONG_M"][j, i]),
                   box_m=(-600, 600, -600, 600), resolution_m=60.0)
     assert g.source["pressure_levels"] == 30 and g.source["map_proj"] == 1
     agl = raw["GHT"][:, j, i] - raw["HGT_M"][j, i]
@@ -283,10 +300,10 @@ def _cf_from_wrf(path, raw):
     return path
 
 
-def test_cf_reader_reproduces_the_wrf_reader(tmp_path, wrf_raw):
+def test_cf_reader_reproduces_the_wrf_reader(tmp_path, wrf_raw, wrf):
     cf = _cf_from_wrf(tmp_path / "gfs_like.nc", wrf_raw)
     assert detect_kind(cf) == "cf"
-    a = read_wind(WRF, time=0, **KATRINA)
+    a = read_wind(wrf, time=0, **KATRINA)
     b = read_wind(cf, time="2005-08-28T12:00", **KATRINA)
     assert b.source["kind"] == "cf_netcdf" and b.source["levels"] == 14
     np.testing.assert_allclose(b.altitude_m, a.altitude_m)
@@ -350,7 +367,7 @@ def _grib_from_wrf(path, raw):
     return path
 
 
-def test_grib_reader_reproduces_the_wrf_reader(tmp_path, wrf_raw):
+def test_grib_reader_reproduces_the_wrf_reader(tmp_path, wrf_raw, wrf):
     pytest.importorskip("cfgrib")
     import xarray as xr
 
@@ -358,7 +375,7 @@ def test_grib_reader_reproduces_the_wrf_reader(tmp_path, wrf_raw):
     assert detect_kind(f) == "grib"
     with xr.open_dataset(f, engine="cfgrib", backend_kwargs={"indexpath": ""}) as ds:
         assert np.abs(ds.latitude.values.reshape(48, 48) - wrf_raw["XLAT"][0]).max() < 2e-5
-    a = read_wind(WRF, time=0, **KATRINA)
+    a = read_wind(wrf, time=0, **KATRINA)
     b = read_wind(f, type_of_level="hybrid", ground_elevation_m=0.0, **KATRINA)
     assert b.source["kind"] == "grib" and b.source["time"] == "2005-08-28T12:00:00"
     # 24-bit packing, and the sea-level ground against HGT (< 0.18 m): 1e-3 m/s
@@ -379,14 +396,14 @@ def test_grib_without_cfgrib_is_a_clear_error(tmp_path, monkeypatch):
 
 
 # -- bad input ----------------------------------------------------------------------------------
-def test_wrong_kind_of_file(tmp_path):
+def test_wrong_kind_of_file(tmp_path, wyoming, wrf, met_em):
     for kind in ("wrfout", "met_em", "dropsonde", "cf"):
         with pytest.raises(InputError, match="netCDF"):
-            read_wind(WYOMING, kind)
+            read_wind(wyoming, kind)
     with pytest.raises(InputError, match="a WRF output file must hold"):
-        read_wind(MET_EM, "wrfout")
+        read_wind(met_em, "wrfout")
     with pytest.raises(InputError, match="A00"):
-        read_wind(WYOMING, "dfile")
+        read_wind(wyoming, "dfile")
     with pytest.raises(InputError, match="PRES HGHT"):
         read_wind(DFILE, "wyoming")
     (tmp_path / "notes.txt").write_text("just some text\n")
@@ -395,15 +412,15 @@ def test_wrong_kind_of_file(tmp_path):
     with pytest.raises(InputError, match="existing"):
         read_wind(tmp_path / "missing.nc")
     with pytest.raises(InputError, match="wind.format"):
-        read_wind(WRF, "hdf9")
+        read_wind(wrf, "hdf9")
     with pytest.raises(InputError, match="does not apply"):
         read_wind(ASPEN, time=2)
 
 
-def test_missing_variable(tmp_path):
+def test_missing_variable(tmp_path, wrf):
     import xarray as xr
 
-    with xr.open_dataset(WRF) as ds:
+    with xr.open_dataset(wrf) as ds:
         ds.drop_vars(["PHB", "W"]).to_netcdf(tmp_path / "no_phb.nc")
     with pytest.raises(InputError, match="PHB"):
         read_wind(tmp_path / "no_phb.nc", "wrfout")
@@ -413,19 +430,19 @@ def test_missing_variable(tmp_path):
         read_wind(tmp_path / "no_v.nc", "dropsonde")
 
 
-def test_altitude_range_must_reach_the_ground_and_the_drop(tmp_path):
+def test_altitude_range_must_reach_the_ground_and_the_drop(tmp_path, wyoming, wrf):
     with pytest.raises(InputError, match="does not reach the ground"):
-        read_wind(WYOMING, station_elevation_m=0.0)          # lowest wind 345 m up
+        read_wind(wyoming, station_elevation_m=0.0)          # lowest wind 345 m up
     with pytest.raises(InputError, match="does not reach the drop altitude 7000"):
-        read_wind(WRF, drop_altitude_m=7000.0, **KATRINA)   # tops out near 5.5 km
+        read_wind(wrf, drop_altitude_m=7000.0, **KATRINA)   # tops out near 5.5 km
     with pytest.raises(InputError, match="does not reach the drop altitude 8000"):
         read_wind(ASPEN, drop_altitude_m=8000.0)             # released at 6,794 m
-    g = read_wind(WRF, drop_altitude_m=4000.0, **KATRINA)
+    g = read_wind(wrf, drop_altitude_m=4000.0, **KATRINA)
     assert g.altitude_m[-1] >= 4000.0
     with pytest.raises(InputError, match="box_m"):
-        read_wind(WRF, origin=(22.8, -90.5), box_m=(-1e6, 1e6, -1e4, 1e4))
+        read_wind(wrf, origin=(22.8, -90.5), box_m=(-1e6, 1e6, -1e4, 1e4))
     with pytest.raises(InputError, match="reaches outside the data"):
-        read_wind(WRF, time=2, **KATRINA)   # by 18Z the moving nest has left 22.8 N 90.5 W
+        read_wind(wrf, time=2, **KATRINA)   # by 18Z the moving nest has left 22.8 N 90.5 W
 
 
 def test_all_missing_data(tmp_path):
@@ -452,8 +469,8 @@ def test_all_missing_data(tmp_path):
         read_wind(txt)
 
 
-def test_airdrop_grid_and_csv_files_through_read_wind(tmp_path):
-    g = read_wind(WRF, time=1, **KATRINA)
+def test_airdrop_grid_and_csv_files_through_read_wind(tmp_path, wrf):
+    g = read_wind(wrf, time=1, **KATRINA)
     g.to_dataset().to_netcdf(tmp_path / "grid.nc")
     assert detect_kind(tmp_path / "grid.nc") == "grid"
     back = read_wind(tmp_path / "grid.nc")

@@ -1,17 +1,13 @@
 """Map readers: OpenStreetMap .osm.pbf (the bundled Kotka extract) and .osm.bz2 (West Oakland,
-tests/data; both © OpenStreetMap contributors, ODbL), GeoJSON, GeoPackage and Shapefile written
+OSMnx test data read from ../shared/data; both © OpenStreetMap contributors, ODbL), GeoJSON, GeoPackage and Shapefile written
 here with geopandas (one in a projected CRS); and the local frame against the independent
 tangent-plane conversion of :func:`airdrop.montecarlo.export.local_to_lonlat`."""
 
 import json
-from pathlib import Path
-
 import numpy as np
 import pytest
 
 from airdrop.costmap import LocalFrame, load_map
-
-DATA = Path(__file__).resolve().parents[1] / "data"
 
 
 def test_bundled_pbf_roads_and_areas():
@@ -33,13 +29,14 @@ def test_bundled_pbf_roads_and_areas():
 
 
 @pytest.mark.parametrize("plain", [False, True])
-def test_osm_bz2_and_xml_west_oakland(tmp_path, plain):
-    path = DATA / "osmnx_West-Oakland.osm.bz2"
+def test_osm_bz2_and_xml_west_oakland(tmp_path, plain, shared_data):
+    bz = shared_data / "roads" / "osmnx_West-Oakland.osm.bz2"   # OSMnx test data, not shipped
+    path = bz
     if plain:  # the same data as plain OSM XML
         import bz2
 
         path = tmp_path / "west_oakland.osm"
-        path.write_bytes(bz2.decompress((DATA / "osmnx_West-Oakland.osm.bz2").read_bytes()))
+        path.write_bytes(bz2.decompress(bz.read_bytes()))
     md = load_map(path)
     assert md.osm and len(md.roads) >= 20
     assert "residential" in md.highways
