@@ -20,8 +20,52 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import InputError
+from ..quality import MAX_PLAUSIBLE_VERTICAL_WIND_MS, MAX_PLAUSIBLE_WIND_MS
 from ..wind import GridWind
 from .checks import MAX_GROUND_GAP_M, altitude_reach, some_valid
+
+
+def screen_columns(qc, height_m, wind, *, below_ground=None) -> np.ndarray:
+    """Quality control of model columns before gridding: record in ``qc`` (a
+    :class:`~airdrop.quality.QCReport`) and drop (mark the level NaN) the levels whose wind or
+    height is not finite and those with an implausible speed (horizontal over
+    :data:`~airdrop.quality.MAX_PLAUSIBLE_WIND_MS`, vertical over
+    :data:`~airdrop.quality.MAX_PLAUSIBLE_VERTICAL_WIND_MS`).
+
+    Parameters
+    ----------
+    qc : QCReport
+    height_m : ndarray, shape (ncol, nlev)
+        Level heights above ground [m]; NaN marks a level already not used.
+    wind : ndarray, shape (ncol, nlev, 3)
+        ``(north, east, up)`` [m s-1].
+    below_ground : ndarray of bool, shape (ncol, nlev), optional
+        Levels the reader left out because they lie below the terrain (recorded, with their
+        heights).
+
+    Returns
+    -------
+    ndarray
+        ``height_m`` with the dropped levels set to NaN (a new array).
+    """
+    h = np.array(height_m, float)
+    if below_ground is not None:
+        qc.add("below_ground", "dropped", count=int(below_ground.sum()),
+               detail="pressure levels below the model terrain (extrapolated values)")
+    bad = ~np.all(np.isfinite(wind), axis=-1) | ~np.isfinite(h)
+    if below_ground is not None:
+        bad &= ~below_ground
+    qc.add("non_finite", "dropped", h[bad & np.isfinite(h)], count=int(bad.sum()),
+           detail="levels with a missing or non-finite wind or height")
+    with np.errstate(invalid="ignore"):
+        fast = (np.hypot(wind[..., 0], wind[..., 1]) > MAX_PLAUSIBLE_WIND_MS) | (
+            np.abs(wind[..., 2]) > MAX_PLAUSIBLE_VERTICAL_WIND_MS)
+    fast &= ~bad
+    qc.add("implausible_speed", "dropped", h[fast],
+           detail=f"horizontal wind over {MAX_PLAUSIBLE_WIND_MS:g} m/s or vertical over "
+                  f"{MAX_PLAUSIBLE_VERTICAL_WIND_MS:g} m/s")
+    h[bad | fast] = np.nan
+    return h
 
 
 def axis(lo: float, hi: float, step: float) -> np.ndarray:

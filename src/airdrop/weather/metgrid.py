@@ -11,14 +11,17 @@ so they are placed 10 m above ground.
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 
+from ..quality import QCReport
 from .checks import MAX_GROUND_GAP_M, open_netcdf
-from .gridding import columns_to_grid, default_box
+from .gridding import columns_to_grid, default_box, screen_columns
 from .projection import to_local
-from .wrf import _at_time, _times, rotate
+from .wrf import _times, destagger, field_at, rotate
 
-MET_EM_VARIABLES = ("Times", "UU", "VV", "GHT", "HGT_M", "XLAT_M", "XLONG_M")
+MET_EM_VARIABLES = ("UU", "VV", "GHT", "HGT_M", "XLAT_M", "XLONG_M")
 SURFACE_WIND_HEIGHT_M = 10.0
 
 
@@ -30,21 +33,25 @@ def read_met_em(path, *, origin=None, box_m=None, resolution_m=None,
     Parameters are those of :func:`airdrop.weather.wrf.read_wrfout` (one time per file, so no
     ``time``).  The vertical velocity is zero (met_em files carry none).
     """
+    path = Path(path)
+    qc = QCReport(path.name, "AGL")
     with open_netcdf(path, "WPS met_em", MET_EM_VARIABLES) as ds:
         ds.set_auto_mask(False)
-        time = str(_times(ds)[0])
-        get = lambda name: _at_time(ds[name], 0, 0, 0.0)  # noqa: E731
-        UU, VV, ght, hgt = get("UU"), get("VV"), get("GHT"), get("HGT_M")
-        lat, lon = get("XLAT_M"), get("XLONG_M")
+        t0 = _times(ds)[0]
+        time = None if np.isnat(t0) else str(t0)
+        hgt, lat, lon = (field_at(ds, n, 0, 2) for n in ("HGT_M", "XLAT_M", "XLONG_M"))
+        nj, ni = hgt.shape
+        UU, VV, ght = (field_at(ds, n, 0, 3) for n in ("UU", "VV", "GHT"))
         attrs = {a: ds.getncattr(a) for a in ds.ncattrs()}
-        cos_sin = ((get("COSALPHA"), get("SINALPHA"))
+        cos_sin = ((field_at(ds, "COSALPHA", 0, 2), field_at(ds, "SINALPHA", 0, 2))
                    if {"COSALPHA", "SINALPHA"} <= set(ds.variables) else None)
-    u = 0.5 * (UU[..., :-1] + UU[..., 1:])
-    v = 0.5 * (VV[:, :-1] + VV[:, 1:])
+    u = destagger(UU, 2, ni, "UU west_east")
+    v = destagger(VV, 1, nj, "VV south_north")
     map_proj = int(attrs.get("MAP_PROJ", 0))
-    u_e, v_n = rotate(u, v, lon, map_proj, attrs, cos_sin)
+    u_e, v_n = rotate(u, v, lon, map_proj, attrs, cos_sin, lat)
     agl = ght - hgt[None]
     surface = np.abs(agl) < 1.0
+    below = (agl < 1.0) & ~surface
     height = np.where(surface, SURFACE_WIND_HEIGHT_M, np.where(agl >= 1.0, agl, np.nan))
     if origin is None:
         j, i = lat.shape[0] // 2, lat.shape[1] // 2
@@ -55,16 +62,22 @@ def read_met_em(path, *, origin=None, box_m=None, resolution_m=None,
     resolution_m = float(attrs.get("DX", 1000.0)) if resolution_m is None else resolution_m
     nz = u.shape[0]
     wind = np.stack([v_n, u_e, np.zeros_like(u)], axis=-1).reshape(nz, -1, 3).transpose(1, 0, 2)
-    grid = columns_to_grid(path.name, x, y, height.reshape(nz, -1).T, wind,
+    height = screen_columns(qc, height.reshape(nz, -1).T, wind,
+                            below_ground=below.reshape(nz, -1).T)
+    grid = columns_to_grid(path.name, x, y, height, wind,
                            box=box_m, resolution_m=float(resolution_m),
                            altitude_step_m=float(altitude_step_m), top_m=top_m,
                            out_of_bounds=out_of_bounds, drop_altitude_m=drop_altitude_m,
                            max_ground_gap_m=max_ground_gap_m)
-    used = np.isfinite(height)
+    used = np.isfinite(height).T
     grid.source = {"kind": "met_em", "path": str(path), "time": time, "origin": tuple(origin),
+                   "altitude_reference": "AGL",
+                   "ground_elevation_m": float(hgt.ravel()[np.argmin(x.ravel() ** 2
+                                                                     + y.ravel() ** 2)]),
                    "box_m": tuple(float(b) for b in box_m), "pressure_levels": int(nz),
                    "levels_above_terrain": (int(used.sum(0).min()), int(used.sum(0).max())),
                    "map_proj": map_proj, "terrain_m": (float(hgt.min()), float(hgt.max()))}
+    grid.qc = qc
     return grid
 
 

@@ -97,3 +97,40 @@ def earth_relative(u_grid, v_grid, alpha_rad) -> tuple[np.ndarray, np.ndarray]:
 def earth_relative_cos_sin(u_grid, v_grid, cosalpha, sinalpha):
     """The same rotation with WRF's ``COSALPHA``/``SINALPHA`` fields."""
     return u_grid * cosalpha - v_grid * sinalpha, v_grid * cosalpha + u_grid * sinalpha
+
+
+def grid_angle(lat_deg, lon_deg) -> np.ndarray:
+    """Rotation angle ``alpha`` [rad] of a structured grid, measured on its own coordinates.
+
+    The grid's rows (``west_east``, the last axis) point along the local direction of the
+    chord between the points about 2 km either side (one-sided at the edges); ``alpha`` is the angle from that
+    direction clockwise to east, the convention of :func:`earth_relative` (positive where grid
+    north lies east of true north).  It needs no projection formula, so it serves grids that
+    have none here (rotated latitude-longitude, ``MAP_PROJ = 6``, without ``COSALPHA``); on a
+    Lambert grid it agrees with :func:`rotation_angle` (tested).
+
+    Parameters
+    ----------
+    lat_deg, lon_deg : ndarray, shape (nj, ni)
+        Grid point coordinates [deg], ``ni >= 2``.
+    """
+    lat = np.asarray(lat_deg, float)
+    lon = np.asarray(lon_deg, float)
+    if lat.ndim != 2 or lat.shape[1] < 2:
+        raise InputError("XLAT/XLONG shape", list(lat.shape), "must be 2-D with >= 2 columns "
+                         "to measure the grid's rotation")
+    lam, phi = np.unwrap(np.radians(lon), axis=1), np.radians(lat)
+    ni = lat.shape[1]
+    step = np.hypot(np.diff(lam, axis=1) * np.cos(phi[:, 1:]), np.diff(phi, axis=1))
+    dx = float(np.median(step)) * 6.371e6
+    # chords over ~2 km either side: single-precision coordinates (0.4-0.7 m steps) then blur
+    # the angle by < 2e-4 rad, and the chord's tilt from the tangent stays below ~1e-4 rad
+    k = int(np.clip(round(_GRID_ANGLE_BASE_M / max(dx, 1e-3)), 1, max(1, (ni - 1) // 2)))
+    i = np.arange(ni)
+    lo, hi = np.clip(i - k, 0, ni - 1), np.clip(i + k, 0, ni - 1)
+    east = (lam[:, hi] - lam[:, lo]) * np.cos(0.5 * (phi[:, hi] + phi[:, lo]))
+    north = phi[:, hi] - phi[:, lo]
+    return -np.arctan2(north, east)
+
+
+_GRID_ANGLE_BASE_M = 2000.0  # m, half-length of the chords grid_angle measures on

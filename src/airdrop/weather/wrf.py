@@ -13,22 +13,34 @@ that a moving nest, like the Katrina sample's, which follows the storm, is handl
    Mercator, ``MAP_PROJ = 3``);
 4. ``XLAT``/``XLONG`` to the local frame around ``origin`` (default: the grid's centre point);
 5. resampling to a regular x, y, altitude grid over ``box_m`` (:mod:`airdrop.weather.gridding`).
+
+Files in the shapes people have them: variables are found by their dimension *names*, not their
+positions, so a file cropped to a subset (``west_east``/``south_north`` and their ``_stag``
+twins), reduced to one output (``Time`` squeezed away, as ``xarray``'s ``isel(Time=0)`` writes
+it), or with static ``XLAT``/``XLONG`` (no ``Time`` dimension) reads the same as the whole file
+where the content is the same.  A field already on the mass points (destaggered by a
+post-processor) is used as it is.  Output times come from ``Times``, else from ``XTIME`` or a
+``Time`` variable with CF units; a file without any is read by output index only.
 """
 
 from __future__ import annotations
 
 from datetime import datetime
+from pathlib import Path
 
 import numpy as np
 
 from ..errors import InputError
+from ..quality import QCReport
 from ..wind import GridWind
 from .checks import MAX_GROUND_GAP_M, open_netcdf
-from .gridding import columns_to_grid, default_box
-from .projection import LATLON, earth_relative, earth_relative_cos_sin, rotation_angle, to_local
+from .gridding import columns_to_grid, default_box, screen_columns
+from .projection import (LATLON, earth_relative, earth_relative_cos_sin, grid_angle,
+                         rotation_angle, to_local)
 
 G_WRF = 9.81  # m s-2, WRF's gravity constant
-WRF_VARIABLES = ("Times", "U", "V", "PH", "PHB", "HGT", "XLAT", "XLONG")
+WRF_VARIABLES = ("U", "V", "PH", "PHB", "HGT", "XLAT", "XLONG")
+TIME_DIM = "Time"
 
 
 def read_wrfout(path, *, time=None, origin=None, box_m=None, resolution_m=None,
@@ -62,12 +74,14 @@ def read_wrfout(path, *, time=None, origin=None, box_m=None, resolution_m=None,
     GridWind
         With a ``source`` dict (time, origin, box, model levels, terrain range).
     """
+    path = Path(path)
+    qc = QCReport(path.name, "AGL")
     with open_netcdf(path, "WRF output", WRF_VARIABLES) as ds:
         ds.set_auto_mask(False)
         times = _times(ds)
         (i0, i1), f = select_time(times, time)
         attrs = {a: ds.getncattr(a) for a in ds.ncattrs()}
-        cols = [_columns(ds, i, attrs) for i in ((i0,) if f == 0.0 else (i0, i1))]
+        cols = [_columns(ds, i, attrs, qc) for i in ((i0,) if f == 0.0 else (i0, i1))]
     lat, lon, hgt = cols[0]["lat"], cols[0]["lon"], cols[0]["hgt"]
     if origin is None:
         j, i = lat.shape[0] // 2, lat.shape[1] // 2
@@ -93,54 +107,116 @@ def read_wrfout(path, *, time=None, origin=None, box_m=None, resolution_m=None,
                         blend[..., 2], out_of_bounds)
     grid.source = {"kind": "wrfout", "path": str(path), "time": _when(times, i0, i1, f),
                    "times_in_file": [str(t) for t in times], "origin": tuple(origin),
+                   "altitude_reference": "AGL",
                    "box_m": tuple(float(b) for b in box_m),
                    "model_levels": int(cols[0]["height"].shape[1]),
                    "map_proj": int(attrs.get("MAP_PROJ", 0)),
                    "terrain_m": (float(hgt.min()), float(hgt.max())),
                    "ground_elevation_m": float(_nearest(hgt, *xy[0]))}
+    grid.qc = qc
     return grid
 
 
-def _columns(ds, index, attrs) -> dict:
+def field_at(ds, name: str, index: int, ndim: int) -> np.ndarray:
+    """Variable ``name`` at output ``index`` as float64 with ``ndim`` dimensions: the ``Time``
+    axis (wherever it is) is indexed; a variable without one (static, or a one-output file
+    with ``Time`` squeezed away) is the same at every output."""
+    var = ds[name]
+    a = np.asarray(var[:], float)
+    if TIME_DIM in var.dimensions:
+        a = np.take(a, index, axis=var.dimensions.index(TIME_DIM))
+    if a.ndim != ndim:
+        raise InputError(f"{name} dimensions", list(var.dimensions),
+                         f"must be {ndim}-D in space (plus an optional {TIME_DIM})")
+    return a
+
+
+def destagger(a: np.ndarray, axis: int, n_mass: int, name: str) -> np.ndarray:
+    """``a`` on the mass points along ``axis``: the mean of the two neighbours where it is
+    staggered (``n_mass + 1`` points), as it is where it already has ``n_mass`` points."""
+    n = a.shape[axis]
+    if n == n_mass:
+        return a
+    if n == n_mass + 1:
+        lo = np.take(a, np.arange(n_mass), axis=axis)
+        hi = np.take(a, np.arange(1, n_mass + 1), axis=axis)
+        return 0.5 * (lo + hi)
+    raise InputError(f"{name} size", n, f"must be {n_mass} (mass points) or {n_mass + 1} "
+                     "(staggered) along that axis: a cropped file must cut each staggered "
+                     "dimension to one more point than its mass dimension")
+
+
+def _columns(ds, index, attrs, qc=None) -> dict:
     """One output's model columns: positions, mass-level heights above ground and
     earth-relative ``(north, east, up)`` winds, shapes ``(ncol, nz)`` and ``(ncol, nz, 3)``."""
-    get = lambda name: np.asarray(ds[name][index], float)  # noqa: E731
-    U, V = get("U"), get("V")
-    u = 0.5 * (U[..., :-1] + U[..., 1:])
-    v = 0.5 * (V[:, :-1] + V[:, 1:])
+    hgt, lat, lon = (field_at(ds, n, index, 2) for n in ("HGT", "XLAT", "XLONG"))
+    nj, ni = hgt.shape
+    U, V = field_at(ds, "U", index, 3), field_at(ds, "V", index, 3)
+    u = destagger(U, 2, ni, "U west_east")
+    nz = u.shape[0]
+    v = destagger(V, 1, nj, "V south_north")
     if "W" in ds.variables:
-        W = get("W")
-        w = 0.5 * (W[:-1] + W[1:])
+        w = destagger(field_at(ds, "W", index, 3), 0, nz, "W bottom_top")
     else:
         w = np.zeros_like(u)
-    zstag = (get("PH") + get("PHB")) / G_WRF
-    hgt, lat, lon = get("HGT"), get("XLAT"), get("XLONG")
-    height = 0.5 * (zstag[:-1] + zstag[1:]) - hgt[None]
-    cos_sin = ((get("COSALPHA"), get("SINALPHA"))
+    z = destagger((field_at(ds, "PH", index, 3) + field_at(ds, "PHB", index, 3)) / G_WRF,
+                  0, nz, "PH bottom_top")
+    height = z - hgt[None]
+    cos_sin = ((field_at(ds, "COSALPHA", index, 2), field_at(ds, "SINALPHA", index, 2))
                if {"COSALPHA", "SINALPHA"} <= set(ds.variables) else None)
-    u_e, v_n = rotate(u, v, lon, int(attrs.get("MAP_PROJ", 0)), attrs, cos_sin)
-    nz = u.shape[0]
+    u_e, v_n = rotate(u, v, lon, int(attrs.get("MAP_PROJ", 0)), attrs, cos_sin, lat)
     wind = np.stack([v_n, u_e, w], axis=-1).reshape(nz, -1, 3).transpose(1, 0, 2)
-    return {"lat": lat, "lon": lon, "hgt": hgt, "height": height.reshape(nz, -1).T,
-            "wind": wind}
+    height = height.reshape(nz, -1).T
+    if qc is not None:
+        height = screen_columns(qc, height, wind)
+    return {"lat": lat, "lon": lon, "hgt": hgt, "height": height, "wind": wind}
 
 
-def rotate(u, v, lon, map_proj, attrs, cos_sin=None):
-    """Grid-relative ``(u, v)`` to earth-relative ``(u_east, v_north)`` for a WRF/WPS grid."""
+def rotate(u, v, lon, map_proj, attrs, cos_sin=None, lat=None):
+    """Grid-relative ``(u, v)`` to earth-relative ``(u_east, v_north)`` for a WRF/WPS grid.
+
+    Lambert (1), polar stereographic (2) and Mercator (3) use the formula of
+    :mod:`airdrop.weather.projection`; latitude-longitude grids (6, rotated pole included) use
+    WRF's ``COSALPHA``/``SINALPHA`` where the file has them, else the angle of the grid's rows
+    measured on ``lat``/``lon`` themselves (:func:`~airdrop.weather.projection.grid_angle`).
+    """
     if map_proj == LATLON or map_proj not in (1, 2, 3):
-        if cos_sin is None:
+        if cos_sin is not None:
+            return earth_relative_cos_sin(u, v, *cos_sin)
+        if lat is None:
             raise InputError("MAP_PROJ", map_proj, "needs COSALPHA and SINALPHA in the file to "
                              "rotate winds (only 1 Lambert, 2 polar, 3 Mercator have a formula)")
-        return earth_relative_cos_sin(u, v, *cos_sin)
+        return earth_relative(u, v, grid_angle(lat, lon))
     alpha = rotation_angle(lon, map_proj, float(attrs.get("TRUELAT1", 0.0)),
                            float(attrs.get("TRUELAT2", 0.0)), float(attrs.get("STAND_LON", 0.0)))
     return earth_relative(u, v, alpha)
 
 
 def _times(ds) -> np.ndarray:
+    """Output times: ``Times`` (WRF's strings), else ``XTIME`` or ``Time`` with CF units (as
+    xarray writes decoded times back), else ``NaT`` per output (selection by index only)."""
+    n = ds.dimensions[TIME_DIM].size if TIME_DIM in ds.dimensions else 1
+    if "Times" not in ds.variables:
+        for name in ("XTIME", TIME_DIM):
+            var = ds.variables.get(name)
+            if var is not None and "since" in str(getattr(var, "units", "")):
+                import netCDF4
+
+                vals = np.atleast_1d(np.asarray(var[:], float))
+                dates = netCDF4.num2date(vals, var.units, getattr(var, "calendar", "standard"),
+                                         only_use_cftime_datetimes=False)
+                return np.array([np.datetime64(d.isoformat()) for d in np.atleast_1d(dates)],
+                                dtype="datetime64[s]")
+        return np.full(n, np.datetime64("NaT"), dtype="datetime64[s]")
     raw = ds["Times"][:]
-    text = ["".join(c.decode() if isinstance(c, bytes) else str(c) for c in row).strip()
-            for row in np.atleast_2d(raw)]
+    if raw.dtype.kind in "SU" and raw.ndim <= 1 and raw.dtype.itemsize > 1 + 3 * (
+            raw.dtype.kind == "U"):  # strings already (an xarray round trip can give these)
+        text = [str(t.decode() if isinstance(t, bytes) else t).strip()
+                for t in np.atleast_1d(raw)]
+    else:
+        rows = np.atleast_2d(raw)
+        text = ["".join(c.decode() if isinstance(c, bytes) else str(c) for c in row).strip()
+                for row in rows]
     try:
         return np.array([np.datetime64(t.replace("_", "T")) for t in text])
     except ValueError:
@@ -157,6 +233,9 @@ def select_time(times: np.ndarray, time):
         if not -n <= time < n:
             raise InputError("time", int(time), f"must be an index in [0, {n - 1}]")
         return (int(time) % n,) * 2, 0.0
+    if np.issubdtype(times.dtype, np.datetime64) and np.isnat(times).any():
+        raise InputError("time", str(time), "must be an output index: the file holds no output "
+                         "times (no Times, XTIME or Time variable)")
     try:
         t = np.datetime64(time.isoformat() if isinstance(time, datetime) else str(time)
                           .replace("_", "T").replace(" ", "T").rstrip("Z"))
@@ -182,7 +261,9 @@ def _at_time(var, i0, i1, f) -> np.ndarray:
     return (1.0 - f) * a + f * np.asarray(var[i1], float)
 
 
-def _when(times, i0, i1, f) -> str:
+def _when(times, i0, i1, f):
+    if np.isnat(times[i0]):
+        return None
     t = times[i0] + (times[i1] - times[i0]) * f if f else times[i0]
     return str(np.datetime64(t, "s"))
 
