@@ -380,7 +380,7 @@ def test_grib_reader_reproduces_the_wrf_reader(tmp_path, wrf_raw, wrf):
     assert b.source["kind"] == "grib" and b.source["time"] == "2005-08-28T12:00:00"
     # 24-bit packing, and the sea-level ground against HGT (< 0.18 m): 1e-3 m/s
     np.testing.assert_allclose(b.velocity_ms[..., :2], a.velocity_ms[..., :2], atol=1e-3)
-    with pytest.raises(InputError, match="must include eastward_wind"):   # no such level type
+    with pytest.raises(InputError, match="holds no u wind on that level type"):
         read_wind(f, type_of_level="isobaricInhPa", ground_elevation_m=0.0, **KATRINA)
 
 

@@ -12,17 +12,21 @@ Variables are found by CF ``standard_name`` first, then by common short names:
 * for heights above sea level, the ground: ``surface_altitude`` [m], ``surface_geopotential``
   [m2 s-2] (``orog``) or the option ``ground_elevation_m``.
 
-Winds on latitude/longitude grids are earth-relative; no rotation is applied.
+Winds on latitude/longitude grids are earth-relative; no rotation is applied.  GRIB winds
+relative to a projected grid are rotated (:func:`read_grib`).
 """
 
 from __future__ import annotations
+
+from pathlib import Path
 
 import numpy as np
 
 from ..errors import InputError
 from .checks import MAX_GROUND_GAP_M, existing_file
-from .gridding import columns_to_grid
-from .projection import to_local
+from ..quality import QCReport
+from .gridding import columns_to_grid, screen_columns
+from .projection import LAMBERT, POLAR, earth_relative, grid_angle, rotation_angle, to_local
 from .wrf import select_time
 
 G0 = 9.80665  # m s-2, WMO standard gravity (geopotential to geopotential height)
@@ -81,8 +85,21 @@ def read_cf(path, *, time=None, origin=None, box_m=None, resolution_m=None,
                             drop_altitude_m=drop_altitude_m, max_ground_gap_m=max_ground_gap_m)
 
 
+#: GRIB short names read for each role (cfgrib's names), one variable at a time.
+GRIB_FIELDS = {"u": ("u",), "v": ("v",), "height": ("gh", "z"), "w": ("w",)}
+
+
 def read_grib(path, *, type_of_level: str = "isobaricInhPa", **options):
     """Read GRIB u/v on one level type through cfgrib, then as :func:`read_cf`.
+
+    Each field (``u``, ``v``, ``gh`` or ``z``, optional ``w``, and the ground ``orog`` at the
+    surface) is opened on its own (``filter_by_keys`` on ``typeOfLevel`` and ``shortName``), so a
+    file holding many fields and level types, as NCEP's are, gives the isobaric set without the
+    conflicts cfgrib meets when it merges them; cfgrib's log is kept off the terminal.  Winds
+    relative to a projected grid (``uvRelativeToGrid = 1``: NAM, HRRR, RAP on Lambert or polar
+    stereographic grids) are rotated to earth-relative with the projection's convergence angle
+    (:func:`airdrop.weather.projection.rotation_angle`; tested against pyproj's
+    ``meridian_convergence``).  A QC report is attached as for every reader.
 
     Needs the optional ``cfgrib`` package (``pip install 'airdrop[grib]'``).
     """
@@ -94,21 +111,125 @@ def read_grib(path, *, type_of_level: str = "isobaricInhPa", **options):
                          "eccodes (pip install 'airdrop[grib]')") from None
     import xarray as xr
 
+    import tempfile
+
+    fields = {}
+    with _quiet("cfgrib"), tempfile.TemporaryDirectory(prefix="airdrop-grib-") as tmp:
+        index = str(Path(tmp) / "{short_hash}.idx")   # one scan of the file, not one per field
+        for role, names in GRIB_FIELDS.items():
+            fields[role] = next((da for da in (_open_field(path, type_of_level, n, index)
+                                               for n in names) if da is not None), None)
+        orog = (None if options.get("ground_elevation_m") is not None
+                else _open_field(path, "surface", "orog", index))
+    u, v = fields["u"], fields["v"]
+    if u is None or v is None:
+        raise InputError(f"{path.name}: u/v", f"typeOfLevel {type_of_level}",
+                         f"the file holds no {'u' if u is None else 'v'} wind on that level "
+                         "type (option type_of_level, e.g. isobaricInhPa, hybrid, "
+                         "heightAboveGround)")
+    lev = next((d for d in u.dims if d == type_of_level), None)
+    if lev is not None:
+        lu, lv = u[lev].values, v[lev].values
+        if lu.shape != lv.shape or not np.array_equal(np.sort(lu), np.sort(lv)):
+            raise InputError(f"{path.name}: u/v levels", f"u on {_levels(lu)}, v on "
+                             f"{_levels(lv)}", "u and v must sit on the same levels")
+    parts = [u, v] + [fields[r] for r in ("height", "w") if fields[r] is not None]
+    if lev is not None and fields["height"] is not None:
+        missing = np.setdiff1d(u[lev].values, fields["height"][lev].values)
+        if missing.size:
+            raise InputError(f"{path.name}: {fields['height'].name} levels", _levels(missing),
+                             f"the level heights must cover every wind level ({type_of_level})")
+    ds = xr.merge([p.to_dataset() for p in parts], join="left", compat="override")
+    if orog is not None:
+        ds["orog"] = orog.drop_vars([c for c in orog.coords if c not in orog.dims
+                                     and c not in ("latitude", "longitude")])
+    relative = int(u.attrs.get("GRIB_uvRelativeToGrid", 0)) == 1
+    alpha = None
+    if relative:
+        alpha = grib_rotation(u.attrs, ds["latitude"].values, ds["longitude"].values, path.name)
+        import xarray as xr
+
+        a = xr.DataArray(alpha, dims=ds["latitude"].dims)
+        ue, vn = earth_relative(ds["u"], ds["v"], a)
+        ds["u"], ds["v"] = ue.assign_attrs(u.attrs), vn.assign_attrs(v.attrs)
+    grid = from_dataset(ds, path.name, str(path), "grib", grid_shape=_grib_shape(path),
+                        **options)
+    grid.source.update({"type_of_level": type_of_level, "grid_type":
+                        str(u.attrs.get("GRIB_gridType", "")),
+                        "uv_relative_to_grid": relative})
+    if alpha is not None:
+        grid.source["rotation_deg"] = (float(np.degrees(alpha).min()),
+                                       float(np.degrees(alpha).max()))
+    return grid
+
+
+def grib_rotation(attrs, lat, lon, name) -> np.ndarray:
+    """Convergence angle [rad] of a GRIB grid whose u/v are grid-relative (cfgrib attributes).
+
+    Lambert conformal and polar stereographic: the cone formula
+    (:func:`~airdrop.weather.projection.rotation_angle`); Mercator and regular lat/lon: 0; any
+    other grid: the angle measured on its coordinates
+    (:func:`~airdrop.weather.projection.grid_angle`).
+    """
+    kind = str(attrs.get("GRIB_gridType", ""))
+    lon2 = np.asarray(lon, float)
+    if kind == "lambert":
+        return rotation_angle(lon2, LAMBERT, float(attrs["GRIB_Latin1InDegrees"]),
+                              float(attrs["GRIB_Latin2InDegrees"]),
+                              float(attrs["GRIB_LoVInDegrees"]))
+    if kind == "polar_stereographic":
+        lad = float(attrs.get("GRIB_LaDInDegrees", 60.0))
+        return rotation_angle(lon2, POLAR, lad, lad, float(attrs["GRIB_LoVInDegrees"]))
+    if kind in ("mercator", "regular_ll", "regular_gg"):
+        return np.zeros_like(lon2)
+    if np.ndim(lat) == 2:
+        return grid_angle(lat, lon2)
+    raise InputError(f"{name}: u/v", f"grid-relative on a {kind} grid",
+                     "can be rotated only on Lambert, polar stereographic, Mercator or 2-D "
+                     "latitude/longitude grids")
+
+
+def _open_field(path, type_of_level, short_name, indexpath=""):
+    """One GRIB field as a DataArray (cfgrib), ``None`` where the file holds no such
+    messages."""
+    import xarray as xr
+
     try:
         ds = xr.open_dataset(path, engine="cfgrib", backend_kwargs={
-            "filter_by_keys": {"typeOfLevel": type_of_level}, "indexpath": ""})
+            "filter_by_keys": {"typeOfLevel": type_of_level, "shortName": short_name},
+            "indexpath": indexpath})
     except Exception as exc:  # cfgrib raises a variety of errors on unreadable input
-        raise InputError("wind.file", str(path), f"must be a readable GRIB file ({exc})") \
-            from None
+        raise InputError("wind.file", str(path), "must be a readable GRIB file "
+                         f"({type(exc).__name__}: {str(exc).splitlines()[0][:120]})") from None
     with ds:
         ds = ds.load()
-    u = find(ds, "eastward_wind")
-    if u is not None and int(u.attrs.get("GRIB_uvRelativeToGrid", 0)) == 1:
-        raise InputError(f"{path.name}: u/v", "grid-relative",
-                         "GRIB winds relative to a projected grid are not supported (need "
-                         "earth-relative u/v, uvRelativeToGrid = 0)")
-    return from_dataset(ds, path.name, str(path), "grib", grid_shape=_grib_shape(path),
-                        **options)
+    if short_name not in ds.data_vars:
+        return None
+    return ds[short_name]
+
+
+def _levels(values) -> str:
+    v = np.sort(np.asarray(values, float))[::-1]
+    return f"{v.size} levels ({', '.join(f'{x:g}' for x in v[:6])}{', ...' if v.size > 6 else ''})"
+
+
+class _quiet:
+    """Keep a library's log records (cfgrib's "skipping variable" tracebacks) off the
+    terminal while it runs."""
+
+    def __init__(self, name):
+        import logging
+
+        self.log = logging.getLogger(name)
+
+    def __enter__(self):
+        self.level, self.propagate = self.log.level, self.log.propagate
+        self.log.setLevel(100)
+        self.log.propagate = False
+
+    def __exit__(self, *exc):
+        self.log.setLevel(self.level)
+        self.log.propagate = self.propagate
 
 
 def _grib_shape(path):
@@ -188,9 +309,11 @@ def from_dataset(ds, name, path, kind, *, time=None, origin=None, box_m=None,
     vdim = vdims[0]
     order = (vdim,) + horiz
     height_msl, height_agl = _heights(ds, at_time, vdim, order, name)
+    ground = np.zeros(tuple(ds.sizes[d] for d in horiz))
     if height_agl is None:
         ground = _ground(ds, at_time, horiz, name, ground_elevation_m)
         height_agl = height_msl - ground[None]
+    below = height_agl < 0.0
     height_agl = np.where(height_agl >= 0.0, height_agl, np.nan)  # only levels above ground
     U = u.transpose(*order).values.astype(float)
     V = v.transpose(*order).values.astype(float)
@@ -204,6 +327,8 @@ def from_dataset(ds, name, path, kind, *, time=None, origin=None, box_m=None,
         LAT, LON = lat.values.reshape(grid_shape), lon.values.reshape(grid_shape)
         U, V, Wv = (a.reshape((nz_flat := a.shape[0],) + tuple(grid_shape)) for a in (U, V, Wv))
         height_agl = height_agl.reshape((nz_flat,) + tuple(grid_shape))
+        below = below.reshape((nz_flat,) + tuple(grid_shape))
+        ground = ground.reshape(grid_shape)
     elif lat.ndim == 1:
         LAT, LON = np.meshgrid(lat.values, lon.values, indexing="ij")
     else:
@@ -221,12 +346,19 @@ def from_dataset(ds, name, path, kind, *, time=None, origin=None, box_m=None,
         resolution_m = float(np.median(np.abs(np.diff(x, axis=0))))
     nz = U.shape[0]
     wind = np.stack([V, U, Wv], axis=-1).reshape(nz, -1, 3).transpose(1, 0, 2)
-    grid = columns_to_grid(name, x, y, height_agl.reshape(nz, -1).T, wind,
+    qc = QCReport(name, "AGL")
+    height = screen_columns(qc, height_agl.reshape(nz, -1).T, wind,
+                            below_ground=below.reshape(nz, -1).T)
+    grid = columns_to_grid(name, x, y, height, wind,
                            box=box_m, resolution_m=float(resolution_m),
                            altitude_step_m=float(altitude_step_m), top_m=top_m,
                            out_of_bounds=out_of_bounds, drop_altitude_m=drop_altitude_m,
                            max_ground_gap_m=max_ground_gap_m)
+    grid.qc = qc
     grid.source = {"kind": kind, "path": path, "time": when, "origin": tuple(origin),
+                   "altitude_reference": "AGL",
+                   "ground_elevation_m": float(np.ravel(ground)[np.argmin(x.ravel() ** 2
+                                                                          + y.ravel() ** 2)]),
                    "box_m": tuple(float(b) for b in box_m), "levels": int(nz),
                    "level_dim": vdim}
     return grid

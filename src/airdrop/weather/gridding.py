@@ -51,7 +51,7 @@ def screen_columns(qc, height_m, wind, *, below_ground=None) -> np.ndarray:
     h = np.array(height_m, float)
     if below_ground is not None:
         qc.add("below_ground", "dropped", count=int(below_ground.sum()),
-               detail="pressure levels below the model terrain (extrapolated values)")
+               detail="levels below the model terrain (WPS and GRIB fill them by extrapolation)")
     bad = ~np.all(np.isfinite(wind), axis=-1) | ~np.isfinite(h)
     if below_ground is not None:
         bad &= ~below_ground
