@@ -82,8 +82,8 @@ class WindSpec(_Model):
                              "for a file shipped with airdrop")
     out_of_bounds: Literal["error", "clamp"] = Field(
         "error", description="points outside the data: error, or hold the edge value")
-    format: Literal["auto", "dropsonde", "dfile", "wyoming", "csv", "wrfout", "met_em", "cf",
-                    "grib", "grid"] = Field("auto", description="kind = 'file': the reader "
+    format: Literal["auto", "dropsonde", "dfile", "wyoming", "spc", "igra2", "csv", "wrfout",
+                    "met_em", "cf", "grib", "grid"] = Field("auto", description="kind = 'file': the reader "
                                             "(auto: from the content; docs/weather.md)")
     time: int | str | None = Field(None, description="kind = 'file', gridded data: output "
                                    "index or ISO time (linear between outputs)")

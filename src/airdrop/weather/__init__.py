@@ -6,6 +6,8 @@ kind                      file                                        result
 ``dropsonde``             ASPEN-processed dropsonde netCDF            profile + drift ``track``
 ``dfile``                 raw AVAPS D-file (text)                     profile + drift ``track``
 ``wyoming``               University of Wyoming sounding text         profile
+``spc``                   SPC/SHARPpy ``%RAW%`` sounding text         profile
+``igra2``                 NOAA IGRA2 station file (picks one sounding) profile
 ``csv``                   airdrop's profile CSV                       profile
 ``wrfout``                WRF output netCDF                           3D grid
 ``met_em``                WPS metgrid netCDF (pressure levels)        3D grid
@@ -29,14 +31,16 @@ from ..wind import GridWind, WindField, WindProfile
 from .cf import read_cf, read_grib
 from .checks import existing_file
 from .dropsonde import is_dfile, read_aspen_netcdf, read_dfile
+from .igra2 import is_igra2, read_igra2
 from .metgrid import is_met_em, read_met_em
 from .profiles import MeasuredProfile
+from .spc import is_spc, read_spc
 from .wrf import is_wrfout, read_wrfout
 from .wyoming import is_wyoming, read_wyoming
 
 __all__ = ["KINDS", "MeasuredProfile", "detect_kind", "read_aspen_netcdf", "read_cf",
-           "read_dfile", "read_grib", "read_met_em", "read_wind", "read_wrfout",
-           "read_wyoming"]
+           "read_dfile", "read_grib", "read_igra2", "read_met_em", "read_spc", "read_wind",
+           "read_wrfout", "read_wyoming"]
 
 
 def _read_csv(path, *, out_of_bounds="error", drop_altitude_m=None, max_ground_gap_m=100.0):
@@ -60,6 +64,7 @@ def _read_grid(path, *, out_of_bounds="error", drop_altitude_m=None, max_ground_
 
 
 KINDS = {"dropsonde": read_aspen_netcdf, "dfile": read_dfile, "wyoming": read_wyoming,
+         "spc": read_spc, "igra2": read_igra2,
          "csv": _read_csv, "wrfout": read_wrfout, "met_em": read_met_em, "cf": read_cf,
          "grib": read_grib, "grid": _read_grid}
 
@@ -93,13 +98,17 @@ def detect_kind(path) -> str:
         return "dfile"
     if is_wyoming(path):
         return "wyoming"
+    if is_spc(path):
+        return "spc"
+    if is_igra2(path):
+        return "igra2"
     with open(path, "rb") as fh:
         text = fh.read(4096).decode("utf-8", "replace")
     if "altitude_m" in text:
         return "csv"
     raise InputError("wind.file", str(path), "is not a wind file airdrop can read (dropsonde "
-                     "netCDF or D-file, Wyoming sounding, profile CSV, wrfout, met_em, CF "
-                     "netCDF, GRIB)")
+                     "netCDF or D-file, Wyoming, SPC/SHARPpy or IGRA2 sounding, profile CSV, "
+                     "wrfout, met_em, CF netCDF, GRIB)")
 
 
 def read_wind(path, kind: str = "auto", **options) -> WindField:
