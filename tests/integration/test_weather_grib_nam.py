@@ -18,9 +18,6 @@ from airdrop.weather.projection import rotation_angle
 
 pytest.importorskip("cfgrib")
 eccodes = pytest.importorskip("eccodes")
-# NCEP packs u and v of a level as two fields of one GRIB2 message: read every field, as
-# cfgrib does
-eccodes.codes_grib_multi_support_on()
 
 J, I = 30, 60            # a model column over Kansas/Oklahoma (row 30, column 60 of 65 x 93)
 OPTS = dict(box_m=(-200e3, 200e3, -200e3, 200e3), resolution_m=20e3, max_ground_gap_m=1000.0)
@@ -32,7 +29,10 @@ def nam(shared_data):
 
 
 def _messages(path):
-    """Every message as (keys, values (Nj, Ni)) read with eccodes."""
+    """Every field as (keys, values (Nj, Ni)) read with eccodes."""
+    # NCEP packs u and v of a level as two fields of one GRIB2 message: read every field, as
+    # cfgrib does (which leaves the switch off when it is done: set it at each use)
+    eccodes.codes_grib_multi_support_on()
     out = []
     with open(path, "rb") as fh:
         while (h := eccodes.codes_grib_new_from_file(fh)) is not None:
@@ -95,6 +95,10 @@ def test_nam_column_is_rotated_to_earth_relative(grid, raw, capfd):
     orog = next(v[J, I] for k, v in raw if k["shortName"] == "orog")
     k0 = raw[0][0]
     a = np.radians(_pyproj_convergence_deg(k0, k0["lat"][J, I], k0["lon"][J, I]))
+    # the 10 m winds (heightAboveGround 10, also grid-relative) are the lowest level
+    u[-1], v[-1], gh[-1] = (next(v[J, I] for k, v in raw if k["shortName"] == n)
+                            for n in ("10u", "10v", "orog"))
+    gh[-1] += 10.0
     levels = sorted(u)
     z = np.array([gh[p] for p in levels]) - orog
     ue = np.array([u[p] * np.cos(a) + v[p] * np.sin(a) for p in levels])
@@ -109,7 +113,9 @@ def test_nam_column_is_rotated_to_earth_relative(grid, raw, capfd):
     np.testing.assert_allclose(node[:, 0], np.interp(h, z[keep][order], vn[keep][order]),
                                atol=1e-4)
     s = grid.source
-    assert s["uv_relative_to_grid"] and s["grid_type"] == "lambert" and s["levels"] == 19
+    assert s["uv_relative_to_grid"] and s["grid_type"] == "lambert" and s["levels"] == 20
+    assert s["surface_wind_height_m"] == 10.0
+    assert np.abs(grid.velocity_ms[..., 2]).max() == 0.0   # omega (Pa/s) is not a wind
     assert s["time"] == "2018-09-17T00:00:00" and s["altitude_reference"] == "AGL"
     assert s["ground_elevation_m"] == pytest.approx(orog, abs=0.01)
     below = next(it for it in grid.qc.items if it.check == "below_ground")
@@ -128,6 +134,7 @@ def test_detect_and_wrong_kind(nam, shared_data, input_error):
 def test_u_and_v_on_different_level_sets(tmp_path, nam, raw):
     """The NAM file with v's 500 hPa message left out: the message says so."""
     out = tmp_path / "nam_no_v500.grib2"
+    eccodes.codes_grib_multi_support_on()      # one field per handle (see _messages)
     with open(nam, "rb") as fh, open(out, "wb") as dst:
         while (h := eccodes.codes_grib_new_from_file(fh)) is not None:
             if not (eccodes.codes_get(h, "shortName") == "v" and eccodes.codes_get(
@@ -138,3 +145,19 @@ def test_u_and_v_on_different_level_sets(tmp_path, nam, raw):
             eccodes.codes_release(h)
     with pytest.raises(InputError, match="u on 19 levels.*v on 18 levels.*same levels"):
         read_wind(out, **OPTS)
+
+
+def test_wind_inspect_reads_the_nam_without_library_noise(nam, capfd):
+    """Issue 14: `airdrop wind inspect` refused this file after printing cfgrib's
+    DatasetBuildError traceback.  Now: exit 0, the rotation reported, nothing on stderr."""
+    from airdrop.cli import main
+
+    try:
+        main(["wind", "inspect", str(nam), "--origin", "30,-90", "--resolution", "40000"])
+        code = 0
+    except SystemExit as exc:
+        code = exc.code
+    out = capfd.readouterr()
+    assert code == 0, out.err
+    assert "grib" in out.out and "lambert" in out.out and "2018-09-17T00:00:00" in out.out
+    assert out.err.strip() == "", out.err

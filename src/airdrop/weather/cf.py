@@ -30,11 +30,12 @@ from .projection import LAMBERT, POLAR, earth_relative, grid_angle, rotation_ang
 from .wrf import select_time
 
 G0 = 9.80665  # m s-2, WMO standard gravity (geopotential to geopotential height)
+SURFACE_WIND_HEIGHT_M = 10.0  # m above ground, GRIB's 10 m winds (heightAboveGround 10)
 
 _NAMES = {
     "eastward_wind": ("u", "ugrd", "UGRD", "U", "u_wind", "uwnd"),
     "northward_wind": ("v", "vgrd", "VGRD", "V", "v_wind", "vwnd"),
-    "upward_air_velocity": ("w", "W"),
+    "upward_air_velocity": ("w", "W", "wz"),
     "latitude": ("latitude", "lat"),
     "longitude": ("longitude", "lon"),
     "geopotential_height": ("gh", "hgt", "HGT", "zg"),
@@ -86,16 +87,22 @@ def read_cf(path, *, time=None, origin=None, box_m=None, resolution_m=None,
 
 
 #: GRIB short names read for each role (cfgrib's names), one variable at a time.
-GRIB_FIELDS = {"u": ("u",), "v": ("v",), "height": ("gh", "z"), "w": ("w",)}
+#: (``w`` on pressure levels is omega in Pa s-1, not a wind: only ``wz``, geometric vertical
+#: velocity in m s-1, is used.)
+GRIB_FIELDS = {"u": ("u",), "v": ("v",), "height": ("gh", "z"), "w": ("wz",)}
 
 
 def read_grib(path, *, type_of_level: str = "isobaricInhPa", **options):
     """Read GRIB u/v on one level type through cfgrib, then as :func:`read_cf`.
 
-    Each field (``u``, ``v``, ``gh`` or ``z``, optional ``w``, and the ground ``orog`` at the
-    surface) is opened on its own (``filter_by_keys`` on ``typeOfLevel`` and ``shortName``), so a
-    file holding many fields and level types, as NCEP's are, gives the isobaric set without the
-    conflicts cfgrib meets when it merges them; cfgrib's log is kept off the terminal.  Winds
+    Each field (``u``, ``v``, ``gh`` or ``z``, optional ``wz`` [m s-1], the ground ``orog`` at
+    the surface and the 10 m winds ``10u``/``10v``) is opened on its own (``filter_by_keys`` on
+    ``typeOfLevel`` and ``shortName``), so a file holding many fields and level types, as NCEP's
+    are, gives the isobaric set without the conflicts cfgrib meets when it merges them; cfgrib's
+    log is kept off the terminal.  Where the file has them, the 10 m winds are one more level
+    10 m above the ground (pressure levels alone leave the lowest few hundred metres above high
+    ground without wind).  Omega (``w`` on pressure levels, Pa s-1) is not a vertical wind and
+    is not used.  Winds
     relative to a projected grid (``uvRelativeToGrid = 1``: NAM, HRRR, RAP on Lambert or polar
     stereographic grids) are rotated to earth-relative with the projection's convergence angle
     (:func:`airdrop.weather.projection.rotation_angle`; tested against pyproj's
@@ -121,6 +128,7 @@ def read_grib(path, *, type_of_level: str = "isobaricInhPa", **options):
                                                for n in names) if da is not None), None)
         orog = (None if options.get("ground_elevation_m") is not None
                 else _open_field(path, "surface", "orog", index))
+        near_ground = [_open_field(path, "heightAboveGround", n, index) for n in ("10u", "10v")]
     u, v = fields["u"], fields["v"]
     if u is None or v is None:
         raise InputError(f"{path.name}: u/v", f"typeOfLevel {type_of_level}",
@@ -141,8 +149,13 @@ def read_grib(path, *, type_of_level: str = "isobaricInhPa", **options):
                              f"the level heights must cover every wind level ({type_of_level})")
     ds = xr.merge([p.to_dataset() for p in parts], join="left", compat="override")
     if orog is not None:
-        ds["orog"] = orog.drop_vars([c for c in orog.coords if c not in orog.dims
-                                     and c not in ("latitude", "longitude")])
+        ds["orog"] = _bare(orog)
+    surface_wind = (lev is not None and fields["height"] is not None
+                    and all(f is not None for f in near_ground)
+                    and (orog is not None or options.get("ground_elevation_m") is not None))
+    if surface_wind:
+        ds = _with_10m_winds(ds, lev, fields["height"].name, *near_ground,
+                             options.get("ground_elevation_m"))
     relative = int(u.attrs.get("GRIB_uvRelativeToGrid", 0)) == 1
     alpha = None
     if relative:
@@ -154,6 +167,8 @@ def read_grib(path, *, type_of_level: str = "isobaricInhPa", **options):
         ds["u"], ds["v"] = ue.assign_attrs(u.attrs), vn.assign_attrs(v.attrs)
     grid = from_dataset(ds, path.name, str(path), "grib", grid_shape=_grib_shape(path),
                         **options)
+    grid.source.update({"surface_wind_height_m": SURFACE_WIND_HEIGHT_M if surface_wind
+                        else None})
     grid.source.update({"type_of_level": type_of_level, "grid_type":
                         str(u.attrs.get("GRIB_gridType", "")),
                         "uv_relative_to_grid": relative})
@@ -161,6 +176,38 @@ def read_grib(path, *, type_of_level: str = "isobaricInhPa", **options):
         grid.source["rotation_deg"] = (float(np.degrees(alpha).min()),
                                        float(np.degrees(alpha).max()))
     return grid
+
+
+def _with_10m_winds(ds, lev, height_name, u10, v10, ground_elevation_m):
+    """``ds`` with the 10 m winds (``10u``, ``10v``) as one more level, 10 m above the ground
+    (``orog``), as WPS's surface level is used for met_em: pressure levels alone leave the
+    lowest few hundred metres above high ground without wind.  Its level coordinate is NaN."""
+    import xarray as xr
+
+    ground = (ds["orog"] if ground_elevation_m is None
+              else xr.full_like(u10, float(ground_elevation_m)))
+    height = ds[height_name]
+    scale = G0 if "m2" in str(height.attrs.get("units", "")) else 1.0
+    extra = xr.Dataset({"u": _bare(u10), "v": _bare(v10),
+                        height_name: (_bare(ground) + SURFACE_WIND_HEIGHT_M) * scale})
+    extra = extra.expand_dims({lev: [np.nan]})
+    keep = ["u", "v", height_name] + [n for n in ("wz",) if n in ds.data_vars]
+    if "wz" in ds.data_vars:
+        extra["wz"] = xr.zeros_like(extra["u"])
+    merged = xr.concat([ds[keep], extra[keep]], dim=lev, coords="minimal", compat="override",
+                       join="override")
+    for name in keep:
+        merged[name].attrs = ds[name].attrs
+    for name in ds.data_vars:
+        if name not in keep:
+            merged[name] = ds[name]
+    return merged
+
+
+def _bare(da):
+    """``da`` without its scalar GRIB coordinates (step, level, time...) but lat/lon."""
+    return da.drop_vars([c for c in da.coords if c not in da.dims
+                         and c not in ("latitude", "longitude")])
 
 
 def grib_rotation(attrs, lat, lon, name) -> np.ndarray:
@@ -203,9 +250,9 @@ def _open_field(path, type_of_level, short_name, indexpath=""):
                          f"({type(exc).__name__}: {str(exc).splitlines()[0][:120]})") from None
     with ds:
         ds = ds.load()
-    if short_name not in ds.data_vars:
-        return None
-    return ds[short_name]
+    if len(ds.data_vars) != 1:   # none, or cfgrib merged more than the one field
+        return ds[short_name] if short_name in ds.data_vars else None
+    return next(iter(ds.data_vars.values()))   # cfgrib may rename it (10u -> u10)
 
 
 def _levels(values) -> str:
@@ -274,6 +321,8 @@ def from_dataset(ds, name, path, kind, *, time=None, origin=None, box_m=None,
     u, v = find(ds, "eastward_wind"), find(ds, "northward_wind")
     lat, lon = find(ds, "latitude"), find(ds, "longitude")
     w = find(ds, "upward_air_velocity")
+    if w is not None and "Pa" in str(w.attrs.get("units", "")):
+        w = None   # omega (pressure tendency), not a vertical wind: taken as zero
     horiz = tuple(dict.fromkeys(lat.dims + lon.dims))
     time_dim = next((d for d in u.dims if d in ("time", "valid_time", "Time", "t")), None)
     when = None
