@@ -161,3 +161,15 @@ def test_wind_inspect_reads_the_nam_without_library_noise(nam, capfd):
     assert code == 0, out.err
     assert "grib" in out.out and "lambert" in out.out and "2018-09-17T00:00:00" in out.out
     assert out.err.strip() == "", out.err
+
+
+def test_real_file_with_u_and_v_on_different_levels(input_error):
+    """cfgrib's own sample of the case (tests/data/weather, from the cfgrib 0.9.15.1 sdist):
+    before, the reader said v was missing."""
+    from pathlib import Path
+
+    f = Path(__file__).resolve().parents[1] / "data/weather/cfgrib_uv_on_different_levels.grib"
+    with input_error(f"{f.name}: u/v levels") as info:
+        read_wind(f, ground_elevation_m=0.0)
+    assert "u on 5 levels (1000, 850, 700, 500, 400), v on 3 levels (1000, 700, 500)" in str(
+        info.value)

@@ -192,3 +192,28 @@ def test_qc_reports_and_altitude_reference(tmp_path, wrf, met_em):
     assert checks["implausible_speed"] == 2
     assert np.isfinite(s.velocity_ms).all()
     assert np.hypot(s.velocity_ms[..., 0], s.velocity_ms[..., 1]).max() < 100.0
+
+
+def test_every_reader_takes_a_str_path(shared_data):
+    """``read_wind`` with a ``str`` path, for every file-based reader (a Path elsewhere)."""
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[2]
+    files = {"dropsonde": root / "src/airdrop/data/D20200117_143249QC.nc",
+             "dfile": root / "tests/data/weather/D20200117_143249.1",
+             "csv": root / "src/airdrop/data/p3_dropsonde_20200117.csv",
+             "wyoming": shared_data / "sounding/metpy_20110522_OUN_12Z.txt",
+             "spc": root / "tests/data/weather/sharppy_sars_hail_06072800.ABR",
+             "igra2": shared_data / "sounding/igra2_USM00070026-data.txt",
+             "met_em": shared_data / "wind3d/met_em.d01.2005-08-28_12-00-00.nc"}
+    for kind, path in files.items():
+        opts = {"time": 0} if kind == "igra2" else {}
+        a, b = read_wind(str(path), **opts), read_wind(path, **opts)
+        assert a.source["kind"].startswith(kind.replace("dfile", "dropsonde")), kind
+        np.testing.assert_array_equal(a.velocity_ms, b.velocity_ms)
+
+
+def test_netcdf_given_as_grib_is_refused_in_one_line(wrf, input_error):
+    pytest.importorskip("cfgrib")
+    with input_error("wind.file"):
+        read_wind(wrf, "grib")
