@@ -70,6 +70,22 @@ def test_spc_missing_winds_aloft_are_dropped_and_reported():
     assert prof.altitude_m[-1] == pytest.approx(t[~missing, 1].max() - t[0, 1])
 
 
+def test_spc_surface_is_the_lowest_level_with_a_temperature():
+    """Many SARS soundings list a 1000 hPa row below the ground (here -36 m, all missing); the
+    surface is the first row with a temperature, as SHARPpy's Profile.get_sfc takes it.  (Found
+    by running the reader over the 994 soundings of SHARPpy's supercell archive: 40 were refused
+    before this, 2 now, both forecast soundings with no wind below 250 m.)"""
+    f = DATA / "sharppy_sars_supercell_01061400.OAX"
+    t = _spc_table(f)
+    assert t[0, 1] == -36.0 and t[0, 2] == -9999 and t[1, 2] != -9999
+    prof = read_wind(f)
+    assert prof.source["station_elevation_m"] == t[1, 1] == 350.0
+    below = next(it for it in prof.qc.items if it.check == "below_ground")
+    assert below.count == 1 and below.altitude_lo_m == pytest.approx(-36.0 - 350.0)
+    assert prof.altitude_m[0] == 0.0 and prof.altitude_m.size == t.shape[0] - 1 - (
+        (t[2:, 4] == -9999) | (t[2:, 1] == -9999)).sum()
+
+
 def test_spc_implausible_and_below_ground_levels(tmp_path):
     text = ABR.read_text().splitlines()
     raw = text.index("%RAW%")

@@ -15,7 +15,8 @@ import numpy as np
 from ..quality import MAX_PLAUSIBLE_WIND_MS
 
 
-def screen_samples(qc, height_agl_m, north_ms, east_ms) -> np.ndarray:
+def screen_samples(qc, height_agl_m, north_ms, east_ms, *,
+                   count_missing_height: bool = True) -> np.ndarray:
     """Record and drop the bad levels of a sounding; return the heights with NaN there.
 
     Parameters
@@ -29,8 +30,9 @@ def screen_samples(qc, height_agl_m, north_ms, east_ms) -> np.ndarray:
     h = np.array(height_agl_m, float)
     n, e = np.asarray(north_ms, float), np.asarray(east_ms, float)
     no_height = ~np.isfinite(h)
-    qc.add("non_finite", "dropped", count=int(no_height.sum()),
-           detail="levels without a height")
+    if count_missing_height:
+        qc.add("non_finite", "dropped", count=int(no_height.sum()),
+               detail="levels without a height")
     no_wind = ~no_height & ~(np.isfinite(n) & np.isfinite(e))
     qc.add("non_finite", "dropped", h[no_wind], detail="levels without a wind")
     with np.errstate(invalid="ignore"):

@@ -6,9 +6,11 @@ header ``LEVEL HGHT TEMP DWPT WDIR WSPD``, then between ``%RAW%`` and ``%END%`` 
 separated row per level: pressure [hPa], height [m above sea level], temperature and dew point
 [deg C], direction the wind blows *from* [deg] and speed [knots]; ``-9999`` is missing.
 
-The first level is the surface (SPC's convention; SHARPpy takes it as the ground), so its height
-is the station elevation unless ``station_elevation_m`` is given; heights become heights above
-the ground by subtracting it (altitude reference ``"AGL"``).
+The surface is the lowest level that reports a temperature (SHARPpy's ``Profile.get_sfc``):
+its height is the station elevation unless ``station_elevation_m`` is given, and levels listed
+before it (SPC files often carry a 1000 hPa level below the ground, extrapolated or all
+missing) are dropped as below ground.  Heights become heights above the ground by subtracting
+it (altitude reference ``"AGL"``).
 """
 
 from __future__ import annotations
@@ -38,7 +40,8 @@ def read_spc(path, *, station_elevation_m=None, out_of_bounds: str = "error",
     path : path-like
         The text file.
     station_elevation_m : float, optional
-        Ground elevation [m above sea level]; default the first (surface) level's height.
+        Ground elevation [m above sea level]; default the surface level's height (the lowest
+        level with a temperature).
     out_of_bounds, drop_altitude_m, max_ground_gap_m
         See :func:`airdrop.weather.read_wind`.
     """
@@ -68,17 +71,26 @@ def read_spc(path, *, station_elevation_m=None, out_of_bounds: str = "error",
     if not rows:
         raise InputError(f"{path.name}: table", "empty", "the %RAW% table holds no levels")
     a = np.where(np.array(rows) == MISSING, np.nan, np.array(rows))
-    hght, wdir, wspd = a[:, 1], a[:, 4], a[:, 5]
+    hght, tmpc, wdir, wspd = a[:, 1], a[:, 2], a[:, 4], a[:, 5]
+    # the surface: the lowest level that reports a temperature (SHARPpy's Profile.get_sfc);
+    # SPC files often list a 1000 hPa level below it, extrapolated or all missing
+    observed = np.flatnonzero(np.isfinite(tmpc) & np.isfinite(hght))
     if station_elevation_m is None:
-        if not np.isfinite(hght[0]):
+        if observed.size == 0:
             raise InputError(f"{path.name}: surface height", "missing",
-                             "the first (surface) level must give its height, or pass "
-                             "station_elevation_m")
-        station_elevation_m = float(hght[0])
+                             "no level reports a temperature and a height (the surface); "
+                             "pass station_elevation_m")
+        station_elevation_m = float(hght[observed[0]])
+    sub = np.zeros(len(hght), bool)
+    if observed.size:
+        sub[:observed[0]] = True      # listed before the surface: below the ground
     ground = float(station_elevation_m)
     qc = QCReport(path.name, "AGL")
     north, east = frame.from_speed_direction(wspd * KNOT_MS, wdir)
-    h = screen_samples(qc, hght - ground, north, east)
+    h = hght - ground
+    qc.add("below_ground", "dropped", h[sub], count=int(sub.sum()),
+           detail="levels listed below the surface level (extrapolated or missing)")
+    h = screen_samples(qc, np.where(sub, np.nan, h), north, east, count_missing_height=False)
     station, when = _title(title)
     source = {"kind": "spc", "path": str(path), "title": title, "station": station,
               "time": when, "station_elevation_m": ground, "ground_elevation_m": ground,
