@@ -1,6 +1,7 @@
 """Every airdrop.weather reader on its real file (tests/data/weather, src/airdrop/data, and
-../shared/data for the files from no package distribution): levels, ranges and spot values checked against the file's own variables, read here independently with
-netCDF4 or as plain text; the D-file and the ASPEN netCDF of the same drop agree; and bad input.
+../shared/data for the files from no package distribution): levels, ranges and spot values
+checked against the file's own variables, read here independently with netCDF4 or as plain
+text; the D-file and the ASPEN netCDF of the same drop agree; and bad input.
 """
 
 from pathlib import Path

@@ -1,6 +1,6 @@
 """Map readers: OpenStreetMap .osm.pbf (the bundled Kotka extract) and .osm.bz2 (West Oakland,
-OSMnx test data read from ../shared/data; both © OpenStreetMap contributors, ODbL), GeoJSON, GeoPackage and Shapefile written
-here with geopandas (one in a projected CRS); and the local frame against the independent
+OSMnx test data read from ../shared/data; both © OpenStreetMap contributors, ODbL), GeoJSON,
+GeoPackage and Shapefile written here with geopandas (one in a projected CRS); and the local frame against the independent
 tangent-plane conversion of :func:`airdrop.montecarlo.export.local_to_lonlat`."""
 
 import json

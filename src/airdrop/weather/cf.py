@@ -160,8 +160,6 @@ def read_grib(path, *, type_of_level: str = "isobaricInhPa", **options):
     alpha = None
     if relative:
         alpha = grib_rotation(u.attrs, ds["latitude"].values, ds["longitude"].values, path.name)
-        import xarray as xr
-
         a = xr.DataArray(alpha, dims=ds["latitude"].dims)
         ue, vn = earth_relative(ds["u"], ds["v"], a)
         ds["u"], ds["v"] = ue.assign_attrs(u.attrs), vn.assign_attrs(v.attrs)

@@ -103,9 +103,9 @@ def grid_angle(lat_deg, lon_deg) -> np.ndarray:
     """Rotation angle ``alpha`` [rad] of a structured grid, measured on its own coordinates.
 
     The grid's rows (``west_east``, the last axis) point along the local direction of the
-    chord between the points about 2 km either side (one-sided at the edges); ``alpha`` is the angle from that
-    direction clockwise to east, the convention of :func:`earth_relative` (positive where grid
-    north lies east of true north).  It needs no projection formula, so it serves grids that
+    chord between the points about 2 km either side (one-sided at the edges); ``alpha`` is the
+    angle from that direction clockwise to east, the convention of :func:`earth_relative`
+    (positive where grid north lies east of true north).  It needs no projection formula, so it serves grids that
     have none here (rotated latitude-longitude, ``MAP_PROJ = 6``, without ``COSALPHA``); on a
     Lambert grid it agrees with :func:`rotation_angle` (tested).
 

@@ -254,13 +254,6 @@ def select_time(times: np.ndarray, time):
     return (i0, i1), f
 
 
-def _at_time(var, i0, i1, f) -> np.ndarray:
-    a = np.asarray(var[i0], float)
-    if f == 0.0:
-        return a
-    return (1.0 - f) * a + f * np.asarray(var[i1], float)
-
-
 def _when(times, i0, i1, f):
     if np.isnat(times[i0]):
         return None
