@@ -131,10 +131,11 @@ def read_grib(path, *, type_of_level: str = "isobaricInhPa", **options):
         near_ground = [_open_field(path, "heightAboveGround", n, index) for n in ("10u", "10v")]
     u, v = fields["u"], fields["v"]
     if u is None or v is None:
+        held = _wind_level_types(path)
         raise InputError(f"{path.name}: u/v", f"typeOfLevel {type_of_level}",
                          f"the file holds no {'u' if u is None else 'v'} wind on that level "
-                         "type (option type_of_level, e.g. isobaricInhPa, hybrid, "
-                         "heightAboveGround)")
+                         "type (option type_of_level; its u/v level types: "
+                         f"{', '.join(held) if held else 'none'})")
     lev = next((d for d in u.dims if d == type_of_level), None)
     if lev is not None:
         lu, lv = u[lev].values, v[lev].values
@@ -251,6 +252,27 @@ def _open_field(path, type_of_level, short_name, indexpath=""):
     if len(ds.data_vars) != 1:   # none, or cfgrib merged more than the one field
         return ds[short_name] if short_name in ds.data_vars else None
     return next(iter(ds.data_vars.values()))   # cfgrib may rename it (10u -> u10)
+
+
+def _wind_level_types(path) -> list:
+    """The ``typeOfLevel`` values of the file's u/v messages (eccodes, every field)."""
+    import eccodes
+
+    found = set()
+    eccodes.codes_grib_multi_support_on()
+    try:
+        with open(path, "rb") as fh:
+            while (h := eccodes.codes_grib_new_from_file(fh)) is not None:
+                try:
+                    if eccodes.codes_get(h, "shortName") in ("u", "v"):
+                        found.add(str(eccodes.codes_get(h, "typeOfLevel")))
+                finally:
+                    eccodes.codes_release(h)
+    except eccodes.CodesInternalError:
+        pass
+    finally:
+        eccodes.codes_grib_multi_support_off()
+    return sorted(found)
 
 
 def _levels(values) -> str:
