@@ -217,3 +217,43 @@ def test_netcdf_given_as_grib_is_refused_in_one_line(wrf, input_error):
     pytest.importorskip("cfgrib")
     with input_error("wind.file"):
         read_wind(wrf, "grib")
+
+
+@pytest.mark.parametrize("map_proj", [1, 2])
+def test_rotation_wiring_against_pyproj(tmp_path, met_em, map_proj):
+    """The met_em reader's rotation at one column against the raw UU/VV destaggered and rotated
+    here by pyproj's meridian convergence of the file's projection: Lambert (the file's own,
+    MAP_PROJ = 1) and, relabelled, polar stereographic (MAP_PROJ = 2, true latitude 60 N,
+    STAND_LON 100 W: a ~5 deg rotation here).  Only the angle is under test, so XLAT/XLONG are
+    left as they are."""
+    import pyproj
+
+    ds = _raw(met_em)
+    a = ds.attrs
+    if map_proj == 2:
+        a.update(MAP_PROJ=np.int32(2), TRUELAT1=np.float32(60.0), TRUELAT2=np.float32(60.0),
+                 STAND_LON=np.float32(-100.0))
+        proj = pyproj.Proj(proj="stere", lat_0=90, lat_ts=60, lon_0=-100, R=6370000.0)
+    else:
+        proj = pyproj.Proj(proj="lcc", lat_1=float(a["TRUELAT1"]), lat_2=float(a["TRUELAT2"]),
+                           lat_0=float(a["TRUELAT1"]), lon_0=float(a["STAND_LON"]), R=6370000.0)
+    ds.to_netcdf(tmp_path / "met_em_proj.nc")
+    j, i = 20, 17
+    lat, lon = float(ds["XLAT_M"][0, j, i]), float(ds["XLONG_M"][0, j, i])
+    g = read_wind(tmp_path / "met_em_proj.nc", origin=(lat, lon), box_m=(-600, 600, -600, 600),
+                  resolution_m=60.0)
+    alpha = np.radians(proj.get_factors(lon, lat).meridian_convergence)
+    assert abs(alpha) > (0.08 if map_proj == 2 else 0.004)
+    uu, vv = ds["UU"].values[0].astype(float), ds["VV"].values[0].astype(float)
+    u = 0.5 * (uu[:, j, i] + uu[:, j, i + 1])
+    v = 0.5 * (vv[:, j, i] + vv[:, j + 1, i])
+    agl = ds["GHT"].values[0, :, j, i] - ds["HGT_M"].values[0, j, i]
+    keep = agl > 1.0
+    z = np.concatenate([[10.0], agl[keep]])
+    ue = u * np.cos(alpha) + v * np.sin(alpha)
+    vn = v * np.cos(alpha) - u * np.sin(alpha)
+    node = g.velocity_ms[np.argmin(np.abs(g.x_m)), np.argmin(np.abs(g.y_m))]
+    for c, ref in ((1, ue), (0, vn)):
+        np.testing.assert_allclose(node[:, c], np.interp(g.altitude_m, z,
+                                                         np.concatenate([[ref[0]], ref[keep]])),
+                                   atol=1e-4)
