@@ -146,6 +146,18 @@ def test_igra2_picks_a_sounding_by_time(igra2, input_error):
         assert w[0] == pytest.approx(n, abs=1e-9) and w[1] == pytest.approx(e, abs=1e-9)
 
 
+def test_igra2_truncated_sounding_is_refused_saying_so(igra2, input_error):
+    """The shared file (siphon's fixture) ends right after the third sounding's header, which
+    announces 147 levels."""
+    assert igra2.read_text().splitlines()[-1].startswith("#USM00070026 2010 06 02 00")
+    with input_error("igra2_USM00070026-data.txt: sounding 2010-06-02T00:00") as info:
+        read_wind(igra2, time="2010-06-02T00:00")
+    assert "announces 147" in str(info.value)
+    first = read_wind(igra2, time=0)
+    assert first.source["time"] == "2010-06-01T00:00"
+    assert not any(it.check == "level_count" for it in first.qc.items)   # 158 of 158
+
+
 def test_igra2_missing_height_is_interpolated_in_log_pressure(tmp_path, igra2):
     lines = igra2.read_text().splitlines()
     k = next(i for i, ln in enumerate(lines) if ln[9:15].strip() == "70000")  # first sounding

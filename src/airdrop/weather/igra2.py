@@ -62,12 +62,17 @@ def read_igra2(path, *, time=None, station_elevation_m=None, out_of_bounds: str 
     k = _pick(path.name, times, time)
     first, last = heads[k] + 1, heads[k + 1] if k + 1 < len(heads) else len(lines)
     rows = [_level(ln) for ln in lines[first:last] if ln.strip()]
+    announced = _int(lines[heads[k]][32:36])
     if not rows:
         raise InputError(f"{path.name}: sounding {times[k]}", "no levels",
-                         "the sounding holds no level lines")
+                         f"the sounding holds no level lines (its header announces "
+                         f"{announced}: a truncated file?)")
     a = np.array(rows, float)   # type1, type2, pressure Pa, gph m, wdir deg, wspd m/s
     t2, p, gph, wdir, wspd = a[:, 1], a[:, 2], a[:, 3], a[:, 4], a[:, 5]
     qc = QCReport(path.name, "AGL")
+    if announced is not None and len(rows) != announced:
+        qc.add("level_count", "flagged", count=abs(announced - len(rows)),
+               detail=f"the header announces {announced} levels, the file holds {len(rows)}")
     gph = _fill_heights(qc, p, gph, np.isfinite(wdir) & np.isfinite(wspd))
     if station_elevation_m is None:
         surface = np.flatnonzero((t2 == 1) & np.isfinite(gph))
@@ -152,6 +157,13 @@ def _fill_heights(qc, p, gph, has_wind):
         qc.add("missing_height", "repaired", gph[idx],
                detail="height interpolated in log-pressure between neighbouring levels")
     return gph
+
+
+def _int(text: str):
+    try:
+        return int(text)
+    except ValueError:
+        return None
 
 
 def _coord(text: str):
