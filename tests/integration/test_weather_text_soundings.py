@@ -180,3 +180,23 @@ def test_detection_and_wrong_kind(igra2, input_error):
         read_wind(ABR, "wyoming")
     with input_error("wind.file"):
         read_wind(ABR, "wrfout")
+
+
+def test_wind_inspect_on_igra2_and_spc(igra2, capsys):
+    from airdrop.cli import main
+
+    def cli(*args):
+        try:
+            main(["wind", "inspect", *map(str, args)])
+            code = 0
+        except SystemExit as exc:
+            code = exc.code
+        return code, capsys.readouterr()
+
+    code, out = cli(igra2)
+    assert code == 2 and out.err.count("\n") == 1 and "Traceback" not in out.err
+    assert "2010-06-01T00:00, 2010-06-01T12:00, 2010-06-02T00:00" in out.err
+    code, out = cli(igra2, "--time", "2010-06-01T12")
+    assert code == 0 and "igra2" in out.out and "156" in out.out, out.err
+    code, out = cli(AMA)
+    assert code == 0 and "spc" in out.out, out.err
