@@ -159,6 +159,11 @@ def test_latlon_map_proj_6_without_cosalpha(tmp_path, wrf, reference, met_em):
     m.drop_vars(["COSALPHA", "SINALPHA"]).to_netcdf(tmp_path / "met_em_latlon.nc")
     g = read_wind(tmp_path / "met_em_latlon.nc")
     assert np.abs(g.velocity_ms - lamb.velocity_ms).max() < 0.05   # 2e-3 rad x < 20 m/s
+    # with WPS's own COSALPHA/SINALPHA (single precision: SINALPHA 0 or 0.011 where the
+    # formula gives 0.0052-0.0055, so up to 0.006 rad off) the same grid reads within 0.15 m/s
+    m.to_netcdf(tmp_path / "met_em_latlon_cosalpha.nc")
+    c = read_wind(tmp_path / "met_em_latlon_cosalpha.nc")
+    assert 0.0 < np.abs(c.velocity_ms - lamb.velocity_ms).max() < 0.15
 
 
 def test_met_em_squeezed_without_times(tmp_path, met_em):
