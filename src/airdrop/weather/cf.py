@@ -111,6 +111,10 @@ def read_grib(path, *, type_of_level: str = "isobaricInhPa", **options):
     Needs the optional ``cfgrib`` package (``pip install 'airdrop[grib]'``).
     """
     path = existing_file(path, "GRIB")
+    with open(path, "rb") as fh:   # a WMO bulletin header may precede the first message
+        if b"GRIB" not in fh.read(4096):
+            raise InputError("wind.file", str(path), "must be a GRIB file (no 'GRIB' message "
+                             "in its first 4 kB)")
     try:
         import cfgrib  # noqa: F401
     except ImportError:
