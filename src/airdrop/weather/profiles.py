@@ -46,7 +46,8 @@ class MeasuredProfile(WindProfile):
 def profile_from_samples(name, altitude_m, north_ms, east_ms, up_ms=None, *, source=None,
                          track=None, out_of_bounds="error", drop_altitude_m=None,
                          max_ground_gap_m=MAX_GROUND_GAP_M, bin_m: float = 0.0,
-                         qc=None, listed_levels: bool = False) -> MeasuredProfile:
+                         qc=None, listed_levels: bool = False,
+                         report_windless: bool = False) -> MeasuredProfile:
     """Build a profile from scattered samples, recording what was dropped in its QC report.
 
     Parameters
@@ -68,6 +69,9 @@ def profile_from_samples(name, altitude_m, north_ms, east_ms, up_ms=None, *, sou
     listed_levels : bool
         The samples are a table's levels (a sounding, a CSV), expected in altitude order: levels
         out of order are reported.  A sonde's samples are in time order and need no such check.
+    report_windless : bool
+        With ``listed_levels``: also report levels that have a height and no wind at all (a
+        sounding's mandatory levels aloft; a Wyoming table leaves them out by design).
 
     Returns
     -------
@@ -95,6 +99,9 @@ def profile_from_samples(name, altitude_m, north_ms, east_ms, up_ms=None, *, sou
     if listed_levels:  # a table's levels: a half-missing wind or an out-of-order level is news
         half = np.isfinite(h) & (np.isfinite(n) != np.isfinite(e))
         qc.add("non_finite", "dropped", h[half], detail="level with one wind component missing")
+        if report_windless:
+            none = np.isfinite(h) & ~np.isfinite(n) & ~np.isfinite(e)
+            qc.add("non_finite", "dropped", h[none], detail="level without a wind")
         hl = h[np.isfinite(h)]
         if hl.size > 2:
             step = np.sign(np.diff(hl))
