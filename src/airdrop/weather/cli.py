@@ -9,6 +9,7 @@ from typing import Optional
 import typer
 
 from ..errors import InputError
+from . import KINDS
 
 app = typer.Typer(add_completion=False, no_args_is_help=True,
                   help="Read and inspect wind data files (dropsondes, soundings, WRF, ...).")
@@ -34,8 +35,7 @@ def _origin(text):
 @app.command("inspect")
 def inspect_cmd(
     file: Path = typer.Argument(..., help="wind file (see docs/weather.md for the formats)"),
-    kind: str = typer.Option("auto", help="reader: auto, dropsonde, dfile, wyoming, csv, "
-                             "wrfout, met_em, cf, grib, grid"),
+    kind: str = typer.Option("auto", help="reader: auto or one of " + ", ".join(KINDS)),
     plot: Optional[Path] = typer.Option(None, help="write the profile or a horizontal slice "
                                         "(.png)"),
     time: Optional[str] = typer.Option(None, help="gridded data: output index or ISO time"),
