@@ -38,12 +38,16 @@ def _files(folder):
     return sorted(p.relative_to(folder).as_posix() for p in folder.rglob("*"))
 
 
+TOKEN = "test-token-of-this-launch"
+
+
 @pytest.fixture
 def studio(tmp_path):
     work = tmp_path / "work"
     work.mkdir()
-    app = create_app(work, max_upload_bytes=64 * 1024)
-    with TestClient(app) as client:
+    app = create_app(work, max_upload_bytes=64 * 1024, allowed_hosts=["testserver"],
+                     token=TOKEN)
+    with TestClient(app, headers={"X-Airdrop-Token": TOKEN}) as client:
         yield client, work
 
 
@@ -54,12 +58,18 @@ def _spec(**kw):
     return spec
 
 
-def _one_line(r, status, *words):
+def _one_line(r, status, *words, field=None):
+    """An error answer: one line in the page's words, no server path, naming its field."""
     assert r.status_code == status, r.text
-    detail = r.json()["detail"]
+    body = r.json()
+    detail = body["detail"]
     assert isinstance(detail, str) and "\n" not in detail, detail
+    assert isinstance(body.get("field"), str) and body["field"], body
+    assert "/tmp" not in detail and "/work" not in detail and "/home" not in detail, detail
     for w in words:
         assert w in detail, detail
+    if field is not None:
+        assert body["field"] == field, body
     return detail
 
 
@@ -157,27 +167,31 @@ def test_bad_specs_answer_one_line(studio):
     client, work = studio
     before = _files(work)
     _one_line(client.post("/api/preview", json=_spec(shape=[4001, 10])), 400,
-              "costmap.shape", "4000")
+              "Grid", "4000", field="costmap.shape")
     bow_tie = [[26.94, 60.526], [26.948, 60.528], [26.948, 60.526], [26.94, 60.528]]
     _one_line(client.post("/api/preview", json=_spec(exclusions=[{"polygon": bow_tie}])), 400,
-              "exclusions[0].polygon", "self-intersecting")
+              "Exclusion zones", "self-intersecting", field="costmap.exclusions[0].polygon")
     field = [26.9362, 60.5253]  # 240 m from the nearest road of the region
     _one_line(client.post("/api/preview", json=_spec(roads={"region": REGION,
                                                             "impact_point": field})),
-              400, "costmap.roads.impact_point", "road network")
+              400, "Impact point", "road network", field="costmap.roads.impact_point")
     empty = [[26.9365, 60.5248], [26.9385, 60.5248], [26.9385, 60.5258], [26.9365, 60.5258]]
     _one_line(client.post("/api/preview", json=_spec(roads={"region": empty,
                                                             "all_roads_equal": True})),
-              400, "costmap.roads.region", "no roads")
-    _one_line(client.post("/api/preview", json=_spec(mode="tiles")), 400, "costmap.mode")
-    _one_line(client.post("/api/preview", json=_spec(map="/etc/passwd")), 403, "costmap.map")
-    _one_line(client.post("/api/preview", json=_spec(map="../x.osm")), 403, "costmap.map")
-    _one_line(client.get("/api/map", params={"map": "../../etc/x.osm"}), 403, "costmap.map")
-    _one_line(client.get("/api/map", params={"map": "maps/none.osm.pbf"}), 400, "costmap.map")
+              400, "Road-network region", "no roads", field="costmap.roads.region")
+    _one_line(client.post("/api/preview", json=_spec(mode="tiles")), 400, "Mode",
+              field="costmap.mode")
+    _one_line(client.post("/api/preview", json=_spec(map="/etc/passwd")), 403, "Map",
+              field="costmap.map")
+    _one_line(client.post("/api/preview", json=_spec(map="../x.osm")), 403, field="costmap.map")
+    _one_line(client.get("/api/map", params={"map": "../../etc/x.osm"}), 403,
+              field="costmap.map")
+    _one_line(client.get("/api/map", params={"map": "maps/none.osm.pbf"}), 400,
+              field="costmap.map")
     _one_line(client.post("/api/preview", content=b"[1, 2]",
                           headers={"content-type": "application/json"}), 400, "JSON object")
     _one_line(client.post("/api/preview", content=b"{not json",
-                          headers={"content-type": "application/json"}), 400, "JSON object")
+                          headers={"content-type": "application/json"}), 400, "not valid JSON")
     assert _files(work) == before
 
 
@@ -211,7 +225,8 @@ def test_save_and_load_round_trip(studio):
     assert data["montecarlo"]["runs"] == 12
     # saving what was loaded gives the same file
     text = path.read_text()
-    r = client.post("/api/scenario/save", json={"path": "plans/kotka.toml", "scenario": data})
+    r = client.post("/api/scenario/save", json={"path": "plans/kotka.toml", "scenario": data,
+                                                "overwrite": True})
     assert r.status_code == 200 and path.read_text() == text
     assert not [p for p in (work / "plans").iterdir() if p.name.startswith(".")]
 
@@ -241,17 +256,20 @@ def test_paths_cannot_leave_the_working_folder(studio, tmp_path):
     before, before_out = _files(work), _files(outside)
     for bad in (str(outside / "x.toml"), "../outside/x.toml", "a/../../x.toml",
                 "link/x.toml", "~/x.toml"):
-        _one_line(client.post("/api/scenario/save", json={"path": bad, "scenario": sc}), 403,
-                  "path", "working folder")
+        detail = _one_line(client.post("/api/scenario/save", json={"path": bad, "scenario": sc}),
+                           403, "Save path", "working folder", field="save.path")
+        assert str(outside) not in detail and str(tmp_path) not in detail
     for bad in (str(outside / "secret.toml"), "../outside/secret.toml", "link/secret.toml"):
-        _one_line(client.get("/api/scenario/load", params={"path": bad}), 403, "path")
+        detail = _one_line(client.get("/api/scenario/load", params={"path": bad}), 403,
+                           field="load.path")
+        assert str(outside) not in detail and "secret" not in detail.replace("secret.toml", "")
     _one_line(client.post("/api/scenario/save", json={"path": "x.txt", "scenario": sc}), 400,
-              ".toml")
+              ".toml", field="save.path")
     _one_line(client.get("/api/scenario/load", params={"path": "missing.toml"}), 400,
-              "existing scenario file")
+              "existing scenario file", field="load.path")
     bad_sc = dict(sc, vehicle={"mass_kg": -3})
     _one_line(client.post("/api/scenario/save", json={"path": "x.toml", "scenario": bad_sc}),
-              400, "vehicle.mass_kg")
+              400, "Vehicle mass", field="vehicle.mass_kg")
     assert _files(work) == before and _files(outside) == before_out
 
 
@@ -281,12 +299,13 @@ def test_upload_is_validated_and_size_limited(studio):
     _one_line(client.post("/api/map", params={"name": "empty.geojson"}, content=b""), 400,
               "empty")
     _one_line(client.post("/api/map", params={"name": "junk.osm.pbf"},
-                          content=b"\x00\x01 not a pbf" * 50), 400, "costmap.map")
+                          content=b"\x00\x01 not a pbf" * 50), 400, field="costmap.map")
     _one_line(client.post("/api/map", params={"name": "junk.geojson"}, content=b"{\"type\": 1"),
-              400, "costmap.map")
+              400, field="costmap.map")
     _one_line(client.post("/api/map", params={"name": "big.geojson"},
                           content=b" " * (64 * 1024 + 1)), 413, "65536")
-    _one_line(client.post("/api/map", params={"name": "script.sh"}, content=ok), 400, ".geojson")
+    _one_line(client.post("/api/map", params={"name": "script.sh"}, content=ok), 400, ".geojson",
+              field="map upload name")
     # nothing half-written: no new file, no leftover temporary folder
     assert _files(work) == before
 
@@ -304,10 +323,11 @@ def _run(client, work, policies, runs):
     while time.time() - t0 < 600:
         s = client.get(f"/api/run/{jid}").json()
         seen.append(s["fraction"])
-        if s["state"] in ("done", "failed"):
+        if s["state"] in ("done", "failed", "cancelled"):
             break
         time.sleep(0.2)
     assert s["state"] == "done", s["error"]
+    assert s["progress"] == 1.0 and s["message"] == "finished"
     assert s["fraction"] == 1.0 and seen == sorted(seen)
     m = s["metrics"]
     assert set(m) == set(policies)
@@ -341,9 +361,21 @@ def _run(client, work, policies, runs):
         f = client.get(url)
         assert f.status_code == 200 and len(f.content) > 100
     assert client.get(s["files"]["campaign"]).content[:8] == b"\x89PNG\r\n\x1a\n"
-    _one_line(client.get(f"/api/run/{jid}/files/scenario.toml"), 404, "not written")
+    # the download links of the finished run, and the scenario it flew
+    assert set(s["links"]) == {"impacts.geojson", "impacts.csv", "metrics.json", "summary.md",
+                               "scenario.toml"}
+    for url in s["links"].values():
+        assert client.get(url).status_code == 200
+    flew = load_scenario(folder / "scenario.toml")
+    assert flew.montecarlo.runs == runs and flew.costmap.exclusions[0].polygon
+    assert json.loads(client.get(s["links"]["metrics.json"]).text)["metrics"] == on_disk
+    _one_line(client.get(f"/api/run/{jid}/files/job.json"), 404, "not written")
+    _one_line(client.get(f"/api/run/{jid}/files/worker.log"), 404, "not written")
     assert client.get(f"/api/run/{jid}/files/..%2F..%2Fmetrics.json").status_code == 404
-    _one_line(client.get("/api/run/nope"), 404, "no such run")
+    _one_line(client.get("/api/run/nope"), 404, "no run", field="run")
+    # no absolute server path in what the page is served
+    for name in ("metrics.json", "summary.md", "scenario.toml", "impacts.geojson"):
+        assert str(work) not in (folder / name).read_text()
     return m
 
 
@@ -353,13 +385,17 @@ def test_run_with_a_bad_cost_map_fails_cleanly(studio):
     jid = client.post("/api/run", json={"scenario": sc}).json()["id"]
     t0 = time.time()
     while (s := client.get(f"/api/run/{jid}").json())["state"] not in ("done", "failed"):
-        assert time.time() - t0 < 60
+        assert time.time() - t0 < 90
         time.sleep(0.1)
     assert s["state"] == "failed" and "\n" not in s["error"]
-    assert s["error"].startswith("costmap.roads.impact_point") and "road network" in s["error"]
-    assert not (work / "studio-runs" / jid).exists()
+    assert s["field"] == "costmap.roads.impact_point" and "road network" in s["error"]
+    assert s["error"].startswith("Impact point")
+    # the failed run leaves only its record: nothing that looks like a finished run
+    assert _files(work / "studio-runs") == [jid, f"{jid}/run.json"]
+    assert json.loads((work / "studio-runs" / jid / "run.json").read_text())["state"] == "failed"
     bad = dict(sc, montecarlo={"runs": 0})
-    _one_line(client.post("/api/run", json={"scenario": bad}), 400, "montecarlo.runs")
+    _one_line(client.post("/api/run", json={"scenario": bad}), 400, "Runs per policy",
+              field="montecarlo.runs")
 
 
 def test_run_monte_carlo_fixed_policy(studio):

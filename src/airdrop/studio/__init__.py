@@ -3,14 +3,15 @@ run plan + Monte Carlo on them (the thesis's Chapter 4 Custom Scenario Creator, 
 
 The server (:func:`create_app`, FastAPI + uvicorn) listens on 127.0.0.1 by default; every
 script and style of the page is in ``studio/static`` (no CDN: it works offline).  Paths from the
-page are confined to the working folder and uploads are size-limited and validated.  See
-``docs/studio.md``.
+page are confined to the working folder and uploads are size-limited and validated; it answers
+only its own address, and state-changing requests need the per-launch token of the page
+(:mod:`airdrop.studio.security`).  See ``docs/studio.md``.
 
 The web stack is imported on first use (``airdrop.studio.create_app``), so registering the
 command does not slow the rest of the command line.
 """
 
-__all__ = ["MAX_UPLOAD_BYTES", "create_app", "serve"]
+__all__ = ["MAX_UPLOAD_BYTES", "create_app", "serve", "studio_hosts"]
 
 
 def __getattr__(name):
@@ -30,5 +31,17 @@ def serve(workdir=".", host: str = "127.0.0.1", port: int = 8765, tiles: str | N
 
     from .app import create_app
 
-    uvicorn.run(create_app(Path(workdir), tiles=tiles), host=host, port=port,
-                log_level=log_level)
+    uvicorn.run(create_app(Path(workdir), tiles=tiles, port=port,
+                           allowed_hosts=studio_hosts(host, port)),
+                host=host, port=port, log_level=log_level)
+
+
+def studio_hosts(host: str, port: int):
+    """``Host`` values the studio answers when it listens on ``host``: ``None`` (the loopback
+    names of ``port``) for a loopback address, else those plus ``host:port``."""
+    from .security import LOOPBACK_NAMES
+
+    if host in ("127.0.0.1", "localhost", "::1"):
+        return None
+    named = f"[{host}]" if ":" in host else host
+    return [f"{n}:{port}" for n in LOOPBACK_NAMES] + [f"{named}:{port}"]

@@ -1,75 +1,135 @@
 """The studio's HTTP API and page (FastAPI): :func:`create_app`.
 
-Endpoints (JSON unless stated; bad input answers 4xx with ``{"detail": "<one line>"}`` naming the
-field, the value and what is allowed):
+Endpoints (JSON unless stated).  Every request passes the checks of :mod:`.security` (own
+``Host``; token and own ``Origin`` for state-changing requests; JSON bodies as
+``application/json`` with size, depth and number limits).  Errors answer
+``{"detail": "<one line in the page's words>", "field": "<scenario path or request part>"}``
+(:mod:`.messages`), never a file's contents or an absolute server path.
 
-``GET /``                     the page (HTML; its scripts and styles under ``/static/``)
-``GET /api/config``           tile URL, default map, the studio's default scenario
-``GET /api/map?map=REF``      a map's roads and areas as GeoJSON [lon, lat] with the OSM credit
-``POST /api/map?name=FILE``   upload a map file (raw body, <= ``max_upload_bytes``), validated
-``POST /api/preview``         ``[costmap]`` table -> the cost map as a base64 PNG and its bounds
-``POST /api/scenario/save``   ``{"path", "scenario"}`` -> a scenario TOML in the working folder
-``GET /api/scenario/load``    ``?path=`` -> the scenario as a dict
-``POST /api/run``             ``{"scenario"}`` -> start plan + Monte Carlo; ``{"id"}``
-``GET /api/run/{id}``         progress fraction, state, metrics and figure URLs
-``GET /api/run/{id}/files/F`` a file the run wrote
+``GET /``                       the page (HTML with the launch's token; scripts under /static/)
+``GET /api/config``             tile URL, default map, the studio's default scenario
+``GET /api/map?map=REF``        a map's roads and areas as GeoJSON [lon, lat] with the credit
+``POST /api/map?name=FILE``     upload a map file (raw body, <= ``max_upload_bytes``)
+``POST /api/preview``           ``[costmap]`` table -> the cost map as a base64 PNG and bounds
+``POST /api/scenario/save``     ``{"path", "scenario", "overwrite"}`` -> a scenario TOML
+``GET /api/scenario/load``      ``?path=`` -> the scenario as a dict
+``GET /api/winds``              bundled winds and the uploads in ``winds/``
+``POST /api/wind?name=FILE``    upload a wind file (raw body): kind, summary, QC, plot URL
+``GET /api/wind/plot?file=F``   PNG of a wind file's profile (or a grid's slice)
+``POST /api/run``               ``{"scenario"}`` -> start plan + Monte Carlo; ``{"id"}``
+``GET /api/runs``               this launch's and earlier runs, newest first; the running one
+``GET /api/run/{id}``           progress, state, metrics, files, links
+``POST /api/run/{id}/cancel``   stop a run
+``GET /api/run/{id}/layers``    the finished run's map layers (GeoJSON, WGS84)
+``GET /api/run/{id}/files/F``   a file the run wrote
 
-Status codes: 400 bad input, 403 a path leaving the working folder, 404 unknown run or file,
-409 a run still going, 413 an upload over the limit, 422 a body that is not a JSON object.
+Status codes: 400 bad input (or a foreign ``Host``), 403 a path leaving the working folder or
+a request without the token / from another origin, 404 unknown run or file, 409 a run still
+going or a save onto an existing file without ``overwrite``, 413 a body over the limit, 415 a
+JSON endpoint called without ``Content-Type: application/json``.
 """
 
 from __future__ import annotations
 
+import html
 import json
 import os
 import tempfile
+from contextlib import asynccontextmanager
 from importlib import resources
 from pathlib import Path
 
 from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
-from fastapi.responses import FileResponse, JSONResponse
+from fastapi.responses import FileResponse, HTMLResponse, JSONResponse, Response
 from starlette.concurrency import run_in_threadpool
 
-from .. import io
 from ..errors import InputError
 from ..scenario import load_scenario, parse_scenario
 from .jobs import JobBusy, JobManager
 from .maps import MAP_SUFFIXES, MapStore, UploadTooLarge, safe_upload_name
+from .messages import PageError, page_error
 from .paths import PathOutsideWorkdir, confined, relative_name
 from .preview import render_preview
-from .runs import default_costmap, default_scenario, run_scenario
-from .scenario_files import rebase_files
+from .runs import default_costmap, default_scenario
+from .scenario_files import confine_files, rebase_files
+from .security import MAX_JSON_BYTES, Guard, RequestRefused, is_json, new_token, parse_json_body
+from . import winds as wind_store
 
-#: Largest accepted map upload [bytes].
+#: Largest accepted map or wind upload [bytes].
 MAX_UPLOAD_BYTES = 20 * 1024 * 1024
 OSM_CREDIT = "© OpenStreetMap contributors (ODbL)"
 STATIC = Path(str(resources.files("airdrop") / "studio" / "static"))
+TOKEN_META = '<meta name="airdrop-token" content="">'
+
+
+class SaveExists(InputError):
+    """A save onto an existing file without ``overwrite`` (HTTP 409)."""
+
+
+class UnsupportedMedia(PageError):
+    """A JSON endpoint called with another Content-Type (HTTP 415)."""
 
 
 def _status(exc: InputError) -> int:
-    for cls, code in ((PathOutsideWorkdir, 403), (UploadTooLarge, 413), (JobBusy, 409)):
+    if isinstance(exc, RequestRefused):
+        return exc.status
+    for cls, code in ((PathOutsideWorkdir, 403), (UploadTooLarge, 413), (JobBusy, 409),
+                      (SaveExists, 409), (UnsupportedMedia, 415), (_NoSuchRun, 404)):
         if isinstance(exc, cls):
             return code
     return 400
 
 
+def _write_new(path: Path, text: str, overwrite: bool) -> None:
+    """Write ``text`` to ``path`` whole; without ``overwrite`` never replace an existing file
+    (a hard link of the finished temporary file is created only where no file is)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            f.write(text)
+        mask = os.umask(0)
+        os.umask(mask)
+        os.chmod(tmp, 0o666 & ~mask)
+        if overwrite:
+            os.replace(tmp, path)
+        else:
+            try:
+                os.link(tmp, path)
+            except FileExistsError:
+                raise SaveExists("save.path", path.name, "exists", message=(
+                    f"{path.name} already exists: confirm to overwrite it")) from None
+    finally:
+        Path(tmp).unlink(missing_ok=True)
+
+
 def create_app(workdir: Path, *, tiles: str | None = None,
-               max_upload_bytes: int = MAX_UPLOAD_BYTES, default_map: str | None = None):
+               max_upload_bytes: int = MAX_UPLOAD_BYTES, default_map: str | None = None,
+               port: int | None = None, allowed_hosts=None, token: str | None = None):
     """Build the studio application.
 
     Parameters
     ----------
     workdir : Path
         The working folder: scenarios are saved and loaded here, uploaded maps are kept in
-        ``maps/`` and runs write into ``studio-runs/<id>/``.  No path from the page leaves it.
+        ``maps/``, uploaded winds in ``winds/``, and runs write into ``studio-runs/<id>/``.
+        No path from the page leaves it.
     tiles : str, optional
         XYZ tile URL template (``https://.../{z}/{x}/{y}.png``) for a background layer; without
         it the page shows only the vector layers and works offline.
     max_upload_bytes : int
-        Largest map upload [bytes] (HTTP 413 above it).
+        Largest map or wind upload [bytes] (HTTP 413 above it).
     default_map : str, optional
         Map shown first (``costmap.map`` syntax); default the bundled Kotka extract.
+    port : int, optional
+        The port the studio listens on: ``Host`` must name it.  Without it, any port of
+        ``127.0.0.1``, ``localhost`` or ``[::1]`` is accepted.
+    allowed_hosts : sequence of str, optional
+        Exact ``Host`` values to accept instead (tests; ``--host`` other than loopback).
+    token : str, optional
+        The token state-changing requests must carry (default: a fresh random one); the page
+        finds it in ``<meta name="airdrop-token">``.  Also ``app.state.token``.
 
     Returns
     -------
@@ -85,36 +145,119 @@ def create_app(workdir: Path, *, tiles: str | None = None,
     if tiles is not None and not all(k in tiles for k in ("{z}", "{x}", "{y}")):
         raise InputError("--tiles", tiles, "must be an XYZ URL template with {z}, {x} and {y}")
     default_map = default_map or BUILTIN_KOTKA
+    token = token or new_token()
+    guard = Guard(token, port, allowed_hosts)
     maps = MapStore(workdir)
-    jobs = JobManager(workdir / "studio-runs")
-    app = FastAPI(title="airdrop studio", docs_url=None, redoc_url=None, openapi_url=None)
+    roots = (workdir, Path(str(resources.files("airdrop"))).resolve())
+    jobs = JobManager(workdir / "studio-runs", workdir, roots)
+
+    @asynccontextmanager
+    async def lifespan(app):
+        yield
+        await run_in_threadpool(jobs.shutdown)
+
+    app = FastAPI(title="airdrop studio", docs_url=None, redoc_url=None, openapi_url=None,
+                  lifespan=lifespan)
     app.state.workdir, app.state.maps, app.state.jobs = workdir, maps, jobs
+    app.state.token, app.state.guard = token, guard
+
+    def _answer(exc: Exception, files=()) -> JSONResponse:
+        body = page_error(exc, roots=roots, files=files)
+        if isinstance(exc, SaveExists):
+            body["code"] = "exists"
+        return JSONResponse(body, status_code=_status(exc) if isinstance(exc, InputError)
+                            else 500)
+
+    @app.middleware("http")
+    async def _guard(request: Request, call_next):
+        try:
+            guard.check(request.method, request.headers)
+        except RequestRefused as exc:
+            return _answer(exc)
+        response = await call_next(request)
+        response.headers.setdefault("X-Content-Type-Options", "nosniff")
+        response.headers.setdefault("Referrer-Policy", "no-referrer")
+        return response
 
     @app.exception_handler(InputError)
     async def _bad_input(request, exc: InputError):
-        return JSONResponse({"detail": str(exc)}, status_code=_status(exc))
+        return _answer(exc, getattr(request.state, "files", ()))
 
     @app.exception_handler(RequestValidationError)
     async def _bad_body(request, exc: RequestValidationError):
-        err = exc.errors()[0] if exc.errors() else {"loc": ("body",), "msg": "invalid"}
+        err = exc.errors()[0] if exc.errors() else {"loc": ("query",), "msg": "invalid"}
         where = ".".join(str(p) for p in err.get("loc", ()))
-        return JSONResponse({"detail": f"{where}: {err.get('msg', 'invalid')}"},
-                            status_code=422)
+        return JSONResponse({"detail": f"{where}: {err.get('msg', 'invalid')}",
+                             "field": where}, status_code=400)
 
     async def _json_object(request: Request, field: str) -> dict:
-        try:
-            data = json.loads(await request.body() or b"null")
-        except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-            raise InputError(field, None, f"must be a JSON object ({exc})") from None
+        if not is_json(request.headers.get("content-type")):
+            raise UnsupportedMedia("Content-Type", None, "application/json", message=(
+                "Refused: this request must be sent as JSON (Content-Type: application/json)"))
+        length = request.headers.get("content-length")
+        if length is not None and length.isdigit() and int(length) > MAX_JSON_BYTES:
+            raise UploadTooLarge(field, f"{int(length)} bytes", f"must be at most "
+                                 f"{MAX_JSON_BYTES} bytes")
+        raw = bytearray()
+        async for chunk in request.stream():
+            raw += chunk
+            if len(raw) > MAX_JSON_BYTES:
+                raise UploadTooLarge(field, f"more than {MAX_JSON_BYTES} bytes",
+                                     f"must be at most {MAX_JSON_BYTES} bytes")
+        data = parse_json_body(bytes(raw), field)
         if not isinstance(data, dict):
-            raise InputError(field, data, "must be a JSON object")
+            raise PageError(field, None, "a JSON object", message="The request must be a JSON "
+                            "object")
         return data
+
+    async def _upload(request: Request, folder: Path, fname: str, what: str, validate,
+                      overwrite: bool = True):
+        """Stream a raw upload into ``folder/fname`` through a temporary folder; ``validate``
+        (in a thread) raises InputError to keep nothing."""
+        length = request.headers.get("content-length")
+        if length is not None and length.isdigit() and int(length) > max_upload_bytes:
+            raise UploadTooLarge(what, f"{int(length)} bytes",
+                                 f"must be at most {max_upload_bytes} bytes")
+        folder.mkdir(exist_ok=True)
+        if folder.resolve() != (workdir / folder.name).resolve() or \
+                not folder.resolve().is_relative_to(workdir):
+            raise PathOutsideWorkdir(what, folder.name, "must be a folder inside the working "
+                                     "folder (a symbolic link leads outside it)")
+        with tempfile.TemporaryDirectory(prefix=".upload-", dir=folder) as tmp:
+            part = Path(tmp) / fname
+            size = 0
+            with open(part, "wb") as f:
+                async for chunk in request.stream():
+                    size += len(chunk)
+                    if size > max_upload_bytes:
+                        raise UploadTooLarge(what, f"more than {max_upload_bytes} bytes",
+                                             f"must be at most {max_upload_bytes} bytes")
+                    f.write(chunk)
+            if size == 0:
+                raise InputError(what, fname, "must not be empty")
+            result = await run_in_threadpool(validate, part)  # InputError: nothing is kept
+            target = folder / fname
+            if target.is_symlink() or (target.exists() and not target.is_file()):
+                raise PathOutsideWorkdir(what, fname, "must be a plain file name in "
+                                         f"{folder.name}/")
+            if not overwrite and target.exists() and target.read_bytes() != part.read_bytes():
+                raise SaveExists(what, fname, "exists", message=(
+                    f"{folder.name}/{fname} already exists with other contents: confirm to "
+                    "overwrite it"))
+            os.replace(part, target)
+        return target, result
 
     app.mount("/static", StaticFiles(directory=STATIC), name="static")
 
     @app.get("/", include_in_schema=False)
     def page():
-        return FileResponse(STATIC / "index.html", media_type="text/html")
+        text = (STATIC / "index.html").read_text(encoding="utf-8")
+        meta = f'<meta name="airdrop-token" content="{html.escape(token, quote=True)}">'
+        if TOKEN_META in text:
+            text = text.replace(TOKEN_META, meta)
+        else:
+            text = text.replace("<head>", "<head>\n" + meta, 1)
+        return HTMLResponse(text, headers={"Cache-Control": "no-store"})
 
     @app.get("/api/config")
     def config():
@@ -133,27 +276,8 @@ def create_app(workdir: Path, *, tiles: str | None = None,
     @app.post("/api/map")
     async def upload_map(request: Request, name: str = "upload.geojson"):
         fname = safe_upload_name(name)
-        length = request.headers.get("content-length")
-        if length is not None and length.isdigit() and int(length) > max_upload_bytes:
-            raise UploadTooLarge("map upload", f"{int(length)} bytes",
-                                 f"must be at most {max_upload_bytes} bytes")
-        folder = workdir / "maps"
-        folder.mkdir(exist_ok=True)
-        with tempfile.TemporaryDirectory(prefix=".upload-", dir=folder) as tmp:
-            part = Path(tmp) / fname
-            size = 0
-            with open(part, "wb") as f:
-                async for chunk in request.stream():
-                    size += len(chunk)
-                    if size > max_upload_bytes:
-                        raise UploadTooLarge("map upload", f"more than {max_upload_bytes} bytes",
-                                             f"must be at most {max_upload_bytes} bytes")
-                    f.write(chunk)
-            if size == 0:
-                raise InputError("map upload", fname, "must not be empty")
-            await run_in_threadpool(maps.validate, part)  # InputError: nothing is kept
-            target = folder / fname
-            os.replace(part, target)
+        target, _ = await _upload(request, workdir / "maps", fname, "map upload",
+                                  maps.validate)
         ref = relative_name(workdir, target)
         maps.forget(ref)
         return maps.describe(ref)
@@ -163,53 +287,128 @@ def create_app(workdir: Path, *, tiles: str | None = None,
         data = await _json_object(request, "costmap")
         return await run_in_threadpool(render_preview, data, maps)
 
+    def _scenario_of(body: dict) -> dict:
+        data = body.get("scenario")
+        if not isinstance(data, dict):
+            raise InputError("scenario", None, "must be a JSON object (the scenario's tables)")
+        return data
+
     @app.post("/api/scenario/save")
     async def save_scenario(request: Request):
         body = await _json_object(request, "body")
-        path = confined(workdir, body.get("path"), suffixes=(".toml",))
-        data = body.get("scenario")
-        if not isinstance(data, dict):
-            raise InputError("scenario", data, "must be a JSON object (the scenario's tables)")
+        path = confined(workdir, body.get("path"), suffixes=(".toml",), field="save.path")
+        overwrite = body.get("overwrite", False)
+        if not isinstance(overwrite, bool):
+            raise InputError("save.overwrite", overwrite, "must be true or false")
+        data = _scenario_of(body)
+        confine_files(data, workdir)
         data = rebase_files(data, workdir, path.parent)
-        sc = parse_scenario(data, path.name)
-        io.write_text(path, sc.to_toml())
+        sc = parse_scenario(data, "scenario")
+        await run_in_threadpool(_write_new, path, sc.to_toml(), overwrite)
         return {"path": relative_name(workdir, path), "bytes": path.stat().st_size}
 
     @app.get("/api/scenario/load")
     def load(path: str = ""):
-        full = confined(workdir, path, suffixes=(".toml",))
+        full = confined(workdir, path, suffixes=(".toml",), field="load.path")
         if not full.is_file():
-            raise InputError("path", path, "must name an existing scenario file in the working "
-                             "folder")
+            raise InputError("load.path", path, "must name an existing scenario file in the "
+                             "working folder")
         sc = load_scenario(full)
         data = rebase_files(sc.model_dump(mode="json", exclude_none=True), full.parent, workdir)
         return {"path": relative_name(workdir, full), "scenario": data}
 
+    # -- winds ---------------------------------------------------------------------------------
+    @app.get("/api/winds")
+    def winds():
+        return wind_store.list_winds(workdir)
+
+    @app.post("/api/wind")
+    async def upload_wind(request: Request, name: str = "wind", time: str | None = None,
+                          overwrite: bool = False):
+        fname = wind_store.safe_wind_name(name)
+        ref = f"{wind_store.WIND_FOLDER}/{fname}"
+
+        def validate(part: Path):
+            try:
+                field = wind_store.read(part, time=time or None)
+            except InputError as exc:  # answered without the file's contents or its path
+                plain = InputError("wind.file", None, exc.allowed)
+                said = page_error(plain, roots=roots + (part.parent,), files=(part,))
+                raise PageError("wind.file", None, exc.allowed, message=(
+                    f"{fname} is not a wind file airdrop can read: {said['detail']}")) from None
+            return wind_store.describe_wind(field, ref, workdir)
+
+        _, answer = await _upload(request, workdir / wind_store.WIND_FOLDER, fname,
+                                  "wind upload", validate, overwrite=overwrite)
+        return answer
+
+    @app.get("/api/wind/plot")
+    def wind_plot(file: str, altitude_m: float | None = None):
+        path = wind_store.wind_path(workdir, file)
+        if not path.is_file():
+            raise InputError("wind.file", file, "must name a wind file in the working folder")
+        with tempfile.TemporaryDirectory(prefix="airdrop-wind-plot-") as tmp:
+            target = Path(tmp) / "wind.png"
+            try:
+                wind_store.plot_png(path, target, f"{Path(file).name}", altitude_m)
+            except InputError as exc:
+                if exc.field == "--altitude":
+                    raise InputError("altitude_m", altitude_m, exc.allowed) from None
+                raise InputError("wind.file", None, exc.allowed) from None
+            png = target.read_bytes()
+        return Response(png, media_type="image/png", headers={"Cache-Control": "no-store"})
+
+    # -- runs ----------------------------------------------------------------------------------
     @app.post("/api/run")
     async def run(request: Request):
         body = await _json_object(request, "body")
-        data = body.get("scenario")
-        if not isinstance(data, dict):
-            raise InputError("scenario", data, "must be a JSON object (the scenario's tables)")
+        data = _scenario_of(body)
+        files = confine_files(data, workdir)
+        request.state.files = files
         sc = parse_scenario(data, "scenario")
-        job = jobs.start(lambda job, progress: run_scenario(sc, workdir, job.folder, maps,
-                                                            progress))
+        job = jobs.start(sc.model_dump(mode="json", exclude_none=True), name=sc.name,
+                         files=files)
         return {"id": job.id}
+
+    @app.get("/api/runs")
+    def runs():
+        return jobs.list()
+
+    def _job(jid: str):
+        job = jobs.get(jid)
+        if job is None:
+            raise _NoSuchRun("run", jid, "no such run", message=f"There is no run {jid!r}")
+        return job
 
     @app.get("/api/run/{jid}")
     def run_state(jid: str):
-        job = jobs.get(jid)
-        if job is None:
-            return JSONResponse({"detail": f"run = {jid!r} is not allowed: no such run"},
-                                status_code=404)
-        return job.report()
+        return _job(jid).report()
+
+    @app.post("/api/run/{jid}/cancel")
+    async def cancel(jid: str):
+        _job(jid)
+        job = await run_in_threadpool(jobs.cancel, jid)
+        return {"id": job.id, "state": job.state}
+
+    @app.get("/api/run/{jid}/layers")
+    def run_layers(jid: str):
+        job = _job(jid)
+        if job.state != "done" or "layers.geojson" not in job.files.values():
+            raise _NoSuchRun("run", jid, "not finished", message=(
+                f"Run {jid} has no map layers: it has not finished ({job.state})"))
+        path = confined(job.folder, "layers.geojson", suffixes=(".geojson",))
+        return Response(path.read_bytes(), media_type="application/geo+json")
 
     @app.get("/api/run/{jid}/files/{name}")
     def run_file(jid: str, name: str):
         job = jobs.get(jid)
         if job is None or name not in job.files.values():
-            return JSONResponse({"detail": f"file = {name!r} is not allowed: not written by "
-                                 f"run {jid!r}"}, status_code=404)
+            raise _NoSuchRun("file", name, "not written by this run", message=(
+                f"{name} was not written by run {jid}"))
         return FileResponse(confined(job.folder, name, suffixes=("",)))
 
     return app
+
+
+class _NoSuchRun(PageError):
+    """An unknown run or run file (HTTP 404)."""

@@ -26,9 +26,10 @@ def studio(
         raise InputError("--workdir", str(workdir), "must be an existing folder")
     import uvicorn
 
+    from . import studio_hosts
     from .app import create_app
 
-    app = create_app(workdir, tiles=tiles)
+    app = create_app(workdir, tiles=tiles, port=port, allowed_hosts=studio_hosts(host, port))
     if host not in ("127.0.0.1", "localhost", "::1"):
         typer.echo(f"warning: --host {host} lets other machines read and write scenario files "
                    "in the working folder and start runs (the studio has no login)", err=True)

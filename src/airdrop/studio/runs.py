@@ -10,15 +10,19 @@ quick scenario the page starts from.
 
 from __future__ import annotations
 
+import json
+import os
 from pathlib import Path
 
 import numpy as np
 
 from ..costmap import compute_costmap, parse_costmap, plot_costmap
 from ..costmap.geo import LocalFrame
+from ..io import write_text
 from ..outputs import _jsonable, write_study
 from ..scenario import CostmapComponentSpec, RegionSpec, Scenario, parse_scenario
 from ..study import run_study
+from .layers import study_layers
 from .maps import COMPUTE_LOCK, MapStore
 
 #: Sizes of the studio's default scenario: a run finishes in tens of seconds on two cores.
@@ -144,10 +148,17 @@ def run_scenario(sc: Scenario, workdir: Path, folder: Path, maps: MapStore, prog
     folder.mkdir(parents=True, exist_ok=True)  # only once the cost map is known to be good
     nc = costmap.to_netcdf(folder / "costmap.nc")
     plot_costmap(costmap, folder / "costmap.png", title=f"{sc.name}: cost map")
-    run = study_scenario(sc.model_copy(update={"costmap": spec}), costmap, nc)
+    # relative to the working folder: no server path in the files the page is served
+    nc_name = Path(os.path.relpath(nc, Path(workdir))).as_posix()
+    run = study_scenario(sc.model_copy(update={"costmap": spec}), costmap, nc_name)
     study = run_study(run, workdir, progress=progress)
     progress("writing")
     paths = write_study(study, folder)
+    paths["scenario"] = write_text(folder / "scenario.toml", sc.to_toml())
+    site = run.site
+    paths["layers"] = write_text(folder / "layers.geojson", json.dumps(
+        study_layers(study, (site.latitude_deg, site.longitude_deg)), allow_nan=False,
+        separators=(",", ":")) + "\n")
     metrics = _jsonable(study.campaign.metrics)
     from ..distributions import Raster
 

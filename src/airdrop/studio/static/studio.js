@@ -102,6 +102,10 @@ function el(tag, attrs, parent) {
 // ---------------------------------------------------------------- HTTP
 async function api(method, url, body) {
   const opts = { method, headers: {} };
+  if (method !== "GET") {   // state-changing requests carry this launch's token
+    const meta = document.querySelector('meta[name="airdrop-token"]');
+    opts.headers["X-Airdrop-Token"] = meta ? meta.content : "";
+  }
   if (body instanceof Blob) opts.body = body;   // a file: sent as it is
   else if (body !== undefined) {
     opts.headers["Content-Type"] = "application/json";
