@@ -1,6 +1,12 @@
 """The ``airdrop`` command line: a thin shell over the library.
 
-Bad input prints one ``error: ...`` line to stderr and exits with status 2, without a traceback.
+Bad input (a bad option, file or scenario value, an unknown command, an output path that
+cannot be written) prints one ``error: ...`` line to stderr and exits with status 2, without a
+traceback; every command checks its output paths before it starts working.  Ctrl-C prints
+``interrupted`` and exits with status 130.  Outputs are written whole or not at all
+(:mod:`airdrop.io`): an interrupted or failed command leaves the earlier outputs as they were
+and no temporary file, and a study folder that already holds files is refused unless
+``--overwrite`` is given, then replaced as a whole.
 """
 
 from __future__ import annotations
@@ -16,13 +22,17 @@ from rich.table import Table
 
 from .errors import InputError
 
-app = typer.Typer(add_completion=False, no_args_is_help=True,
+# rich_markup_mode=None: help texts are plain text, so "[planner]" or "[m]" are shown as
+# written rather than taken for rich markup and swallowed
+app = typer.Typer(add_completion=False, no_args_is_help=True, rich_markup_mode=None,
                   help="Plan unguided HALO cargo airdrops under uncertainty.")
 console = Console()
 err_console = Console(stderr=True)
 SCHEDULER_HELP = ("run the chunks as tasks on the Dask cluster of this scheduler (tcp://HOST:8786; "
                   "see docs/cluster.md)")
 WORKERS_HELP = "run the chunks on a local Dask cluster of N worker processes"
+OVERWRITE_HELP = ("replace the folder as a whole if it already holds files (default: refuse); "
+                  "it is only replaced once the new run has succeeded")
 
 
 @app.command()
@@ -41,8 +51,9 @@ def simulate(
     for name, path, allowed in (("--history", history, (".nc", ".csv")),
                                 ("--impacts", impacts, (".nc", ".csv")),
                                 ("--plot", plot, (".png",))):
-        if path is not None and path.suffix not in allowed:
-            raise InputError(name, str(path), f"must end in {' or '.join(allowed)}")
+        if path is not None:
+            io.check_output_file(name, path, allowed)
+    _distinct(("--history", history), ("--impacts", impacts), ("--plot", plot))
     sc = load_scenario(scenario)
     update = {k: v for k, v in (("runs", runs), ("seed", seed)) if v is not None}
     if update:
@@ -58,15 +69,25 @@ def simulate(
         io.write_dataset(result.history, history)
         console.print(f"history written to {history}")
     if impacts is not None:
-        ds = result.impacts
-        io.write_dataset(ds.drop_vars("impact_velocity_ms") if impacts.suffix == ".csv" else ds,
-                         impacts)
+        io.write_dataset(result.impacts, impacts)  # a CSV: one row per run
         console.print(f"impacts written to {impacts}")
     if plot is not None:
         from .plotting import plot_trajectory
 
         plot_trajectory(result.history, plot, title=sc.name)
         console.print(f"plot written to {plot}")
+
+
+def _distinct(*options):
+    """Refuse two output options naming the same file (the second would replace the first)."""
+    seen = {}
+    for name, path in options:
+        if path is None:
+            continue
+        key = Path(path).absolute()
+        if key in seen:
+            raise InputError(name, str(path), f"must differ from {seen[key]} (same file)")
+        seen[key] = name
 
 
 def _print_impacts(result, name):
@@ -98,7 +119,9 @@ def _print_impacts(result, name):
 
 @app.command()
 def demo(
-    out: Path = typer.Option(Path("airdrop-demo"), help="folder for the demo's outputs"),
+    out: Path = typer.Option(Path("airdrop-demo"), help="folder for the demo's outputs "
+                             "(written as a whole: it appears when the demo has finished)"),
+    overwrite: bool = typer.Option(False, help=OVERWRITE_HELP),
     runs: Optional[int] = typer.Option(None, min=1, help="drops of the dispersion and Monte "
                                        "Carlo runs per policy (default 300)"),
     workers: Optional[int] = typer.Option(None, min=1, help="Monte Carlo worker processes "
@@ -111,22 +134,22 @@ def demo(
     from rich.progress import TimeElapsedColumn
 
     from .demo import run_demo, write_report
+    from .io import atomic_folder
     from .outputs import write_study
 
-    if out.exists() and not out.is_dir():
-        raise InputError("--out", str(out), "must be a directory (or not exist yet)")
-    with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
-                  TimeElapsedColumn(), console=console, transient=True) as bar:
+    with atomic_folder(out, overwrite, field="--out") as tmp, \
+            Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
+                     TimeElapsedColumn(), console=console, transient=True) as bar:
         task = bar.add_task("starting (the first run compiles the numerical kernels)",
                             total=None)
 
         def progress(stage, done=None, total=None):
             bar.update(task, description=stage, completed=done or 0, total=total)
 
-        run = run_demo(out, runs, progress=progress, workers=workers)
+        run = run_demo(tmp, runs, progress=progress, workers=workers)
         progress("writing the report, tables and figures")
-        files = write_study(run.study, out / "montecarlo")
-        summary = write_report(run, out, files)
+        files = write_study(run.study, tmp / "montecarlo")
+        summary = write_report(run, tmp, files)
     policies = [k[:-len("_cep50_m")] for k in summary if k.endswith("_cep50_m")]
     table = Table(title="airdrop demo: Kotka roads (map data © OpenStreetMap contributors, "
                   "ODbL), P-3 dropsonde wind, 4,000 m release, one drop and its dispersion")
@@ -173,12 +196,12 @@ def plan(
     """Run the offline planner: desired distribution -> BVPs -> SLE -> x-y slices (netCDF)."""
     from rich.progress import Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
 
+    from .io import check_output_file
     from .scenario import load_scenario
 
-    if out.suffix != ".nc":
-        raise InputError("--out", str(out), "must end in .nc")
-    if onboard is not None and onboard.suffix != ".npz":
-        raise InputError("--onboard", str(onboard), "must end in .npz")
+    check_output_file("--out", out, (".nc",))
+    if onboard is not None:
+        check_output_file("--onboard", onboard, (".npz",))
     sc = load_scenario(scenario)
     if samples is not None:
         sc = sc.model_copy(update={"planner": sc.planner.model_copy(update={"samples": samples})})
@@ -224,11 +247,11 @@ def plot_slices_cmd(
     altitude: Optional[list[float]] = typer.Option(None, help="altitudes to show [m]; repeat"),
 ):
     """Plot x-y marginal slices at a few altitudes (thesis Fig. 3.7 / 5.1)."""
+    from .io import check_output_file
     from .planner import open_slices
     from .plotting import plot_slices
 
-    if out.suffix != ".png":
-        raise InputError("--out", str(out), "must end in .png")
+    check_output_file("--out", out, (".png",))
     if not slices.is_file():
         raise InputError("slices", str(slices), "must be an existing slices file (.nc)")
     try:
@@ -251,8 +274,8 @@ def bvp_compare(
     from . import io
     from .planner.bvp_compare import compare, format_tables
 
-    if out is not None and out.suffix not in (".md", ".json"):
-        raise InputError("--out", str(out), "must end in .md or .json")
+    if out is not None:
+        io.check_output_file("--out", out, (".md", ".json"))
     with console.status("solving the BVPs ..."):
         results = compare(n=samples, seed=seed, quick=quick)
     text = format_tables(results)
@@ -267,7 +290,9 @@ def montecarlo(
     scenario: Path = typer.Argument(..., help="scenario TOML file with [planner] and "
                                     "[montecarlo] sections"),
     out: Path = typer.Option(Path("montecarlo-out"), "-o", "--out",
-                             help="directory for the tables, exports and figures"),
+                             help="folder for the tables, exports and figures (written as a "
+                             "whole: it appears when the study has finished)"),
+    overwrite: bool = typer.Option(False, help=OVERWRITE_HELP),
     runs: Optional[int] = typer.Option(None, min=1, help="override montecarlo.runs"),
     seed: Optional[int] = typer.Option(None, min=0, help="override montecarlo.seed"),
     scheduler: Optional[str] = typer.Option(None, help=SCHEDULER_HELP),
@@ -290,14 +315,14 @@ def montecarlo(
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
     from rich.progress import TimeElapsedColumn, TimeRemainingColumn
 
+    from .io import atomic_folder, check_output_folder
     from .outputs import write_study
     from .scenario import load_scenario
     from .study import run_study
 
     if slices is not None and slices.suffix != ".nc":
         raise InputError("--slices", str(slices), "must end in .nc")
-    if out.exists() and not out.is_dir():
-        raise InputError("--out", str(out), "must be a directory (or not exist yet)")
+    check_output_folder("--out", out, overwrite)
     sc = load_scenario(scenario)
     mc = {k: v for k, v in (("runs", runs), ("seed", seed)) if v is not None}
     if policy or wind_error:
@@ -324,8 +349,9 @@ def montecarlo(
         with executor_from_options(scheduler, workers) as executor:
             study = run_study(sc, scenario.resolve().parent, progress=progress,
                               executor=executor)
-    with console.status("writing tables and figures ..."):
-        paths = write_study(study, out, figures=figures)
+    with console.status("writing tables and figures ..."), \
+            atomic_folder(out, overwrite, field="--out") as tmp:
+        paths = write_study(study, tmp, figures=figures)
     m = study.campaign.metrics
     table = Table(title=f"{sc.name}: {sc.montecarlo.runs} runs per policy")
     table.add_column("metric")
@@ -365,7 +391,13 @@ def costmap_cmd(
 ):
     """Compute a cost map (thesis Ch. 4: drawn zones or a road network) and write netCDF."""
     from .costmap.command import run_costmap
+    from .io import check_output_file
 
+    check_output_file("--out", out, (".nc",))
+    for name, path in (("--plot", plot), ("--panels", panels)):
+        if path is not None:
+            check_output_file(name, path, (".png",))
+    _distinct(("--out", out), ("--plot", plot), ("--panels", panels))
     cm, written = run_costmap(spec, out, plot, panels)
     console.print(f"cost map {cm.values.shape[0]} x {cm.values.shape[1]} ({cm.spec.mode} mode), "
                   f"origin {cm.origin[0]:.6f}, {cm.origin[1]:.6f}: "
@@ -389,8 +421,7 @@ def bench(
     from . import io
     from .benchmarks import run
 
-    if out.suffix != ".json":
-        raise InputError("--out", str(out), "must end in .json")
+    io.check_output_file("--out", out, (".json",))
     with console.status("benchmarking ..."):
         figures = run(quick=quick)
     io.write_text(out, json.dumps(figures, indent=2) + "\n")
@@ -403,7 +434,9 @@ def bench(
 @app.command()
 def reproduce(
     out: Path = typer.Option(..., "--out", "-o", help="folder for report.md, results.json and "
-                             "the figures"),
+                             "the figures (written as a whole: it appears when the run has "
+                             "finished)"),
+    overwrite: bool = typer.Option(False, help=OVERWRITE_HELP),
     quick: bool = typer.Option(False, help="reduced N and runs (CI; a few minutes), every case"),
 ):
     """Rerun the thesis's Chapter 5 and Tables 3.1-3.4: report.md with every figure, and
@@ -412,12 +445,12 @@ def reproduce(
     from rich.progress import TimeElapsedColumn
     from rich.text import Text
 
+    from .io import atomic_folder
     from .reproduce import PARTS, run
 
-    if out.exists() and not out.is_dir():
-        raise InputError("--out", str(out), "must be a directory (or not exist yet)")
-    with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
-                  TimeElapsedColumn(), console=console, transient=True) as bar:
+    with atomic_folder(out, overwrite, field="--out") as tmp, \
+            Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
+                     TimeElapsedColumn(), console=console, transient=True) as bar:
         parts = bar.add_task("reproduction", total=len(PARTS))
         stage = bar.add_task("starting (the first run compiles the numerical kernels)",
                              total=None)
@@ -430,7 +463,7 @@ def reproduce(
             else:
                 bar.update(stage, description=text, completed=0, total=None)
 
-        doc = run(out, quick=quick, progress=progress)
+        doc = run(tmp, quick=quick, progress=progress)
     table = Table(title=f"airdrop reproduce{' --quick' if quick else ''}: checks")
     for col in ("check", "ours", "result"):
         table.add_column(col)
@@ -452,24 +485,84 @@ from .weather.cli import app as _wind_app  # noqa: E402  (airdrop wind inspect)
 app.add_typer(_wind_app, name="wind")
 
 
-def main(argv=None):
-    """Entry point: run the app, turning bad input into one line and exit status 2."""
+def _click_exceptions() -> tuple:
+    """click's exception classes as typer raises them: typer >= 0.16 ships its own copy of
+    click (``typer._click``), whose classes are not the installed click's."""
+    types = []
     try:
-        app(args=argv, standalone_mode=False)
-    except InputError as exc:
-        err_console.print(f"error: {exc}", markup=False, highlight=False, soft_wrap=True)
-        sys.exit(2)
-    except typer.Exit as exc:
-        sys.exit(exc.exit_code)
-    except Exception as exc:  # click usage errors and aborts
+        from typer._click.exceptions import ClickException
+        types.append(ClickException)
+    except ImportError:
+        pass
+    try:
         import click
+        types.append(click.ClickException)
+    except ImportError:
+        pass
+    return tuple(types)
 
-        if isinstance(exc, click.ClickException):
-            exc.show()
-            sys.exit(exc.exit_code)
-        if isinstance(exc, click.exceptions.Abort):
-            sys.exit(130)
-        raise
+
+def _one_line(text: str) -> str:
+    return " ".join(str(text).split())
+
+
+def _show_usage_error(exc) -> None:
+    """click's usage line and hint, then one ``error:`` line (the help for a bare command)."""
+    ctx = getattr(exc, "ctx", None)
+    if type(exc).__name__ == "NoArgsIsHelpError":  # bare `airdrop` or `airdrop wind`
+        typer.echo(exc.format_message(), err=True)
+        typer.echo(f"error: {ctx.command_path} needs a command (listed above)", err=True)
+        return
+    if ctx is not None:
+        typer.echo(ctx.get_usage(), err=True)
+        if ctx.command.get_help_option(ctx) is not None:
+            typer.echo(f"Try '{ctx.command_path} {ctx.help_option_names[0]}' for help.",
+                       err=True)
+    typer.echo(f"error: {_one_line(exc.format_message())}", err=True)
+
+
+def _interrupted() -> int:
+    err_console.print("interrupted", markup=False, highlight=False)
+    return 130
+
+
+def run_command(argv=None) -> int:
+    """Run the app on ``argv`` (default ``sys.argv[1:]``); return the exit status.
+
+    0 on success; 2 for bad input, with one ``error:`` line on stderr and no traceback (usage
+    errors get click's usage line first); 130 on Ctrl-C, after printing ``interrupted``.
+    """
+    clicks = _click_exceptions()
+    try:
+        rv = app(args=argv, prog_name="airdrop", standalone_mode=False)
+    except InputError as exc:
+        err_console.print(f"error: {_one_line(exc)}", markup=False, highlight=False,
+                          soft_wrap=True)
+        return 2
+    except KeyboardInterrupt:
+        return _interrupted()
+    except (typer.Exit, typer.Abort) as exc:  # Abort: typer's stand-in for a KeyboardInterrupt
+        code = getattr(exc, "exit_code", 130)
+        return _interrupted() if code == 130 or isinstance(exc, typer.Abort) else int(code)
+    except clicks as exc:  # usage errors (bad option, missing argument, unknown command)
+        _show_usage_error(exc)
+        return 2
+    except OSError as exc:
+        if exc.filename is None:
+            raise
+        # a path the user gave (an input, or an output folder removed meanwhile)
+        err_console.print(f"error: {exc.filename}: {exc.strerror}", markup=False,
+                          highlight=False, soft_wrap=True)
+        return 2
+    # typer turns a KeyboardInterrupt inside a command into an exit status of 130
+    if rv == 130:
+        return _interrupted()
+    return rv if isinstance(rv, int) else 0
+
+
+def main(argv=None):
+    """Entry point of the ``airdrop`` command: exits with :func:`run_command`'s status."""
+    sys.exit(run_command(argv))
 
 
 if __name__ == "__main__":

@@ -522,8 +522,15 @@ class Scenario(_Model):
                                self.simulation.seed)
 
     def to_toml(self) -> str:
-        """The scenario as TOML text (round-trips through :func:`load_scenario`)."""
-        return _to_toml(self.model_dump(exclude_none=True))
+        """The scenario as TOML text (round-trips through :func:`load_scenario`).
+
+        Written by tomli-w, which quotes and escapes every string and key (names with quotes
+        or newlines, a region called ``"drop zone A"``, unicode); unset optional fields are
+        left out, so they keep their defaults when the text is read back.
+        """
+        import tomli_w
+
+        return tomli_w.dumps(self.model_dump(mode="json", exclude_none=True))
 
 
 def resolve_path(name: str, base: Path) -> Path:
@@ -561,51 +568,22 @@ def load_scenario(path) -> Scenario:
     if not path.is_file():
         raise InputError("scenario file", str(path), "must be an existing TOML file")
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
+        text = path.read_text(encoding="utf-8")
+        data = tomllib.loads(text)
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
         raise InputError("scenario file", str(path), f"must be valid TOML ({exc})") from None
+    except OSError as exc:
+        raise InputError("scenario file", str(path), f"must be readable ({exc.strerror})") \
+            from None
+    if not text.strip():
+        # an empty file is a mistake (a failed save, a wrong name), not "all defaults": a file
+        # that means the defaults says so, e.g. with only ``name = ...``
+        raise InputError("scenario file", str(path), "not empty",
+                         message=f"scenario file is empty: {path} (write at least name = "
+                                 "\"...\" to mean the documented defaults)")
     return parse_scenario(data, path.name)
 
 
 def json_schema() -> dict:
     """The JSON Schema of scenario files."""
     return Scenario.model_json_schema()
-
-
-def _to_toml(data: dict) -> str:
-    tables, lines = [], []
-    for k, v in data.items():
-        if isinstance(v, dict):
-            tables.append((k, v))
-        else:
-            lines.append(f"{k} = {_toml_value(v)}")
-    out = "\n".join(lines) + ("\n" if lines else "")
-    for k, v in tables:
-        out += _toml_table(k, v)
-    return out
-
-
-def _toml_table(name: str, data: dict) -> str:
-    scalars = {k: v for k, v in data.items() if not isinstance(v, dict)}
-    subs = {k: v for k, v in data.items() if isinstance(v, dict)}
-    inline = {k: v for k, v in subs.items() if k == "params"}
-    out = f"\n[{name}]\n" + "".join(f"{k} = {_toml_value(v)}\n" for k, v in scalars.items())
-    out += "".join(f"{k} = {_toml_value(v)}\n" for k, v in inline.items())
-    for k, v in subs.items():
-        if k not in inline:
-            out += _toml_table(f"{name}.{k}", v)
-    return out
-
-
-def _toml_value(v) -> str:
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, (int, float)):
-        return repr(v)
-    if isinstance(v, str):
-        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
-    if isinstance(v, (list, tuple)):
-        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
-    if isinstance(v, dict):
-        return "{ " + ", ".join(f"{k} = {_toml_value(x)}" for k, x in v.items()) + " }"
-    raise TypeError(f"cannot write {type(v).__name__} to TOML")

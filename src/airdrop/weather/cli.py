@@ -10,7 +10,7 @@ import typer
 
 from ..errors import InputError
 
-app = typer.Typer(add_completion=False, no_args_is_help=True,
+app = typer.Typer(add_completion=False, no_args_is_help=True, rich_markup_mode=None,
                   help="Read and inspect wind data files (dropsondes, soundings, WRF, ...).")
 
 
@@ -52,8 +52,10 @@ def inspect_cmd(
     from . import read_wind
     from .summary import describe, plot_wind
 
-    if plot is not None and plot.suffix != ".png":
-        raise InputError("--plot", str(plot), "must end in .png")
+    if plot is not None:
+        from ..io import check_output_file
+
+        check_output_file("--plot", plot, (".png",))
     field = read_wind(file, kind, time=_time(time), origin=_origin(origin),
                       resolution_m=resolution)
     table = Table(title=f"{file.name}")
