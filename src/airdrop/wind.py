@@ -169,6 +169,10 @@ class WindProfile(WindField):
             rows = list(csv.DictReader(_skip_comments(fh)))
         if not rows:
             raise InputError("wind.file", str(path), "must hold a header row and data rows")
+        for i, r in enumerate(rows):
+            if None in r:  # csv.DictReader keeps a row's surplus entries under the key None
+                raise InputError(f"{path.name}: data row {i + 1}", ",".join(map(str, r[None])),
+                                 f"has more entries than the header's {len(r) - 1} columns")
         cols = set(rows[0])
 
         def column(name):

@@ -113,8 +113,10 @@ def test_release_above_profile(input_error):
     ("altitude_m,north_ms,east_ms\n", "wind.file"),  # header only
     ("altitude_m,north_ms,east_ms\n0,1,2\n0,3,4\n", "wind.altitude_m[1]"),  # repeated level
     ("altitude_m,speed_ms,direction_deg\n0,5,nan\n", "wind.north_ms[0]"),
+    # found by tests/unit/test_cli_fuzz.py: a TypeError (sorting the key None) before
+    ("altitude_m,north_ms\n0,0,0\n", "w.csv: data row 1"),
 ], ids=["no-wind-columns", "no-altitude", "non-numeric", "short-row", "empty", "header-only",
-        "repeated-level", "nan"])
+        "repeated-level", "nan", "long-row"])
 def test_read_csv_bad_files(input_error, tmp_path, text, field):
     """Wind-stick data (Chapter 2, "wind stick data") from a CSV: bad layouts name the column
     or the file; a NaN or a repeated level names the array entry."""
