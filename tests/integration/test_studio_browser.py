@@ -149,6 +149,15 @@ def _alert(driver, timeout=10.0):
     raise AssertionError("no dialog came up")
 
 
+def _asks_before_leaving(driver):
+    """Whether the page's beforeunload handler asks to stay (headless Chromium never shows that
+    prompt to WebDriver, so the handler's answer to the event is what is checked)."""
+    return driver.execute_script("""
+        const e = new Event("beforeunload", {cancelable: true});
+        window.dispatchEvent(e);
+        return e.defaultPrevented;""")
+
+
 def _no_page_errors(driver):
     """No script error in the console (failed fetches the test caused on purpose aside)."""
     logs = [e for e in driver.get_log("browser") if e["source"] != "network"]
@@ -351,6 +360,7 @@ def test_save_refuse_overwrite_confirm_and_unsaved_prompt(server, browser):
     sc = load_scenario(target)
     assert len(sc.costmap.exclusions) == 1 and len(sc.costmap.exclusions[0].polygon) == 4
     assert d.execute_script("return document.body.dataset.dirty") == "0"
+    assert not _asks_before_leaving(d)
 
     # a change, then Save again: the page asks; Cancel keeps the file as it was
     speed = d.find_element("id", "wind-speed")
@@ -375,9 +385,10 @@ def test_save_refuse_overwrite_confirm_and_unsaved_prompt(server, browser):
     d.find_element("css selector", "#shape-list li").click()
     d.find_element("id", "btn-delete").click()
     assert d.execute_script("return document.body.dataset.dirty") == "1"
+    assert _asks_before_leaving(d)
     d.refresh()
-    _alert(d).accept()
     _ready(d)
+    assert not _asks_before_leaving(d)  # nothing changed on the fresh page
     assert not _shapes(d)
     path = d.find_element("id", "scenario-path")
     path.clear()
@@ -463,10 +474,6 @@ def test_dropsonde_run_layers_links_reattach_and_cancel(server, browser):
     # a longer run: reload the page while it goes, find it again, cancel it
     jid2 = _start_run(d, 50, 20000, {"fixed", "optimized"})
     d.refresh()
-    try:
-        _alert(d, 2).accept()   # the edits since the last save
-    except AssertionError:
-        pass
     _ready(d)
     _wait(d, lambda d: d.find_element("id", "run-progress").get_attribute("data-run") == jid2,
           "the page to re-attach")
