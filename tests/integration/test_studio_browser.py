@@ -427,36 +427,74 @@ def _start_run(d, runs, samples, policies):
                  "the run to start")
 
 
-@needs_chromium
-def test_dropsonde_run_layers_links_reattach_and_cancel(server, browser):
-    """Upload a dropsonde (the bundled ASPEN QC netCDF, read by airdrop.weather.read_wind),
-    fly a small run on it, find the result layers, the metrics and the download links; start
-    another, reload the page, find it again (progress) and cancel it."""
-    url, work = server
-    d = browser
-    d.get(url + "/")
-    _ready(d)
+def _upload_dropsonde(d, work):
     from selenium.webdriver.support.ui import Select
 
     Select(d.find_element("id", "wind-kind")).select_by_value("file")
     d.find_element("id", "wind-file").send_keys(str(_wind_file()))
     d.find_element("id", "btn-wind-upload").click()
-    _wait(d, lambda d: "read" in d.find_element("id", "wind-status").text, "the wind upload")
+    _wait(d, lambda d: re.search(r"winds/\S+ read|not done", d.find_element(
+        "id", "wind-status").text), "the wind upload")
+    assert not d.find_elements("css selector", ".field-error"), d.find_element(
+        "css selector", ".field-error").text
     assert (work / "winds" / "D20200117_143249QC.nc").is_file()
-    rows = d.find_elements("css selector", "#wind-summary tr")
-    assert len(rows) >= 2
+    rows = {r.find_elements("css selector", "td")[0].text
+            for r in d.find_elements("css selector", "#wind-summary tr")}
+    assert "kind" in rows and len(rows) >= 3, rows
     _wait(d, lambda d: d.find_element("id", "wind-plot").is_displayed(), "the profile plot")
+    wind = d.execute_script("return studio.scenarioDict().wind")
+    assert (wind["kind"], wind["file"]) == ("file", "winds/D20200117_143249QC.nc")
 
+
+@needs_chromium
+def test_reload_reattaches_to_a_running_job_and_cancels_it(server, browser):
+    """Upload a dropsonde (the bundled ASPEN QC netCDF), start a run on it, reload the page:
+    the page finds the run (GET /api/runs), follows its progress, and Cancel stops it."""
+    url, work = server
+    d = browser
+    d.get(url + "/")
+    _ready(d)
+    _upload_dropsonde(d, work)
+    jid = _start_run(d, 50, 20000, {"fixed", "optimized"})
+    assert d.find_element("id", "btn-run").get_attribute("disabled")
+    d.refresh()
+    _ready(d)
+    _wait(d, lambda d: d.find_element("id", "run-progress").get_attribute("data-run") == jid,
+          "the page to re-attach")
+    assert d.find_element("css selector", f"#past-runs li[data-run='{jid}']")
+    assert not d.find_element("id", "btn-cancel-run").get_attribute("disabled")
+    d.find_element("id", "btn-cancel-run").click()
+    _wait(d, lambda d: d.find_element("id", "run-progress").get_attribute("data-state")
+          == "cancelled", "the cancel", 60)
+    assert "cancelled" in d.find_element("id", "run-stage").text
+    assert not d.find_element("id", "btn-run").get_attribute("disabled")
+    _wait(d, lambda d: d.find_elements("css selector",
+                                       f"#past-runs li[data-run='{jid}'][data-state='cancelled']"),
+          "the run listed as cancelled")
+    assert not (work / "studio-runs" / jid / "metrics.json").exists()
+
+
+@needs_chromium
+@pytest.mark.slow
+def test_dropsonde_run_result_layers_and_links(server, browser):
+    """Fly a small run (4 drops, fixed policy) on an uploaded dropsonde: the result layers are
+    on the map and can be switched off, the metrics table and the download links are there, and
+    the impacts file holds the 4 drops (a few minutes with the run's numba compilation)."""
+    url, work = server
+    d = browser
+    d.get(url + "/")
+    _ready(d)
+    _upload_dropsonde(d, work)
     jid = _start_run(d, 4, 2000, {"fixed"})
     _wait(d, lambda d: d.find_element("id", "run-progress").get_attribute("data-state")
-          in ("done", "failed"), "the run", 300)
+          in ("done", "failed"), "the run", 500)
     assert d.find_element("id", "run-progress").get_attribute("data-state") == "done", \
         d.find_element("id", "run-stage").text
     layers = _wait(d, lambda d: {b.get_attribute("data-layer") for b in d.find_elements(
         "css selector", "#result-layers input")}, "the result layers")
     assert {"release_box", "carp", "aim_point", "impacts:fixed", "cep:fixed"} <= layers, layers
-    n_impacts = len(d.find_elements("css selector", "path.result-impacts"))
-    assert n_impacts == 4
+    assert len(d.find_elements("css selector", "path.result-impacts")) == 4
+    assert len(d.find_elements("css selector", "path.result-cep")) == 2  # 50 % and 90 %
     d.find_element("css selector", "#result-layers input[data-layer='impacts:fixed']").click()
     assert not d.find_elements("css selector", "path.result-impacts")
     links = {a.get_attribute("data-file"): a.get_attribute("href")
@@ -467,22 +505,13 @@ def test_dropsonde_run_layers_links_reattach_and_cancel(server, browser):
 
     with urllib.request.urlopen(links["impacts.geojson"]) as r:
         gj = json.load(r)
-    assert len(gj["features"]) == 4
-    assert d.find_element("css selector", "#metrics-table tr[data-metric='cep50_m']")
-    assert d.find_element("css selector", f"#past-runs li[data-run='{jid}']")
-
-    # a longer run: reload the page while it goes, find it again, cancel it
-    jid2 = _start_run(d, 50, 20000, {"fixed", "optimized"})
-    d.refresh()
-    _ready(d)
-    _wait(d, lambda d: d.find_element("id", "run-progress").get_attribute("data-run") == jid2,
-          "the page to re-attach")
-    assert not d.find_element("id", "btn-cancel-run").get_attribute("disabled")
-    d.find_element("id", "btn-cancel-run").click()
-    _wait(d, lambda d: d.find_element("id", "run-progress").get_attribute("data-state")
-          == "cancelled", "the cancel", 60)
-    assert "cancelled" in d.find_element("id", "run-stage").text
-    assert not d.find_element("id", "btn-run").get_attribute("disabled")
+    assert sum(f["properties"].get("kind") == "impact" for f in gj["features"]) == 4
+    with urllib.request.urlopen(links["metrics.json"]) as r:
+        cep50 = json.load(r)["metrics"]["fixed"]["cep50_m"]
+    row = d.find_element("css selector", "#metrics-table tr[data-metric='cep50_m']")
+    assert float(row.find_elements("css selector", "td")[1].text) == pytest.approx(cep50, abs=0.05)
+    assert d.find_element("css selector", f"#past-runs li[data-run='{jid}'][data-state='done']")
+    _no_page_errors(d)
 
 
 @needs_chromium
