@@ -331,6 +331,12 @@ def test_draw_edit_undo_and_refuse(server, browser):
     near = np.asarray(cm.values)[max(i - 1, 0):i + 2, max(j - 1, 0):j + 2]
     assert np.min(np.abs(near - float(shown))) <= 0.5 / 255 + 1e-9, (shown, near)
     assert "cost-map value" in text
+
+    # corners clicked inside another shape go to the new polygon (the shape under them does not
+    # swallow the clicks)
+    _draw(d, [(-30, -20), (30, -20), (0, 25)])
+    _wait(d, lambda d: len(_shapes(d)) == 3, "the triangle inside the square")
+    assert _shapes(d)[2][0] == "high" and len(_shapes(d)[2][1]) == 3
     _no_page_errors(d)
 
 

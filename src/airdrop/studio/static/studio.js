@@ -333,7 +333,10 @@ function adoptShape(layer, level) {
     layer.on("pm:intersect", () => status("draw-status",
       "that corner would make the outline cross itself: the shape is kept as it was", true));
     layer.on("click", (ev) => {
-      if (map.pm.globalRemovalModeEnabled() || state.tool === "point") return;
+      // drawing (a corner inside another shape), removing and the impact-point tool pass the
+      // click on to the map
+      if (map.pm.globalDrawModeEnabled() || map.pm.globalRemovalModeEnabled() ||
+          state.tool === "point") return;
       L.DomEvent.stopPropagation(ev);
       select(layer);
     });
@@ -758,8 +761,9 @@ function showWindSummary(r) {
     for (const c of [a, b]) { const td = document.createElement("td"); td.textContent = c; tr.appendChild(td); }
     t.appendChild(tr);
   };
-  row("kind", r.kind);
-  for (const [q, v] of r.summary || []) row(q, String(v));
+  const summary = r.summary || [];
+  if (!summary.some(([q]) => q === "kind")) row("kind", r.kind);
+  for (const [q, v] of summary) row(q, String(v));
   if (r.qc) {
     row("quality control", `${r.qc.verdict || ""} (${(r.qc.items || []).length} notes)`, "qc");
     for (const it of r.qc.items || []) {
