@@ -164,6 +164,7 @@ function controlFor(field) {
 // "wind.file = 'x' is not allowed: must ..." -> "Wind file: 'x' is not allowed: must ..."
 function inPageWords(message, field, label) {
   let m = String(message);
+  if (m.toLowerCase().startsWith(label.toLowerCase())) return m;   // the server's own words
   if (field && m.startsWith(field)) m = m.slice(field.length).replace(/^\s*[=:]\s*/, "");
   return `${label}: ${m}`;
 }
