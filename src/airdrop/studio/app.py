@@ -44,7 +44,7 @@ from fastapi.exceptions import RequestValidationError
 from fastapi.responses import FileResponse, HTMLResponse, JSONResponse, Response
 from starlette.concurrency import run_in_threadpool
 
-from ..errors import InputError
+from ..errors import InputError, in_range
 from ..scenario import load_scenario, parse_scenario
 from .jobs import JobBusy, JobManager
 from .maps import MAP_SUFFIXES, MapStore, UploadTooLarge, safe_upload_name
@@ -344,6 +344,8 @@ def create_app(workdir: Path, *, tiles: str | None = None,
 
     @app.get("/api/wind/plot")
     def wind_plot(file: str, altitude_m: float | None = None):
+        if altitude_m is not None:
+            in_range("altitude_m", altitude_m, 0.0, 100_000.0)
         path = wind_store.wind_path(workdir, file)
         if not path.is_file():
             raise InputError("wind.file", file, "must name a wind file in the working folder")

@@ -71,7 +71,8 @@ def base_field(field: str) -> str:
     for prefix in ("scenario: ", "scenario:"):
         if field.startswith(prefix):
             field = field[len(prefix):]
-    return field.strip() or "scenario"
+    field = re.sub(r"\.(\d+)(?=\.|$)", r"[\1]", field.strip())  # pydantic's .0 -> [0]
+    return field or "scenario"
 
 
 def label(field: str) -> str:
