@@ -108,11 +108,15 @@ def strip_paths(text: str, roots=()) -> str:
     return _PATH_RE.sub(lambda m: Path(m.group(0).replace("\\", "/")).name or "…", text)
 
 
+def _paths(files):
+    return [f[1] if isinstance(f, tuple) else f for f in files]
+
+
 def redact_contents(text: str, files=()) -> str:
     """``text`` without any line of the given files (first 64 kB each) or any of their
     comma/space separated fields of 8 characters or more."""
     pieces = set()
-    for f in files:
+    for f in _paths(files):
         try:
             with open(f, "rb") as fh:
                 head = fh.read(65536).decode("utf-8", "replace")
@@ -154,13 +158,18 @@ def page_error(exc: Exception, *, roots=(), files=()) -> dict:
         with the exception's type (its text may hold server details).
     roots : sequence of path-like
         Folders whose absolute names are cut from the text (the working folder).
-    files : sequence of path-like
-        Files the request named: none of their lines appears in the answer.
+    files : sequence of path-like or of (field, path)
+        Files the request named: none of their lines appears in the answer; an error whose
+        field starts with one's file name is put on that file's scenario field.
     """
     if not isinstance(exc, InputError):
         return {"detail": f"The run failed inside airdrop ({type(exc).__name__}); the server's "
                           "log has the details", "field": "run"}
     field, allowed = base_field(exc.field), str(exc.allowed)
+    for f in files:  # a reader names the file ("x.csv: columns"): the control is its field
+        if isinstance(f, tuple) and re.match(re.escape(Path(f[1]).name) + r"(\b|$)", field):
+            field = f[0]
+            break
     if isinstance(exc, PageError):
         detail = str(exc)
     else:

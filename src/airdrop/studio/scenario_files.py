@@ -43,10 +43,11 @@ def file_refs(data):
                 yield path, node, k
 
 
-def confine_files(data: dict, workdir: Path, base: Path | None = None) -> list[Path]:
+def confine_files(data: dict, workdir: Path, base: Path | None = None) -> list[tuple]:
     """Check every file reference of ``data`` (relative to ``base``, default ``workdir``).
 
-    Returns the resolved paths of the files that exist (for error redaction).  Raises
+    Returns ``(field, path)`` of the files that exist, resolved (for error messages: their
+    lines are redacted, an error naming the file is put on its field).  Raises
     :class:`~airdrop.studio.paths.PathOutsideWorkdir` (HTTP 403) naming the field for one that
     leaves the working folder, a ``bundled:``/``builtin:`` name that is not one.
     """
@@ -60,11 +61,11 @@ def confine_files(data: dict, workdir: Path, base: Path | None = None) -> list[P
     for field, node, key in list(file_refs(data)):
         name = node[key]
         if field == "costmap.map" and name in BUILTIN_FILES:
-            found.append(Path(resolve_map_path(name)))
+            found.append((field, Path(resolve_map_path(name))))
             continue
         if name.startswith(BUNDLED_PREFIX):
             if field.startswith("wind."):
-                found.append(bundled_path(name))
+                found.append((field, bundled_path(name)))
                 continue
             raise PathOutsideWorkdir(field, name, "must be a file in the working folder")
         rel = name
@@ -72,7 +73,7 @@ def confine_files(data: dict, workdir: Path, base: Path | None = None) -> list[P
             rel = Path(os.path.relpath(base / name, workdir)).as_posix()
         full = confined(workdir, rel, suffixes=("",), field=field)
         if full.is_file():
-            found.append(full)
+            found.append((field, full))
     return found
 
 
