@@ -80,7 +80,8 @@ def test_uploaded_dropsonde_is_flown_and_drawn(tmp_path):
                         content=DROPSONDE.read_bytes())
         assert r.status_code == 200, r.text
         up = r.json()
-        assert up["file"] == f"winds/{DROPSONDE.name}" and up["kind"].startswith("dropsonde")
+        assert up["file"] == f"winds/{DROPSONDE.name}" and up["kind"] == "dropsonde"
+        assert up["gridded"] is False
         rows = dict(map(tuple, up["summary"]))
         assert rows["altitude levels"] == "2130"  # the netCDF's valid levels (ASPEN QC file)
         assert str(work) not in r.text and "/tmp" not in r.text

@@ -330,13 +330,13 @@ def create_app(workdir: Path, *, tiles: str | None = None,
 
         def validate(part: Path):
             try:
-                field = wind_store.read(part, time=time or None)
+                kind, field = wind_store.read(part, time=time or None)
             except InputError as exc:  # answered without the file's contents or its path
-                plain = InputError("wind.file", None, exc.allowed)
-                said = page_error(plain, roots=roots + (part.parent,), files=(part,))
-                raise PageError("wind.file", None, exc.allowed, message=(
-                    f"{fname} is not a wind file airdrop can read: {said['detail']}")) from None
-            return wind_store.describe_wind(field, ref, workdir)
+                said = page_error(PageError("wind.file", None, "", message=(
+                    f"{fname}: {exc.allowed}")), roots=roots + (part.parent,), files=(part,))
+                raise PageError("wind.file", None, exc.allowed,
+                                message=said["detail"]) from None
+            return wind_store.describe_wind(kind, field, ref, workdir)
 
         _, answer = await _upload(request, workdir / wind_store.WIND_FOLDER, fname,
                                   "wind upload", validate, overwrite=overwrite)

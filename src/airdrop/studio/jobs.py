@@ -191,11 +191,18 @@ class JobManager:
         write_text(staging / "job.json", json.dumps({"scenario": scenario,
                                                      "workdir": str(self.workdir)}))
         log = open(staging / "worker.log", "wb")
-        try:
+        try:  # -P: nothing in the working folder can shadow airdrop's modules
             job.proc = subprocess.Popen(
-                [sys.executable, "-m", "airdrop.studio.worker", str(staging)],
+                [sys.executable, "-P", "-m", "airdrop.studio.worker", str(staging)],
                 stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=log,
                 cwd=str(self.workdir), env=_worker_env(), start_new_session=True)
+        except OSError as exc:
+            job.state, job.stage = "failed", "failed"
+            job.error = {"detail": f"The run could not be started ({exc.strerror})",
+                         "field": "run"}
+            self._settle(job, staging)
+            job.finished.set()
+            return job
         finally:
             log.close()
         threading.Thread(target=self._follow, args=(job, staging, tuple(files)),
@@ -203,6 +210,15 @@ class JobManager:
         return job
 
     def _follow(self, job: Job, staging: Path, files) -> None:
+        try:
+            self._follow_events(job, staging, files)
+        except Exception as exc:  # the page must never see a run stuck "running"
+            job.state, job.stage = "failed", "failed"
+            job.error = page_error(exc)
+            self._settle(job, staging)
+            job.finished.set()
+
+    def _follow_events(self, job: Job, staging: Path, files) -> None:
         t0 = time.perf_counter()
         result, failure = None, None
         for line in job.proc.stdout:

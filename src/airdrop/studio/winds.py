@@ -61,16 +61,17 @@ def wind_path(workdir: Path, name: str) -> Path:
 
 
 def read(path: Path, *, time=None):
-    """Read a wind file as a :class:`~airdrop.wind.WindField` (kind sniffed)."""
+    """Read a wind file: ``(reader kind, WindField)``, the kind sniffed from the content
+    (one of :data:`airdrop.weather.KINDS`)."""
     from ..weather import detect_kind, read_wind
 
     with _LOCK:
         kind = detect_kind(path)
-        return read_wind(path, kind, time=time if kind in GRIDDED_KINDS else None)
+        return kind, read_wind(path, kind, time=time if kind in GRIDDED_KINDS else None)
 
 
-def describe_wind(field, ref: str, workdir: Path) -> dict:
-    """What ``POST /api/wind`` answers for a read wind field."""
+def describe_wind(kind: str, field, ref: str, workdir: Path) -> dict:
+    """What ``POST /api/wind`` answers for a wind field read by reader ``kind``."""
     from ..weather.summary import describe
 
     rows = []
@@ -83,9 +84,8 @@ def describe_wind(field, ref: str, workdir: Path) -> dict:
     if qc is not None and hasattr(qc, "to_dict"):
         qc_dict = qc.to_dict()
         qc_dict["source"] = Path(str(qc_dict.get("source", ref))).name
-    kind = str(dict(getattr(field, "source", {})).get("kind", field.kind))
-    return {"file": ref, "kind": kind, "summary": rows, "qc": qc_dict,
-            "plot": f"/api/wind/plot?file={ref}"}
+    return {"file": ref, "kind": kind, "gridded": kind in GRIDDED_KINDS, "summary": rows,
+            "qc": qc_dict, "plot": f"/api/wind/plot?file={ref}"}
 
 
 def list_winds(workdir: Path) -> dict:
@@ -111,5 +111,5 @@ def plot_png(path: Path, target: Path, title: str, altitude_m=None) -> None:
     from ..weather.summary import plot_wind
 
     with _LOCK:
-        field = read(path)
+        _, field = read(path)
         plot_wind(field, target, altitude_m=altitude_m, title=title)
