@@ -193,6 +193,13 @@ def test_scenario_files_are_confined(client, work, tmp_path):
             assert str(tmp_path) not in detail
     assert client.get("/api/runs").json()["runs"] == []
     assert _files(work) == before
+    # a file that is not there is named before a run starts
+    sc = _scenario(client)
+    sc["wind"] = {"kind": "file", "file": "winds/none.nc"}
+    detail = _refused(client.post("/api/run", json={"scenario": sc}), 400, "wind.file")
+    assert detail == ("Wind file: winds/none.nc is not a file in the working folder (upload "
+                      "it or correct the name)")
+    assert client.get("/api/runs").json()["runs"] == []
     # the plot endpoint too
     for name in ("winds/link.csv", "out/wind.csv", "../outside/wind.csv",
                  str(outside / "wind.csv"), "bundled:../scenario.py"):

@@ -32,7 +32,6 @@ JSON endpoint called without ``Content-Type: application/json``.
 from __future__ import annotations
 
 import html
-import json
 import os
 import tempfile
 from contextlib import asynccontextmanager
@@ -46,6 +45,7 @@ from starlette.concurrency import run_in_threadpool
 
 from ..errors import InputError, in_range
 from ..scenario import load_scenario, parse_scenario
+from . import winds as wind_store
 from .jobs import JobBusy, JobManager
 from .maps import MAP_SUFFIXES, MapStore, UploadTooLarge, safe_upload_name
 from .messages import PageError, page_error
@@ -54,7 +54,6 @@ from .preview import render_preview
 from .runs import default_costmap, default_scenario
 from .scenario_files import confine_files, rebase_files
 from .security import MAX_JSON_BYTES, Guard, RequestRefused, is_json, new_token, parse_json_body
-from . import winds as wind_store
 
 #: Largest accepted map or wind upload [bytes].
 MAX_UPLOAD_BYTES = 20 * 1024 * 1024
@@ -365,7 +364,7 @@ def create_app(workdir: Path, *, tiles: str | None = None,
     async def run(request: Request):
         body = await _json_object(request, "body")
         data = _scenario_of(body)
-        files = confine_files(data, workdir)
+        files = confine_files(data, workdir, must_exist=True)
         request.state.files = files
         sc = parse_scenario(data, "scenario")
         job = jobs.start(sc.model_dump(mode="json", exclude_none=True), name=sc.name,

@@ -43,14 +43,18 @@ def file_refs(data):
                 yield path, node, k
 
 
-def confine_files(data: dict, workdir: Path, base: Path | None = None) -> list[tuple]:
+def confine_files(data: dict, workdir: Path, base: Path | None = None, *,
+                  must_exist: bool = False) -> list[tuple]:
     """Check every file reference of ``data`` (relative to ``base``, default ``workdir``).
 
     Returns ``(field, path)`` of the files that exist, resolved (for error messages: their
     lines are redacted, an error naming the file is put on its field).  Raises
     :class:`~airdrop.studio.paths.PathOutsideWorkdir` (HTTP 403) naming the field for one that
-    leaves the working folder, a ``bundled:``/``builtin:`` name that is not one.
+    leaves the working folder, a ``bundled:``/``builtin:`` name that is not one; with
+    ``must_exist`` (before a run), an error for a file that is not
+    there (:class:`~airdrop.studio.messages.PageError`).
     """
+    from .messages import PageError, label
     from ..costmap.mapdata import BUILTIN_FILES, resolve_map_path
     from .paths import PathOutsideWorkdir, confined
     from .winds import BUNDLED_PREFIX, bundled_path
@@ -74,6 +78,10 @@ def confine_files(data: dict, workdir: Path, base: Path | None = None) -> list[t
         full = confined(workdir, rel, suffixes=("",), field=field)
         if full.is_file():
             found.append((field, full))
+        elif must_exist:
+            raise PageError(field, name, "must name a file in the working folder",
+                            message=f"{label(field)}: {name} is not a file in the working "
+                            "folder (upload it or correct the name)")
     return found
 
 

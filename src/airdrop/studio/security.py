@@ -164,8 +164,8 @@ def _walk(value, field: str) -> None:
 
 
 def parse_json_body(raw: bytes, field: str = "body"):
-    """Decode a JSON request body with the limits above; bad input raises :class:`~.messages.PageError`
-    (HTTP 400)."""
+    """Decode a JSON request body with the limits above; bad input raises
+    :class:`~airdrop.studio.messages.PageError` (HTTP 400)."""
     try:
         text = raw.decode("utf-8")
         data = json.loads(text or "null", parse_float=_float, parse_int=_int,
