@@ -186,10 +186,14 @@ def page_error(exc: Exception, *, roots=(), files=()) -> dict:
                 detail, field = sentence.format(*hit.groups()), f
                 break
         if detail is None:
+            words = _words(allowed.split("is not allowed:", 1)[-1])
             value = exc.value
             shown = ""
             if isinstance(value, (int, float)) and not isinstance(value, bool):
-                shown = f" {value:g}"
-            detail = f"{label(field)}{shown}: {_words(allowed)}"
+                shown = f" (got {value:g})"
+            if words.startswith("must "):
+                detail = f"{label(field)} {words}{shown}"
+            else:
+                detail = f"{label(field)}: {words}{shown}"
     detail = redact_contents(strip_paths(detail, roots), files)
     return {"detail": " ".join(detail.split()), "field": field}
