@@ -259,3 +259,23 @@ def test_failed_runs_say_why_without_leaking(tmp_path):
                                      "altitude"), s["error"]
         assert "planner." not in s["error"] and "z_inf" not in s["error"]
     assert not [p for p in (work / "studio-runs").iterdir() if p.name.startswith(".")]
+
+
+def test_wind_answer_carries_the_readers_qc_report(tmp_path):
+    """Readers that attach a QC report (``field.qc``, :class:`airdrop.quality.QCReport`) have
+    it answered as its ``to_dict``, with the file's name only; readers without one answer
+    ``null`` (the upload test above)."""
+    from airdrop.quality import QCReport
+    from airdrop.studio.winds import describe_wind, read
+
+    kind, field = read(DROPSONDE)
+    report = QCReport(str(tmp_path / "secret-folder" / DROPSONDE.name))
+    report.add("spike", "dropped", [1200.0, 1350.0], detail="two samples off the median")
+    field.qc = report
+    out = describe_wind(kind, field, f"winds/{DROPSONDE.name}", tmp_path)
+    assert out["qc"]["source"] == DROPSONDE.name
+    assert out["qc"]["items"] == [{"check": "spike", "action": "dropped", "count": 2,
+                                   "altitude_lo_m": 1200.0, "altitude_hi_m": 1350.0,
+                                   "detail": "two samples off the median"}]
+    assert out["qc"]["verdict"].startswith("repaired: 2 spike dropped")
+    assert "secret-folder" not in json.dumps(out)
