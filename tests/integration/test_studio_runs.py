@@ -230,10 +230,9 @@ def test_cancel_stops_the_worker_and_leaves_no_finished_folder(tmp_path):
     assert json.loads((root / jid / "run.json").read_text())["state"] == "cancelled"
 
 
-def test_failed_runs_say_why_without_leaking(tmp_path):
-    """A wind file whose first line is a planted token (issue 16: a failed run echoed it), and
-    a release too low for the planner's window: each run fails with the page's words on the
-    right field, no token, no server path."""
+def test_failed_run_says_why_without_leaking(tmp_path):
+    """A wind file whose first line is a planted token (issue 16: a failed run echoed it): the
+    run fails with the page's words on the wind file's field, no token, no server path."""
     work = tmp_path / "work"
     work.mkdir()
     secret = "PLANTED-" + secrets.token_hex(12)
@@ -248,17 +247,26 @@ def test_failed_runs_say_why_without_leaking(tmp_path):
         assert s["state"] == "failed" and s["field"] == "wind.file", s
         assert s["error"].startswith("Wind file") and "\n" not in s["error"]
         assert secret not in text and str(work) not in text and "/tmp" not in text
-
-        sc = _small(client, runs=2)
-        sc["release"]["altitude_m"] = 1050.0
-        sc["transition"] = {"altitude_m": 600.0}
-        jid = client.post("/api/run", json={"scenario": sc}).json()["id"]
-        s = _wait(client, jid)
-        assert s["state"] == "failed" and s["field"] == "release.altitude_m", s
-        assert s["error"].startswith("Release altitude must be above the highest transition "
-                                     "altitude"), s["error"]
-        assert "planner." not in s["error"] and "z_inf" not in s["error"]
     assert not [p for p in (work / "studio-runs").iterdir() if p.name.startswith(".")]
+
+
+def test_study_errors_read_in_the_page_words(tmp_path):
+    """The library's own refusal of a release too low for the planner's window (raised by
+    :func:`airdrop.study.run_study`, as in the worker) becomes the page's sentence."""
+    from airdrop.errors import InputError
+    from airdrop.scenario import parse_scenario
+    from airdrop.studio.messages import page_error
+    from airdrop.study import run_study
+
+    sc = parse_scenario({"release": {"altitude_m": 1050.0}, "transition": {"altitude_m": 600.0},
+                         "montecarlo": {"runs": 2, "policies": ["fixed"]}})
+    with pytest.raises(InputError) as exc:
+        run_study(sc, tmp_path)
+    said = page_error(exc.value, roots=[tmp_path])
+    assert said["field"] == "release.altitude_m"
+    assert said["detail"].startswith("Release altitude must be above the highest transition "
+                                     "altitude plus the canopy's inflation distance (")
+    assert "planner." not in said["detail"] and "z_inf" not in said["detail"]
 
 
 def test_wind_answer_carries_the_readers_qc_report(tmp_path):
