@@ -32,7 +32,6 @@ JSON endpoint called without ``Content-Type: application/json``.
 from __future__ import annotations
 
 import html
-import json
 import os
 import tempfile
 from contextlib import asynccontextmanager
@@ -44,8 +43,9 @@ from fastapi.exceptions import RequestValidationError
 from fastapi.responses import FileResponse, HTMLResponse, JSONResponse, Response
 from starlette.concurrency import run_in_threadpool
 
-from ..errors import InputError
+from ..errors import InputError, in_range
 from ..scenario import load_scenario, parse_scenario
+from . import winds as wind_store
 from .jobs import JobBusy, JobManager
 from .maps import MAP_SUFFIXES, MapStore, UploadTooLarge, safe_upload_name
 from .messages import PageError, page_error
@@ -54,7 +54,6 @@ from .preview import render_preview
 from .runs import default_costmap, default_scenario
 from .scenario_files import confine_files, rebase_files
 from .security import MAX_JSON_BYTES, Guard, RequestRefused, is_json, new_token, parse_json_body
-from . import winds as wind_store
 
 #: Largest accepted map or wind upload [bytes].
 MAX_UPLOAD_BYTES = 20 * 1024 * 1024
@@ -330,13 +329,13 @@ def create_app(workdir: Path, *, tiles: str | None = None,
 
         def validate(part: Path):
             try:
-                field = wind_store.read(part, time=time or None)
+                kind, field = wind_store.read(part, time=time or None)
             except InputError as exc:  # answered without the file's contents or its path
-                plain = InputError("wind.file", None, exc.allowed)
-                said = page_error(plain, roots=roots + (part.parent,), files=(part,))
-                raise PageError("wind.file", None, exc.allowed, message=(
-                    f"{fname} is not a wind file airdrop can read: {said['detail']}")) from None
-            return wind_store.describe_wind(field, ref, workdir)
+                said = page_error(PageError("wind.file", None, "", message=(
+                    f"{fname}: {exc.allowed}")), roots=roots + (part.parent,), files=(part,))
+                raise PageError("wind.file", None, exc.allowed,
+                                message=said["detail"]) from None
+            return wind_store.describe_wind(kind, field, ref, workdir)
 
         _, answer = await _upload(request, workdir / wind_store.WIND_FOLDER, fname,
                                   "wind upload", validate, overwrite=overwrite)
@@ -344,6 +343,8 @@ def create_app(workdir: Path, *, tiles: str | None = None,
 
     @app.get("/api/wind/plot")
     def wind_plot(file: str, altitude_m: float | None = None):
+        if altitude_m is not None:
+            in_range("altitude_m", altitude_m, 0.0, 100_000.0)
         path = wind_store.wind_path(workdir, file)
         if not path.is_file():
             raise InputError("wind.file", file, "must name a wind file in the working folder")
@@ -363,7 +364,7 @@ def create_app(workdir: Path, *, tiles: str | None = None,
     async def run(request: Request):
         body = await _json_object(request, "body")
         data = _scenario_of(body)
-        files = confine_files(data, workdir)
+        files = confine_files(data, workdir, must_exist=True)
         request.state.files = files
         sc = parse_scenario(data, "scenario")
         job = jobs.start(sc.model_dump(mode="json", exclude_none=True), name=sc.name,
