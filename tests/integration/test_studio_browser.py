@@ -385,7 +385,17 @@ def test_save_refuse_overwrite_confirm_and_unsaved_prompt(server, browser):
     _wait(d, lambda d: "saved" in (t := d.find_element("id", "file-status").text)
           and "not" not in t, "the overwrite")
     sc = load_scenario(target)
-    assert np.hypot(*sc.wind.velocity_ms[:2]) == pytest.approx(8.0, abs=1e-3)
+    # 8 m/s from 270 deg (the west) is air moving towards the east: [north, east] = [0, 8]
+    assert d.find_element("id", "wind-from").get_attribute("value") == "270"
+    np.testing.assert_allclose(sc.wind.velocity_ms, [0.0, 8.0, 0.0], atol=1e-3)
+    assert "TOWARDS: north 0.00 m/s, east 8.00 m/s" in d.find_element("id", "wind-towards").text
+
+    # the bundled dropsonde, picked from the list the server gives, with its profile plot
+    Select(d.find_element("id", "wind-kind")).select_by_value("bundled")
+    assert d.execute_script("return studio.scenarioDict().wind.file") == \
+        "bundled:p3_dropsonde_20200117.csv"
+    _wait(d, lambda d: d.find_element("id", "wind-plot").is_displayed(), "the bundled profile")
+    Select(d.find_element("id", "wind-kind")).select_by_value("constant")
 
     # unsaved changes: reloading the page asks first
     d.find_element("css selector", "#shape-list li").click()
