@@ -471,7 +471,17 @@ def test_reload_reattaches_to_a_running_job_and_cancels_it(server, browser):
     d.get(url + "/")
     _ready(d)
     _upload_dropsonde(d, work)
+    # a refused run: the message sits beside the box that caused it, under that box's label
+    runs = d.find_element("id", "run-runs")
+    runs.clear()
+    runs.send_keys("0")
+    d.find_element("id", "btn-run").click()
+    box = _wait(d, lambda d: d.find_elements("css selector", ".field-error[data-for='run-runs']"),
+                "the error beside Runs per policy")
+    assert box[0].text.startswith("Runs per policy") and "1" in box[0].text, box[0].text
+    assert not (work / "studio-runs").exists() or not any((work / "studio-runs").iterdir())
     jid = _start_run(d, 50, 20000, {"fixed", "optimized"})
+    assert not d.find_elements("css selector", ".field-error")
     assert d.find_element("id", "btn-run").get_attribute("disabled")
     d.refresh()
     _ready(d)
