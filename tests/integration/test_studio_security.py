@@ -221,7 +221,7 @@ def test_every_file_field_of_the_schema_is_confined():
             types = json.dumps(prop)
             text = re.sub(r"^kind = 'file'[^:]*:", "", text)  # options of a file, not names
             if (re.search(r"\bfile\b", text) and '"string"' in types
-                    and key not in ("format", "kind")):
+                    and key not in ("format", "kind", "qc")):  # a file's options
                 found.append(key)
     assert {"file", "slices", "map"} <= set(found)
     for key in found:

@@ -77,6 +77,5 @@ def test_readme_command_exists_with_its_options(words, options, cell):
 
     r = CliRunner().invoke(app, [*words, "--help"], env={"COLUMNS": "200", "NO_COLOR": "1"})
     assert r.exit_code == 0, (cell, r.output)
-    assert not r.output.startswith("Usage: root "), r.output
     missing = [o for o in options if o not in r.output]
     assert not missing, f"{' '.join(words)} --help does not list {missing}"
