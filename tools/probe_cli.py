@@ -219,12 +219,17 @@ def probes() -> list[Probe]:
         # interrupts (SIGINT, as Ctrl-C sends it)
         Probe("Ctrl-C in simulate", ["simulate", sl, "--impacts", "i.csv", "--runs",
               "1000000"], {sl: slow}, kind="interrupt",
-              interrupt_s=8, prepare=_old_files("i.csv"), check=_untouched("i.csv")),
+              interrupt_s=25, prepare=_old_files("i.csv"), check=_untouched("i.csv")),
         Probe("Ctrl-C in plan", ["plan", sl, "-o", "p.nc"], {sl: slow}, kind="interrupt",
-              interrupt_s=8, prepare=_old_files("p.nc"), check=_untouched("p.nc")),
+              interrupt_s=25, prepare=_old_files("p.nc"), check=_untouched("p.nc")),
+        Probe("Ctrl-C in montecarlo (process pool)", ["montecarlo", sl, "-o", "study",
+              "--samples", "300", "--runs", "400000", "--no-figures", "--overwrite"],
+              {sl: slow.replace("workers = 1", "workers = 2")}, kind="interrupt",
+              interrupt_s=40, prepare=_old_dir,
+              check=_untouched("study/metrics.json", "study/campaign.png")),
         Probe("Ctrl-C in montecarlo --workers 2", ["montecarlo", sl, "-o", "study",
-              "--workers", "2", "--samples", "300", "--runs", "400000", "--no-figures"],
-              {sl: slow}, kind="interrupt", interrupt_s=25, prepare=_old_dir,
+              "--workers", "2", "--samples", "300", "--runs", "400000", "--no-figures",
+              "--overwrite"], {sl: slow}, kind="interrupt", interrupt_s=40, prepare=_old_dir,
               check=_untouched("study/metrics.json", "study/campaign.png")),
     ]
     return p

@@ -322,7 +322,6 @@ def montecarlo(
 
     if slices is not None and slices.suffix != ".nc":
         raise InputError("--slices", str(slices), "must end in .nc")
-    check_output_folder("--out", out, overwrite)
     sc = load_scenario(scenario)
     mc = {k: v for k, v in (("runs", runs), ("seed", seed)) if v is not None}
     if policy or wind_error:
@@ -336,6 +335,7 @@ def montecarlo(
             update={"slices": str(slices.resolve())})})
     if samples is not None:
         sc = sc.model_copy(update={"planner": sc.planner.model_copy(update={"samples": samples})})
+    check_output_folder("--out", out, overwrite)  # before the study, which takes minutes
     with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
                   TimeElapsedColumn(), TimeRemainingColumn(), console=console,
                   transient=True) as bar:

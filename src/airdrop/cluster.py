@@ -102,8 +102,9 @@ class DaskExecutor:
             raise InputError("--workers", workers, "must be an integer >= 1")
         # no dashboard; the scheduler's small HTTP server (health, metrics) on a free loopback
         # port, so that two clusters on one machine do not compete for 8787
+        # preload: the workers run dask_setup below (they leave Ctrl-C to this process)
         kw = dict(n_workers=int(workers), threads_per_worker=1, processes=True,
-                  host="127.0.0.1", dashboard_address=None,
+                  host="127.0.0.1", dashboard_address=None, preload=["airdrop.cluster"],
                   scheduler_kwargs={"dashboard": False, "dashboard_address": "127.0.0.1:0"})
         kw.update(cluster_kw)
         cluster = LocalCluster(**kw)
@@ -183,6 +184,20 @@ class DaskExecutor:
     def __repr__(self):
         where = "local cluster" if self._cluster is not None else self.client.scheduler.address
         return f"DaskExecutor({where}, numba_threads={self.numba_threads})"
+
+
+def dask_setup(worker) -> None:
+    """Preload of the local cluster's worker processes: ignore Ctrl-C.
+
+    A terminal sends SIGINT to every process of the command; the ``airdrop`` process closes the
+    cluster (``executor_from_options`` on exit) and prints ``interrupted``, while workers that
+    took it too would each print a traceback of their own.
+    """
+    import signal
+    import threading
+
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 @contextmanager

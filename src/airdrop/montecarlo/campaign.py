@@ -173,13 +173,30 @@ def _fly_task(shared, item):
 _ROWS = list(inspect.signature(_fly).parameters).index("rows")
 
 
+def ignore_interrupts():
+    """Initializer of pool workers: Ctrl-C reaches the whole process group, and the parent
+    stops the pool (:func:`stop_pool`); a worker taking it too would print its own traceback."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
 def _worker_init():
+    ignore_interrupts()
     try:
         import numba
 
         numba.set_num_threads(1)  # one process per core: no oversubscription
     except Exception:  # noqa: BLE001 - only a performance setting
         pass
+
+
+def stop_pool(pool) -> None:
+    """Cancel a process pool's queued tasks and end its workers now (on Ctrl-C or an error),
+    instead of letting ``with ProcessPoolExecutor`` wait for every queued task."""
+    pool.shutdown(wait=False, cancel_futures=True)
+    for proc in list((getattr(pool, "_processes", None) or {}).values()):
+        proc.terminate()
 
 
 def default_workers() -> int:
@@ -273,13 +290,17 @@ def run_campaign(policies: dict, wind, spec: CampaignSpec | None = None, *, targ
         ctx = multiprocessing.get_context("spawn")
         with ProcessPoolExecutor(min(workers, len(tasks)), mp_context=ctx,
                                  initializer=_worker_init) as pool:
-            futures = {pool.submit(_fly, *args(name, i)): (name, i) for name, i in tasks}
-            for fut in as_completed(futures):
-                key = futures[fut]
-                out[key] = fut.result()
-                done += chunks[key[1]].size
-                if progress:
-                    progress(done, total)
+            try:
+                futures = {pool.submit(_fly, *args(name, i)): (name, i) for name, i in tasks}
+                for fut in as_completed(futures):
+                    key = futures[fut]
+                    out[key] = fut.result()
+                    done += chunks[key[1]].size
+                    if progress:
+                        progress(done, total)
+            except BaseException:
+                stop_pool(pool)
+                raise
     seconds = {"flight": time.perf_counter() - t0}
 
     impacts, metrics, warns = {}, {}, {}

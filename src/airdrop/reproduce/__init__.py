@@ -90,26 +90,34 @@ def _run_parallel(parts, quick, out, report, n) -> dict:
     import queue as queue_mod
     from concurrent.futures import ProcessPoolExecutor, wait
 
+    from ..montecarlo.campaign import ignore_interrupts, stop_pool
+
     ctx = multiprocessing.get_context("spawn")
     done, finished = {}, 0
     with ctx.Manager() as manager:
         q = manager.Queue()
-        with ProcessPoolExecutor(max_workers=n, mp_context=ctx) as pool:
-            futures = [pool.submit(_run_group, g, quick, str(out), q) for g in _groups(parts, n)]
-            pending = set(futures)
-            while pending:
-                try:
-                    kind, text, d, t = q.get(timeout=0.2)
-                except queue_mod.Empty:
-                    _, pending = wait(pending, timeout=0)
-                    continue
-                if kind == "stage":
-                    report(text, d, t)
-                else:
-                    finished += kind == "done"
-                    report(text, finished, len(parts))
-            for f in futures:
-                done.update(f.result())
+        with ProcessPoolExecutor(max_workers=n, mp_context=ctx,
+                                 initializer=ignore_interrupts) as pool:
+            try:
+                futures = [pool.submit(_run_group, g, quick, str(out), q)
+                           for g in _groups(parts, n)]
+                pending = set(futures)
+                while pending:
+                    try:
+                        kind, text, d, t = q.get(timeout=0.2)
+                    except queue_mod.Empty:
+                        _, pending = wait(pending, timeout=0)
+                        continue
+                    if kind == "stage":
+                        report(text, d, t)
+                    else:
+                        finished += kind == "done"
+                        report(text, finished, len(parts))
+                for f in futures:
+                    done.update(f.result())
+            except BaseException:  # Ctrl-C or a failed part: stop the others now
+                stop_pool(pool)
+                raise
     return {name: done[name] for name in parts}
 
 
