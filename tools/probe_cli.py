@@ -218,7 +218,7 @@ def probes() -> list[Probe]:
               kind="help:[montecarlo]"),
         # interrupts (SIGINT, as Ctrl-C sends it)
         Probe("Ctrl-C in simulate", ["simulate", sl, "--impacts", "i.csv", "--runs",
-              "1000000"], {sl: slow}, kind="interrupt",
+              "300000"], {sl: slow}, kind="interrupt",
               interrupt_s=25, prepare=_old_files("i.csv"), check=_untouched("i.csv")),
         Probe("Ctrl-C in plan", ["plan", sl, "-o", "p.nc"], {sl: slow}, kind="interrupt",
               interrupt_s=25, prepare=_old_files("p.nc"), check=_untouched("p.nc")),

@@ -93,6 +93,40 @@ def test_same_seed_same_numbers_with_two_workers(study, tmp_path):
     assert a == b
 
 
+def test_rerun_is_refused_and_overwrite_replaces_the_folder_whole(study, tmp_path):
+    """A rerun used to replace the study's files one by one (a --no-figures rerun kept the old
+    figures beside the new metrics); now it is refused, and --overwrite swaps in a whole new
+    folder.  metrics.json's scenario_toml is valid TOML for the same scenario."""
+    import shutil
+    import tomllib
+
+    from airdrop.scenario import load_scenario, parse_scenario
+
+    d, r = study
+    assert r.returncode == 0, r.stderr
+    out = tmp_path / "out"
+    shutil.copytree(d / "out", out)
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    assert "campaign.png" in before
+    r = run_cli("montecarlo", d / "s.toml", "-o", out, "--runs", "3")
+    assert r.returncode == 2 and "--overwrite" in r.stderr and "Traceback" not in r.stderr
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+    r = run_cli("montecarlo", d / "s.toml", "-o", out, "--runs", "3", "--no-figures",
+                "--overwrite")
+    assert r.returncode == 0, r.stderr
+    names = {p.name for p in out.iterdir()}
+    assert not names & {"campaign.png", "phi_d.png", "altitude_downrange.png"}
+    meta = json.loads((out / "metrics.json").read_text())
+    assert meta["runs"] == 3
+    with (out / "impacts.csv").open() as f:
+        assert len(list(csv.DictReader(f))) == 3 * 3  # three policies, three runs
+    sc = parse_scenario(tomllib.loads(meta["scenario_toml"]))
+    expected = load_scenario(d / "s.toml")
+    assert sc == expected.model_copy(update={"montecarlo": expected.montecarlo.model_copy(
+        update={"runs": 3})})
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]  # no temporary folder left
+
+
 @pytest.mark.parametrize("edit, field", [
     ("runs = 12", "montecarlo.runs"),
     ("release_area_m = [0.0, 340.0]", "montecarlo.release_area_m"),

@@ -110,3 +110,31 @@ def test_csv_has_one_row_per_run(tmp_path):
     assert len(lines) == n + 1
     assert lines[2] == "1,1.0,3,4,5"
     assert "component" in ds.dims  # the caller's dataset is left alone
+
+
+def test_stop_pool_does_not_wait_for_the_queued_tasks():
+    """On Ctrl-C, `with ProcessPoolExecutor` used to wait for every queued chunk of the
+    campaign (here 6 x 60 s on 2 workers: 3 minutes) before the interrupt got through."""
+    import multiprocessing
+    import time
+    from concurrent.futures import ProcessPoolExecutor
+
+    from airdrop.montecarlo.campaign import ignore_interrupts, stop_pool
+
+    t0 = time.perf_counter()
+    with pytest.raises(KeyboardInterrupt):
+        with ProcessPoolExecutor(2, mp_context=multiprocessing.get_context("spawn"),
+                                 initializer=ignore_interrupts) as pool:
+            futures = [pool.submit(time.sleep, 60) for _ in range(6)]
+            try:
+                while not any(f.running() for f in futures):
+                    time.sleep(0.05)
+                procs = list(pool._processes.values())
+                raise KeyboardInterrupt  # what the parent's wait raises on Ctrl-C
+            except BaseException:
+                stop_pool(pool)
+                raise
+    assert time.perf_counter() - t0 < 50  # start-up of two spawned workers, not 180 s
+    for p in procs:
+        p.join(10)  # terminated: a moment to exit, not the 60 s of its sleep
+    assert not any(p.is_alive() for p in procs)

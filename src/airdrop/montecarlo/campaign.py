@@ -194,8 +194,9 @@ def _worker_init():
 def stop_pool(pool) -> None:
     """Cancel a process pool's queued tasks and end its workers now (on Ctrl-C or an error),
     instead of letting ``with ProcessPoolExecutor`` wait for every queued task."""
+    procs = list((getattr(pool, "_processes", None) or {}).values())  # shutdown drops them
     pool.shutdown(wait=False, cancel_futures=True)
-    for proc in list((getattr(pool, "_processes", None) or {}).values()):
+    for proc in procs:
         proc.terminate()
 
 
