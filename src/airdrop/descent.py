@@ -36,7 +36,8 @@ class MainDescent:
     path : ndarray or None, shape (N, n + 1, 3)
         ``x, y, t`` at every level when recorded.
     status : ndarray of int, shape (N,)
-        0 ok, 2 left the wind domain, 4 stopped descending.
+        0 ok, 2 left the wind domain, 4 stopped descending, 8 diverged (a non-finite or runaway
+        state, see :data:`airdrop.core.dynamics.RUNAWAY_SPEED_MS`): its ``impact_xy`` is NaN.
     liouville_integral : ndarray, shape (N,)
         ``-int Tr(J) / vh dh`` from the start altitude to the ground (Eq. 34), so that
         ``log phi(start) = log phi(ground) - liouville_integral``.
@@ -51,8 +52,43 @@ class MainDescent:
     liouville_integral: np.ndarray
 
 
+#: Lane-steps (samples x altitude steps) each chunk of the kernel integrates per call: between
+#: calls Python runs, so Ctrl-C (KeyboardInterrupt) is seen within a fraction of a second.
+LANE_STEPS_PER_CALL = 1_000_000
+
 #: Largest wind-plane stack (one plane per half-level) built for a 3D grid [bytes].
 PLANES_MAX_BYTES = 512 * 2 ** 20
+
+
+#: Where the classical RK4's stability interval on the negative real axis ends: the amplification
+#: ``R(z) = 1 + z + z^2/2 + z^3/6 + z^4/24`` has ``|R(z)| <= 1`` for ``-2.785... <= z <= 0``.
+RK4_REAL_STABILITY = 2.785293563405282
+
+
+def rk4_step_limit_m(drag_coef, cd) -> float:
+    """Largest altitude step [m] at which the explicit RK4 of :func:`descend_main` is stable.
+
+    Parameters
+    ----------
+    drag_coef : array_like
+        ``rho S / (2 (m + m_a))`` [m-1] over the levels (its largest value is used: the
+        densest air, near the ground).
+    cd : array_like
+        Main drag coefficients of the samples (the largest is used).
+
+    Notes
+    -----
+    Linearized about steady descent (Eq. 31, relative velocity ``V`` nearly vertical, so
+    ``v_h ~ -|V|``), the velocity relaxation of Eq. (12) written with the altitude as the
+    independent variable, ``dV/dh = -k |V| V / v_h`` with ``k = C_d rho S / (2 (m + m_a))``, has
+    the Jacobian eigenvalues ``k`` (the two components across ``V``) and ``2 k`` (along ``V``:
+    ``d/dv_h (k v_h - g / v_h) = k + g / v_h^2 = 2 k`` at ``k v_h^2 = g``).  Integrating
+    downwards with step ``-dh`` puts ``z = -2 k dh`` on the negative real axis, so RK4 is stable
+    for ``dh <= 2.785 / (2 k)``.  For the Appendix B vehicle at sea level (k = 0.0858 m-1) that
+    is 16.2 m; the planner's 4 m is well inside, 20 m diverges.
+    """
+    k = float(np.max(drag_coef)) * float(np.max(cd))
+    return RK4_REAL_STABILITY / (2.0 * k)
 
 
 def altitude_levels(start_altitude_m: float, step_m: float) -> np.ndarray:
@@ -119,6 +155,13 @@ def descend_main(x_m, y_m, start_altitude_m: float, wind: WindField,
         lvl_k, lvl_f = np.arange(half.size, dtype=np.int64), np.zeros(0)
 
     cd = parameters.main_drag_coefficient
+    limit = rk4_step_limit_m(drag_coef, cd)
+    if dh > limit:
+        raise InputError("step_m", step_m,
+                         f"must be <= {limit:.3g} m, the explicit RK4 stability limit "
+                         "2.785 (m + m_a) / (rho S C_d) of the main canopy's velocity relaxation "
+                         f"(densest air, C_d up to {float(np.max(cd)):.4g}); larger steps "
+                         "diverge")
     cosd = np.cos(parameters.wind_direction_offset_rad)
     sind = np.sin(parameters.wind_direction_offset_rad)
     scale = parameters.wind_magnitude_scale
@@ -142,10 +185,17 @@ def descend_main(x_m, y_m, start_altitude_m: float, wind: WindField,
     # inputs (broadcast views) would compile the whole kernel a second time (~50 s)
     x, y, vx, vy, vh, cd, cosd, sind, scale = (np.array(a, dtype=float) for a in
                                                (x, y, vx, vy, vh, cd, cosd, sind, scale))
-    kernel.descend_main(x, y, vx, vy, vh, cd, cosd, sind, scale, float(dh), drag_coef, grav,
-                        lvl_k, lvl_f, grid, out, path, record_path,
-                        kernel.no_slices() if slices is None else slices)
+    slices = kernel.no_slices() if slices is None else slices
+    # in parts of whole blocks per chunk, each chunk visiting its blocks in the same order: the
+    # same numbers to the bit as one call, and Python sees an interrupt between the parts
+    per_chunk = kernel.blocks_per_chunk(n)
+    part = max(1, LANE_STEPS_PER_CALL // (kernel.BLOCK * (levels.size - 1)))
+    for p0 in range(0, max(per_chunk, 1), part):
+        kernel.descend_main(x, y, vx, vy, vh, cd, cosd, sind, scale, float(dh), drag_coef, grav,
+                            lvl_k, lvl_f, grid, out, path, record_path, slices, p0, p0 + part)
     status = out[:, 6].astype(int)
+    diverged = status == kernel.DIVERGED
+    out[diverged, :6] = np.nan
     status[~inside] = kernel.LEFT_WIND_DOMAIN
     if on_outside == "raise" and np.any(status == kernel.LEFT_WIND_DOMAIN):
         i = int(np.flatnonzero(status == kernel.LEFT_WIND_DOMAIN)[0])

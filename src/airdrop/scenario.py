@@ -24,7 +24,7 @@ from .costmap.spec import CostmapSpec, parse_costmap
 from .errors import InputError
 from .policy import FixedAltitude
 from .simulate import Release
-from .vehicle import Canopy, InflationModel, Vehicle
+from .vehicle import Canopy, InflationModel, Vehicle, steady_descent_rate
 from .wind import ConstantWind, GridWind, WindField, WindProfile
 
 BUNDLED_PREFIX = "bundled:"
@@ -35,8 +35,10 @@ class _Model(BaseModel):
 
 
 class CanopySpec(_Model):
-    drag_coefficient: float = Field(gt=0, description="C_d based on S = pi R^2 [-]")
-    radius_m: float = Field(gt=0, description="fully inflated radius [m]")
+    # physical bounds (issue 15): cargo canopies have C_d 0.4-1.5 and radii up to ~18 m (G-11:
+    # 30 m across); outside these no real drop is described and the descent can take for ever
+    drag_coefficient: float = Field(gt=0, le=3.0, description="C_d based on S = pi R^2 [-]")
+    radius_m: float = Field(ge=0.1, le=50.0, description="fully inflated radius [m]")
     apparent_mass_coefficient: float = Field(0.25, ge=0, le=10, description="k_a of Eq. (4)")
 
 
@@ -46,11 +48,28 @@ class InflationSpec(_Model):
     power: Literal[1, 2] = Field(1, description="1: radius law of Eq. (15); 2: Eq. (13)")
 
 
+#: Slowest steady main-canopy descent at sea level a scenario may describe [m s-1], Eq. (31):
+#: real cargo canopies land at 5-10 m s-1; slower than this a drop from 15 km needs hours of
+#: simulated time (a 1e-9 kg package ran for minutes).
+MIN_MAIN_DESCENT_RATE_MS = 1.0
+
+
 class VehicleSpec(_Model):
-    mass_kg: float = Field(1048.0, gt=0, description="package mass [kg]")
+    mass_kg: float = Field(1048.0, ge=1.0, le=50_000.0, description="package mass [kg]")
     main: CanopySpec = CanopySpec(drag_coefficient=1.0487, radius_m=9.75)
     drogue: CanopySpec = CanopySpec(drag_coefficient=0.6, radius_m=2.3)
     inflation: InflationSpec = InflationSpec()
+
+    @model_validator(mode="after")
+    def _descends(self):
+        v = float(steady_descent_rate(Canopy(**self.main.model_dump()), self.mass_kg, 0.0,
+                                      atm.ThesisAtmosphere()))
+        if v < MIN_MAIN_DESCENT_RATE_MS:
+            raise ValueError(f"vehicle.mass_kg = {self.mass_kg:g} is not allowed: with this main "
+                             f"canopy it descends at {v:.3g} m/s at sea level (Eq. 31); must "
+                             f"be >= {MIN_MAIN_DESCENT_RATE_MS:g} m/s (a heavier package or a "
+                             "smaller canopy)")
+        return self
 
     def build(self) -> Vehicle:
         i = self.inflation
@@ -305,11 +324,12 @@ class PlannerSpec(_Model):
 
 
 class SimulationSpec(_Model):
-    time_step_s: float = Field(0.1, gt=0, le=1.0, description="RK4 step [s] (thesis: 0.1 s)")
+    time_step_s: float = Field(0.1, ge=0.001, le=1.0,
+                               description="RK4 step [s] (thesis: 0.1 s)")
     runs: int = Field(1, ge=1, le=10_000_000, description="number of drops")
     seed: int = Field(0, ge=0, description="root seed of every random draw")
     perturb: bool = Field(False, description="draw uncertain parameters (else nominal)")
-    max_time_s: float | None = Field(None, gt=0, description="time limit [s]")
+    max_time_s: float | None = Field(None, gt=0, le=86_400.0, description="time limit [s]")
 
 
 class SiteSpec(_Model):

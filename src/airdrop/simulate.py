@@ -21,7 +21,18 @@ from .vehicle import Vehicle, steady_descent_rate
 from .wind import WindField
 
 STATUS_NAMES = {kernel.RUNNING: "running", kernel.LANDED: "landed",
-                kernel.LEFT_WIND_DOMAIN: "left wind domain", kernel.TIME_LIMIT: "time limit"}
+                kernel.LEFT_WIND_DOMAIN: "left wind domain", kernel.TIME_LIMIT: "time limit",
+                kernel.DIVERGED: "diverged"}
+
+#: Drop-steps the kernel integrates per call: between calls Python runs, so Ctrl-C
+#: (KeyboardInterrupt) is seen within a fraction of a second however long the drops take.  The
+#: drops are independent and the kernel restarts exactly where it stopped (state, phase and the
+#: global step index), so the numbers do not depend on it.
+DROP_STEPS_PER_CALL = 2_000_000
+
+#: Most time steps one drop may take (a fall of 10^6 s at 0.1 s): beyond it a scenario is not
+#: a drop (a package that hardly descends, a tiny step) and would run for hours.
+MAX_STEPS = 10_000_000
 PHASE_NAMES = {kernel.DROGUE: "drogue", kernel.INFLATING: "inflating", kernel.MAIN: "main"}
 
 
@@ -154,6 +165,11 @@ def simulate(release: Release, policy: TransitionPolicy, wind: WindField,
         max_time_s = 3.0 * top / v_main + 60.0
     positive("simulation.max_time_s", max_time_s)
     kmax = int(math.ceil(max_time_s / dt))
+    if kmax > MAX_STEPS:
+        raise InputError("simulation.max_time_s", max_time_s,
+                         f"with time_step_s = {dt:g} s it needs {kmax:.3g} steps per drop; must "
+                         f"be <= {MAX_STEPS:.0e} steps (a longer step, a shorter limit, or a "
+                         "package that descends faster)")
 
     wgrid = wind.kernel_grid()
     cosd = np.cos(parameters.wind_direction_offset_rad)
@@ -189,8 +205,13 @@ def simulate(release: Release, policy: TransitionPolicy, wind: WindField,
     warnings: list[str] = []
 
     def advance(z_dep, k0, k1):
-        kernel.run_drops(state, phase, status, t_dep, t_open, dep_alt, impact, z_dep, cd, cosd,
-                         sind, scale, *args, k0, k1, sps, hist, record_history)
+        step = max(1, DROP_STEPS_PER_CALL // max(1, int(np.sum(status == kernel.RUNNING))))
+        for a in range(k0, k1, step):
+            if not np.any(status == kernel.RUNNING):
+                break
+            kernel.run_drops(state, phase, status, t_dep, t_open, dep_alt, impact, z_dep, cd,
+                             cosd, sind, scale, *args, a, min(a + step, k1), sps, hist,
+                             record_history)
 
     z_dep = np.full(n, -np.inf)
     if policy.static:
@@ -228,6 +249,11 @@ def simulate(release: Release, policy: TransitionPolicy, wind: WindField,
         warnings.append(f"{int(slow.sum())} drop(s) deployed the main at a snatch speed so low "
                         f"that it takes {np.nanmax(t_open[slow]):.0f} s to open (Eq. 14); "
                         "deploy after the package has gathered speed")
+    diverged = status == kernel.DIVERGED
+    if diverged.any():
+        warnings.append(f"{int(diverged.sum())} drop(s) diverged (a non-finite or runaway state "
+                        f"at altitude {np.nanmax(state[diverged, 2]):.0f} m or below): no impact "
+                        "is reported for them (NaN, status 'diverged')")
     if np.any(status == kernel.TIME_LIMIT):
         warnings.append(f"{int(np.sum(status == kernel.TIME_LIMIT))} drop(s) had not landed "
                         f"after {max_time_s:g} s")

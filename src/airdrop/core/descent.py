@@ -20,6 +20,15 @@ of the block before the next stage, so the CPU overlaps the latency chains of in
 samples.  Blocks are grouped into ``NCHUNK`` fixed chunks, each owning its own partial slice
 arrays, so results do not depend on the number of threads.
 
+A caller may run the blocks of every chunk in parts (``part0 .. part1``, block offsets within
+each chunk), returning to Python between parts so that an interrupt is seen; each chunk still
+visits its blocks in the same order, so the partial sums, and the results, are the same to the
+bit as in one call.
+
+A lane whose state turns non-finite or faster than
+:data:`~airdrop.core.dynamics.RUNAWAY_SPEED_MS` is frozen at its last sound state, takes no more
+part in the slices and ends with status ``DIVERGED``.
+
 Slice modes (every ``stride`` steps, ``n_slices`` levels from the start altitude down):
 
 * ``MODE_NONE``: integrate only;
@@ -33,6 +42,8 @@ import math
 
 import numba as nb
 import numpy as np
+
+from .dynamics import DIVERGED, RUNAWAY_SPEED_MS
 
 OK = 0
 LEFT_WIND_DOMAIN = 2
@@ -50,7 +61,7 @@ NCHUNK = 4
 
 @nb.njit(cache=True, parallel=True)
 def descend_main(x0, y0, vx0, vy0, vh0, cd, wind_cos, wind_sin, wind_scale, dh, drag_coef, grav,
-                 lvl_k, lvl_f, wind, out, path, record, slices):
+                 lvl_k, lvl_f, wind, out, path, record, slices, part0=0, part1=1 << 62):
     """Integrate N main-canopy descents from a common altitude to the ground.
 
     Parameters
@@ -78,19 +89,29 @@ def descend_main(x0, y0, vx0, vy0, vh0, cd, wind_cos, wind_sin, wind_scale, dh, 
         ``(mode, stride, n_slices, mass, logphi_top, phi_ref, x_lo, inv_dx, y_lo, inv_dy,
         bounds, h_mass, h_phi, h_count)``, see the module docstring; ``bounds`` has shape
         ``(NCHUNK, n_slices, 4)``, the histograms ``(NCHUNK, n_slices, p, q)``.
+    part0, part1 : int
+        Only the blocks ``part0 .. part1 - 1`` of each chunk (see :func:`blocks_per_chunk`).
     """
     ax, ay, ah, w, uniform, origin, inv_spacing, clamp = wind
     n = x0.shape[0]
     nblocks = (n + BLOCK - 1) // BLOCK
     per_chunk = (nblocks + NCHUNK - 1) // NCHUNK
     for chunk in nb.prange(NCHUNK):
-        for blk in range(chunk * per_chunk, min(nblocks, (chunk + 1) * per_chunk)):
+        first = chunk * per_chunk
+        end = min(nblocks, first + min(per_chunk, part1))
+        for blk in range(first + part0, end):
             # np.int64: a prange index is unsigned, and a second integer type would compile
             # _block twice
             _block(np.int64(blk * BLOCK), np.int64(min(n, (blk + 1) * BLOCK)), np.int64(chunk),
                    x0, y0, vx0, vy0, vh0, cd, wind_cos, wind_sin, wind_scale, dh, drag_coef,
                    grav, lvl_k, lvl_f, ax, ay, w, uniform[0], uniform[1], origin[0],
                    origin[1], inv_spacing[0], inv_spacing[1], clamp, out, path, record, slices)
+
+
+def blocks_per_chunk(n):
+    """Blocks in each of the ``NCHUNK`` chunks for ``n`` samples (the ``part`` range)."""
+    nblocks = (n + BLOCK - 1) // BLOCK
+    return (nblocks + NCHUNK - 1) // NCHUNK
 
 
 @nb.njit(cache=True)
@@ -107,6 +128,8 @@ def _block(p0, p1, chunk, x0, y0, vx0, vy0, vh0, cd, wind_cos, wind_sin, wind_sc
     def cell(axis, n, uni, o, inv, v):
         if n == 1:
             return 0, 0.0, True
+        if v != v:  # NaN: no cell (int(NaN) would index anywhere)
+            return 0, 0.0, False
         if uni:
             s = (v - o) * inv
             fi = math.floor(s)
@@ -167,10 +190,10 @@ def _block(p0, p1, chunk, x0, y0, vx0, vy0, vh0, cd, wind_cos, wind_sin, wind_sc
               + c11 * w[k, i + 1, j + 1, 2])
         return wn, we, wu, okx and oky
 
-    def visit(level, st, m):
+    def visit(level, st, m, dead):
         if mode == MODE_BOUNDS:
             for b in range(m):
-                if mass[p0 + b] > 0.0:
+                if mass[p0 + b] > 0.0 and not dead[b]:
                     x = st[0, b]
                     y = st[1, b]
                     if x < bounds[chunk, level, 0]:
@@ -186,6 +209,8 @@ def _block(p0, p1, chunk, x0, y0, vx0, vy0, vh0, cd, wind_cos, wind_sin, wind_sc
             qbins = h_mass.shape[3]
             with_phi = h_phi.shape[0] == h_mass.shape[0] and h_phi.shape[1] == h_mass.shape[1]
             for b in range(m):
+                if dead[b]:
+                    continue
                 i = int(math.floor((st[0, b] - x_lo[level]) * inv_dx[level]))
                 j = int(math.floor((st[1, b] - y_lo[level]) * inv_dy[level]))
                 if i == pbins:
@@ -205,6 +230,8 @@ def _block(p0, p1, chunk, x0, y0, vx0, vy0, vh0, cd, wind_cos, wind_sin, wind_sc
     tmp = np.empty((7, m))
     ok = np.ones(m, dtype=np.bool_)
     descending = np.ones(m, dtype=np.bool_)
+    dead = np.zeros(m, dtype=np.bool_)
+    last = np.empty((7, m))
     wbuf = np.empty((3, m))
     cdl = cd[p0:p1]
     cs = wind_cos[p0:p1]
@@ -227,7 +254,7 @@ def _block(p0, p1, chunk, x0, y0, vx0, vy0, vh0, cd, wind_cos, wind_sin, wind_sc
             path[p, 0, 1] = y0[p]
             path[p, 0, 2] = 0.0
     if mode != MODE_NONE and n_slices > 0:
-        visit(0, st, m)
+        visit(0, st, m, dead)
     hs = -dh
     q = 0.5 * hs
     g = hs / 6.0
@@ -285,10 +312,21 @@ def _block(p0, p1, chunk, x0, y0, vx0, vy0, vh0, cd, wind_cos, wind_sin, wind_sc
                         tmp[cc, b] = st[cc, b] + f * kk[stage, cc, b]
         for cc in range(7):
             for b in range(m):
+                last[cc, b] = st[cc, b]
                 st[cc, b] += g * (kk[0, cc, b] + 2.0 * kk[1, cc, b] + 2.0 * kk[2, cc, b]
                                   + kk[3, cc, b])
         for b in range(m):
-            if not st[4, b] < -0.1:
+            if dead[b] or not (abs(st[2, b]) <= RUNAWAY_SPEED_MS
+                               and abs(st[3, b]) <= RUNAWAY_SPEED_MS
+                               and abs(st[4, b]) <= RUNAWAY_SPEED_MS
+                               and math.isfinite(st[0, b]) and math.isfinite(st[1, b])
+                               and math.isfinite(st[5, b]) and math.isfinite(st[6, b])):
+                # frozen at its last sound state (which the stages of a step start from, so
+                # the wind look-ups stay finite)
+                dead[b] = True
+                for cc in range(7):
+                    st[cc, b] = last[cc, b]
+            elif not st[4, b] < -0.1:
                 descending[b] = False
         if record:
             for b in range(m):
@@ -296,7 +334,7 @@ def _block(p0, p1, chunk, x0, y0, vx0, vy0, vh0, cd, wind_cos, wind_sin, wind_sc
                 path[p0 + b, k + 1, 1] = st[1, b]
                 path[p0 + b, k + 1, 2] = st[5, b]
         if mode != MODE_NONE and (k + 1) % stride == 0 and (k + 1) // stride < n_slices:
-            visit((k + 1) // stride, st, m)
+            visit((k + 1) // stride, st, m, dead)
     for b in range(m):
         p = p0 + b
         out[p, 0] = st[0, b]
@@ -308,6 +346,8 @@ def _block(p0, p1, chunk, x0, y0, vx0, vy0, vh0, cd, wind_cos, wind_sin, wind_sc
         out[p, 6] = OK if ok[b] else LEFT_WIND_DOMAIN
         if ok[b] and not descending[b]:
             out[p, 6] = NOT_DESCENDING
+        if dead[b]:
+            out[p, 6] = DIVERGED
         out[p, 7] = st[6, b]
 
 

@@ -4,6 +4,10 @@ Every drop advances in lock-step on the global step index ``k`` (time ``k * dt``
 transition policy above this layer can be queried for all drops at once at each sensor update.
 Drops are independent, so the result does not depend on how numba spreads them over threads.
 
+A drop whose state turns non-finite or faster than
+:data:`~airdrop.core.dynamics.RUNAWAY_SPEED_MS` stops at once with status ``DIVERGED`` (its
+last finite state kept), so a numerical runaway is never reported as an impact.
+
 Phases: ``DROGUE`` (drogue inflated from release, as the thesis assumes), ``INFLATING`` (drogue cut,
 main inflating over ``t0``, Eq. 13-15), ``MAIN`` (fully inflated main), then a terminal status.
 """
@@ -13,7 +17,7 @@ import math
 import numba as nb
 import numpy as np
 
-from .dynamics import G0, acceleration
+from .dynamics import DIVERGED, G0, acceleration, runaway
 from .inflation import opening_time, radius_and_rate
 from .tables import lerp_uniform
 from .wind_interp import blend, locate
@@ -191,6 +195,9 @@ def _run_one(p, state, phase, status, t_dep, t_open, dep_alt, impact, z_deploy, 
         else:
             s_new, ok = rk4(s, tau, dt, ph, t_open[p])
             ph_new = ph
+        if runaway(s_new[3], s_new[4], s_new[5], s_new[0], s_new[1], s_new[2]):
+            status[p] = DIVERGED
+            break
         if not ok:
             status[p] = LEFT_WIND_DOMAIN
             break
@@ -237,4 +244,4 @@ def empty_history():
 
 
 __all__ = ["run_drops", "DROGUE", "INFLATING", "MAIN", "RUNNING", "LANDED", "LEFT_WIND_DOMAIN",
-           "TIME_LIMIT", "HISTORY_COLUMNS", "empty_history", "G0"]
+           "TIME_LIMIT", "DIVERGED", "HISTORY_COLUMNS", "empty_history", "G0"]

@@ -27,6 +27,25 @@ import numba as nb
 #: Standard gravitational acceleration [m s-2].
 G0 = 9.80665
 
+#: A speed no parachute package reaches [m s-1] (three times the speed of sound; a HALO package
+#: in free fall at 10 km falls at about 100 m s-1, winds over 100 m s-1 are refused by the
+#: readers): a state faster than this, or non-finite, is a numerical runaway, and the kernels
+#: stop the trajectory with status :data:`DIVERGED` instead of reporting its numbers.
+RUNAWAY_SPEED_MS = 1000.0
+
+#: Status of a trajectory stopped for a non-finite or runaway state (every kernel).
+DIVERGED = 8
+
+
+@nb.njit(cache=True)
+def runaway(vx, vy, vh, x, y, h):
+    """True when the state is non-finite or a component of the velocity exceeds
+    :data:`RUNAWAY_SPEED_MS` (``not <=`` is also true for NaN)."""
+    if not (abs(vx) <= RUNAWAY_SPEED_MS and abs(vy) <= RUNAWAY_SPEED_MS
+            and abs(vh) <= RUNAWAY_SPEED_MS):
+        return True
+    return not (math.isfinite(x) and math.isfinite(y) and math.isfinite(h))
+
 
 @nb.njit(cache=True)
 def apparent_mass(ka, rho, radius):

@@ -21,6 +21,8 @@ import math
 import numba as nb
 import numpy as np
 
+from .dynamics import DIVERGED, runaway
+
 OK = 0
 OUT_OF_BOUNDS = 1
 LEFT_WIND_DOMAIN = 2
@@ -59,7 +61,8 @@ def shoot(x0, y0, vx0, vy0, vh0, cd, wind_cos, wind_sin, wind_scale, dh, drag_co
     out : ndarray, shape (N, 9)
         Written: ``x, y, t, vx, vy, vh, status, T, level`` at the level where the integration
         stopped (``status`` 0 reached ``stop_level``, 1 violated the bounds at ``level``, 2 left
-        the wind domain, 4 stopped descending; ``T`` the SLE integral from the start altitude).
+        the wind domain, 4 stopped descending, 8 (``DIVERGED``) stopped at a non-finite or runaway
+        state, the last sound one kept; ``T`` the SLE integral from the start altitude).
     """
     n = x0.shape[0]
     for p in nb.prange(n):
@@ -87,6 +90,8 @@ def _one(p, x0, y0, vx0, vy0, vh0, cd, wind_cos, wind_sin, wind_scale, dh, drag_
     def cell(axis, nn, uni, o, inv, v):
         if nn == 1:
             return 0, 0.0, True
+        if v != v:  # NaN: no cell (int(NaN) would index anywhere)
+            return 0, 0.0, False
         if uni:
             s = (v - o) * inv
             fi = math.floor(s)
@@ -152,6 +157,7 @@ def _one(p, x0, y0, vx0, vy0, vh0, cd, wind_cos, wind_sin, wind_scale, dh, drag_
     ry0 = ref_y[p]
     ok = True
     descending = True
+    diverged = False
     status = OK
     level = 0
     hs = -dh
@@ -194,11 +200,18 @@ def _one(p, x0, y0, vx0, vy0, vh0, cd, wind_cos, wind_sin, wind_scale, dh, drag_
                 for cc in range(7):
                     tmp[cc] = st[cc] + f * kk[stage, cc]
         for cc in range(7):
-            st[cc] += g * (kk[0, cc] + 2.0 * kk[1, cc] + 2.0 * kk[2, cc] + kk[3, cc])
+            tmp[cc] = st[cc] + g * (kk[0, cc] + 2.0 * kk[1, cc] + 2.0 * kk[2, cc] + kk[3, cc])
+        if runaway(tmp[2], tmp[3], tmp[4], tmp[0], tmp[1], tmp[5]) or not math.isfinite(tmp[6]):
+            diverged = True
+            break
+        for cc in range(7):
+            st[cc] = tmp[cc]
         if not st[4] < -0.1:
             descending = False
         level += 1
-    if not ok:
+    if diverged:
+        status = DIVERGED
+    elif not ok:
         status = LEFT_WIND_DOMAIN
     elif not descending:
         status = NOT_DESCENDING

@@ -35,6 +35,8 @@ def locate(axis, uniform, origin, inv_spacing, v, clamp_lo, clamp_hi):
     n = axis.shape[0]
     if n == 1:
         return 0, 0.0, True
+    if v != v:  # NaN (a diverged state): no cell; int(NaN) would index anywhere
+        return 0, 0.0, False
     if uniform:
         s = (v - origin) * inv_spacing
         fi = np.floor(s)

@@ -290,8 +290,19 @@ def run_campaign(policies: dict, wind, spec: CampaignSpec | None = None, *, targ
         warns[name] = [f"runs {chunks[i][0]}-{chunks[i][-1]}: {w}" for i, p in enumerate(parts)
                        for w in p[1]]
         xy = np.column_stack([ds.impact_x_m.values, ds.impact_y_m.values])
-        m = impact_metrics(xy, target_xy, exclusions=exclusions, regions=regions, roads=roads,
-                           ci=ci, seed=spec.seed)
+        # runs with no impact (diverged, time limit) have NaN impacts: left out and counted
+        landed = np.all(np.isfinite(xy), axis=1)
+        if not landed.any():
+            raise InputError(f"montecarlo ({name})", f"{n} runs",
+                             "no run reached the ground (statuses: "
+                             f"{sorted(set(ds.status.values.tolist()))}); nothing to measure")
+        m = impact_metrics(xy[landed], target_xy, exclusions=exclusions, regions=regions,
+                           roads=roads, ci=ci and landed.sum() >= 2, seed=spec.seed)
+        if not landed.all():
+            m["runs_without_impact"] = int((~landed).sum())
+            warns[name].append(f"{int((~landed).sum())} of {n} runs have no impact (status "
+                               f"{sorted(set(ds.status.values[~landed].tolist()))}); the "
+                               "metrics are over the other runs")
         m["mean_time_under_main_s"] = float(np.nanmean(ds.impact_time_s.values
                                                        - ds.transition_time_s.values))
         metrics[name] = m

@@ -68,7 +68,7 @@ from ..atmosphere import ThesisAtmosphere
 from ..core import shooting as kernel
 from ..core.dynamics import G0
 from ..core.wind_interp import wind_at_points
-from ..descent import _levels_on_axis, altitude_levels, descend_main
+from ..descent import _levels_on_axis, altitude_levels, descend_main, rk4_step_limit_m
 from ..errors import InputError, positive
 from ..uncertainty import Parameters
 from ..vehicle import Vehicle, steady_descent_rate
@@ -87,6 +87,9 @@ NEWTON_FIRST_ORDER = 10
 LAMBDA_UP, LAMBDA_DOWN, LAMBDA_MAX = 1.05, 1.25, 2.0
 
 _SHOOT, _CORRECT, _FINAL, _DONE = 0, 1, 2, 3
+
+#: Sample-steps per kernel call (see :meth:`_Shooter.run`).
+SAMPLE_STEPS_PER_CALL = 2_000_000
 
 
 class _Shooter:
@@ -110,6 +113,11 @@ class _Shooter:
         self.cos = np.cos(parameters.wind_direction_offset_rad)
         self.sin = np.sin(parameters.wind_direction_offset_rad)
         self.scale = parameters.wind_magnitude_scale
+        limit = rk4_step_limit_m(self.drag_coef, self.cd)
+        if self.dh > limit:
+            raise InputError("step_m", step_m, f"must be <= {limit:.3g} m, the explicit RK4 "
+                             "stability limit of the main canopy's velocity relaxation (see "
+                             "airdrop.descent.rk4_step_limit_m)")
         self.vh0 = -np.asarray(steady_descent_rate(vehicle.main, vehicle.mass_kg, levels[0],
                                                    atmosphere, self.cd), float)
         self.bound_half = np.ascontiguousarray(
@@ -129,12 +137,22 @@ class _Shooter:
         sc, cs, sn = self.scale[idx], self.cos[idx], self.sin[idx]
         vx = _lane(sc * (cs * w[:, 0] - sn * w[:, 1]))
         vy = _lane(sc * (sn * w[:, 0] + cs * w[:, 1]))
-        kernel.shoot(x, y, vx, vy, _lane(self.vh0[idx]), _lane(self.cd[idx]), _lane(cs),
-                     _lane(sn), _lane(sc), self.dh, self.drag_coef, self.grav, self.lvl_k,
-                     self.lvl_f, self.grid, _lane(np.broadcast_to(stop_level, (m,)), np.int64),
-                     _lane(np.broadcast_to(check_bounds, (m,)), np.bool_),
-                     _lane(self.tgt[idx, 0]), _lane(self.tgt[idx, 1]), self.bound_half, out)
+        vh0, cd = _lane(self.vh0[idx]), _lane(self.cd[idx])
+        stop = _lane(np.broadcast_to(stop_level, (m,)), np.int64)
+        check = _lane(np.broadcast_to(check_bounds, (m,)), np.bool_)
+        rx, ry = _lane(self.tgt[idx, 0]), _lane(self.tgt[idx, 1])
+        cs, sn, sc = _lane(cs), _lane(sn), _lane(sc)
+        # in parts (samples are independent): Python sees Ctrl-C between the calls
+        part = max(1, SAMPLE_STEPS_PER_CALL // max(1, self.nsteps))
+        for a in range(0, m, part):
+            b = min(m, a + part)
+            kernel.shoot(x[a:b], y[a:b], vx[a:b], vy[a:b], vh0[a:b], cd[a:b], cs[a:b], sn[a:b],
+                         sc[a:b], self.dh, self.drag_coef, self.grav, self.lvl_k, self.lvl_f,
+                         self.grid, stop[a:b], check[a:b], rx[a:b], ry[a:b], self.bound_half,
+                         out[a:b])
         out[~inside, kernel.STATUS] = kernel.LEFT_WIND_DOMAIN
+        # a runaway's last state is no position: NaN, so no solver step trusts it
+        out[out[:, kernel.STATUS] == kernel.DIVERGED, :kernel.STATUS] = np.nan
         return out
 
 
@@ -190,7 +208,7 @@ def _finish(s, tgt, conv, iters, left, evals, parameters, wind, top_altitude_m, 
         miss[idx] = np.hypot(*(d.impact_xy - tgt[idx]).T)
         sle[idx] = d.liouville_integral
         left[idx[d.status == kernel.LEFT_WIND_DOMAIN]] = True
-    conv = conv & ~left
+    conv = conv & ~left & np.isfinite(miss)
     return BVPResult(s, conv, iters, miss, sle, left, int(evals), time.perf_counter() - t0,
                      solver)
 

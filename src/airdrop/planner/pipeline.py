@@ -27,11 +27,20 @@ import numpy as np
 from ..distributions import ImpactDistribution
 from ..errors import InputError, positive
 from ..uncertainty import Parameters, Uncertainty
+from ..descent import descend_main
 from .bvp import BVPResult, solve_fast
 from .joint import Draw as _Draw
 from .joint import GroundSamples, SampleDesign, sample_design
 from .slices import (SliceLevels, Slices, bin_edges, chunk_bounds, chunk_histograms,
                      chunk_phi_reference, finish_slices, slice_levels)
+
+#: Converged BVP starts re-flown by :func:`verify_starts` at a finer altitude step, and the
+#: refinement factor and the largest miss accepted there [m]: the slices are binned on tens of
+#: metres, and the RK4 error at the default 4 m step is millimetres, so a metre means the
+#: solver's own integration is wrong (an unstable step, a broken miss).
+VERIFY_SAMPLES = 64
+VERIFY_REFINE = 8
+VERIFY_MISS_M = 1.0
 
 #: Samples per chunk (task) by default: large enough that a task's fixed costs (Python set-up of
 #: the batched BVP, shipping its histograms back) are small against its descents.
@@ -206,6 +215,27 @@ def _join_bvp(parts: list[BVPResult]) -> BVPResult:
                      parts[0].solver)
 
 
+def verify_starts(bvp: BVPResult, targets_xy, parameters: Parameters, wind, top_altitude_m,
+                  *, vehicle=None, atmosphere=None, step_m: float = 4.0,
+                  samples: int = VERIFY_SAMPLES, refine: int = VERIFY_REFINE) -> np.ndarray:
+    """Re-fly a sample of the converged starts at ``step_m / refine`` and return their full
+    (north and east) ground miss [m] from the targets.
+
+    The sample is every k-th converged start (fixed by N, no random draw), so a run and its
+    repetition check the same samples.  The finer integration is independent of the solver's
+    own step: an explicit RK4 that is unstable or inaccurate at ``step_m`` shows here.
+    """
+    idx = np.flatnonzero(bvp.converged)
+    if idx.size == 0:
+        return np.zeros(0)
+    idx = idx[np.unique(np.linspace(0, idx.size - 1, min(int(samples), idx.size)).astype(int))]
+    d = descend_main(bvp.start_xy[idx, 0], bvp.start_xy[idx, 1], top_altitude_m, wind,
+                     vehicle, parameters.take(idx), step_m=step_m / refine,
+                     atmosphere=atmosphere, on_outside="flag")
+    miss = np.hypot(*(d.impact_xy - np.asarray(targets_xy, float)[idx]).T)
+    return np.where(np.isfinite(miss), miss, np.inf)
+
+
 def plan(distribution: ImpactDistribution, wind, *, uncertainty: Uncertainty | None = None,
          vehicle=None, atmosphere=None, settings: PlannerSettings | None = None,
          progress=None, executor=None) -> PlanResult:
@@ -247,12 +277,17 @@ def plan(distribution: ImpactDistribution, wind, *, uncertainty: Uncertainty | N
     t = {"discretize": time.perf_counter() - t0, "bvp": 0.0, "slices": 0.0}
     job = _Job(design, levels, wind, vehicle, atmosphere, settings)
     solved, handles = [], []
-    for i, (part, handle) in enumerate(run(_solve_chunk, spans, job, keep=True)):
-        say(f"solving the boundary-value problems (chunk {i + 1} of {len(spans)})")
-        solved.append(part)
-        handles.append(handle)
-        for k in ("discretize", "bvp", "slices"):
-            t[k] += part.seconds[k]
+    try:
+        for i, (part, handle) in enumerate(run(_solve_chunk, spans, job, keep=True)):
+            say(f"solving the boundary-value problems (chunk {i + 1} of {len(spans)})")
+            solved.append(part)
+            handles.append(handle)
+            for k in ("discretize", "bvp", "slices"):
+                t[k] += part.seconds[k]
+    except InputError as exc:
+        if exc.field != "step_m":   # the descent's RK4 stability limit, named as set here
+            raise
+        raise InputError("planner.step_m", settings.step_m, exc.allowed) from None
     bvp = _join_bvp([c.bvp for c in solved])
     n = design.count
     if bvp.left_wind.any():
@@ -279,6 +314,14 @@ def plan(distribution: ImpactDistribution, wind, *, uncertainty: Uncertainty | N
                         f"(probability {lost:.2e}); they are left out of the slices")
     if not bvp.converged.any() or not np.isfinite(np.stack([c.phi_ref for c in solved])).any():
         raise InputError("planner", "no converged sample", "every BVP failed; nothing to bin")
+    check = verify_starts(bvp, samples.impact_xy, samples.parameters, wind, settings.z_max_m,
+                          vehicle=vehicle, atmosphere=atmosphere, step_m=settings.step_m)
+    check_miss = float(check.max()) if check.size else 0.0
+    if check_miss > VERIFY_MISS_M:
+        raise InputError("planner.step_m", settings.step_m,
+                         f"the BVP starts miss their targets by up to {check_miss:.3g} m when "
+                         f"re-flown at a {VERIFY_REFINE}x finer step (allowed "
+                         f"{VERIFY_MISS_M:g} m): use a smaller step")
     say("back-propagating and binning the slices")
     t2 = time.perf_counter()
     bounds = np.stack([c.bounds for c in solved])
@@ -303,5 +346,6 @@ def plan(distribution: ImpactDistribution, wind, *, uncertainty: Uncertainty | N
     t["total"] = time.perf_counter() - t0
     slices.attrs.update({"purpose": distribution.purpose, "seed": settings.seed,
                          "not_converged": int(bad.sum()),
+                         "bvp_check_miss_m": check_miss,
                          "chunk_samples": int(settings.chunk_samples)})
     return PlanResult(slices, samples, bvp, t, warnings)
