@@ -19,6 +19,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+import shapely
+import shapely.validation
 from matplotlib.path import Path as _MplPath
 
 from .errors import InputError, finite_array, increasing, positive
@@ -38,6 +40,11 @@ class Region:
         area = 0.5 * abs(np.dot(v[:, 0], np.roll(v[:, 1], 1)) - np.dot(v[:, 1], np.roll(v[:, 0], 1)))
         if area <= 0:
             raise InputError("region.vertices_xy", v.tolist(), "must enclose a non-zero area")
+        poly = shapely.Polygon(v)
+        if not poly.is_valid:
+            # a self-crossing outline: the shoelace area and the point test disagree on it
+            raise InputError("region.vertices_xy", v.tolist(), "must be a valid polygon "
+                             f"({shapely.validation.explain_validity(poly)})")
         self.area_m2 = float(area)
 
     @classmethod

@@ -104,8 +104,14 @@ def zones_cost(spec: CostmapSpec, md: MapData, grid: Grid) -> np.ndarray:
         value = getattr(spec.levels, level)
         for i, z in enumerate(spec.zones):
             if z.level == level:
-                out[polygon_mask(grid, to_local(spec, md, z.polygon,
-                                                f"zones[{i}].polygon"))] = value
+                m = polygon_mask(grid, to_local(spec, md, z.polygon, f"zones[{i}].polygon"))
+                if not m.any():
+                    raise InputError(f"costmap.zones[{i}].polygon", z.name or z.polygon,
+                                     "covers no cell of the grid (north "
+                                     f"{grid.x_min:.0f}..{grid.x_max:.0f} m, east "
+                                     f"{grid.y_min:.0f}..{grid.y_max:.0f} m): zones must "
+                                     "overlap the grid (check costmap.extent and crs)")
+                out[m] = value
     return out
 
 

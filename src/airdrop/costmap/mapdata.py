@@ -186,6 +186,13 @@ def load_map(path, origin=None) -> MapData:
 
 def _build(roads, areas, origin, source, osm) -> MapData:
     allpts = np.concatenate([c for _, c, *_ in roads] + [c for _, c, _ in areas])
+    bad = ~(np.isfinite(allpts).all(axis=1) & (np.abs(allpts[:, 0]) <= 180.0)
+            & (np.abs(allpts[:, 1]) <= 90.0))
+    if bad.any():
+        lon, lat = allpts[np.flatnonzero(bad)[0]]
+        raise InputError("costmap.map", source, f"has {int(bad.sum())} vertices out of range "
+                         f"(first [lon, lat] = [{lon:g}, {lat:g}]): coordinates must be finite "
+                         "with longitude in [-180, 180] and latitude in [-90, 90] deg")
     lo = allpts.min(axis=0)
     hi = allpts.max(axis=0)
     bounds = (float(lo[0]), float(lo[1]), float(hi[0]), float(hi[1]))

@@ -55,6 +55,11 @@ class FixedSlices(NamedTuple):
     inside: np.ndarray | None
 
 
+#: Layout version of :meth:`SliceTable.to_npz` files (the ``format_version`` array; files
+#: without it are version 1).
+NPZ_FORMAT_VERSION = 1
+
+
 class SliceTable:
     """Slices ``phi_xy^i`` [m-2] on per-altitude uniform grids.
 
@@ -89,6 +94,9 @@ class SliceTable:
                              "(L, p + 1), (L, q + 1), (L, p, q)")
         if np.any(d < 0):
             raise ValueError("slices.density: must be >= 0")
+        if not np.any(d > 0):
+            raise ValueError("slices.density: zero everywhere; must carry some probability "
+                             "(re-run airdrop plan)")
         if n > 1:
             step = np.diff(alt)
             if not (np.all(step > 0) or np.all(step < 0)):
@@ -128,10 +136,37 @@ class SliceTable:
 
     @classmethod
     def from_npz(cls, path) -> "SliceTable":
-        """Read a table written by :meth:`to_npz` (no pickles are loaded)."""
-        with np.load(path, allow_pickle=False) as f:
-            purpose = str(f["purpose"][()]) if "purpose" in f.files else "inverse_cost"
-            return cls(f["altitude_m"], f["x_edges_m"], f["y_edges_m"], f["density"], purpose)
+        """Read a table written by :meth:`to_npz` (no pickles are loaded), validated: a file
+        that is missing, unreadable, lacks an array, has another ``format_version`` or holds
+        bad arrays raises ``ValueError`` with one line saying which."""
+        name = os.fspath(path)
+        if not os.path.isfile(name):
+            raise ValueError(f"slices = {name!r}: must be an existing .npz slice table")
+        with open(name, "rb") as fh:   # ours to close, whatever np.load makes of it
+            try:
+                f = np.load(fh, allow_pickle=False)
+                files = f.files
+            except Exception as exc:  # noqa: BLE001 - any unreadable file: the same one line
+                raise ValueError(f"slices = {name!r}: must be a .npz slice table (cannot read "
+                                 f"it: {type(exc).__name__})") from None
+            keys = ("altitude_m", "x_edges_m", "y_edges_m", "density")
+            missing = [k for k in keys if k not in files]
+            if missing:
+                raise ValueError(f"slices = {name!r}: must be a slice table from airdrop plan "
+                                 f"--onboard: it has no {', '.join(missing)}")
+            try:
+                version = int(f["format_version"][()]) if "format_version" in files else 1
+                purpose = str(f["purpose"][()]) if "purpose" in files else "inverse_cost"
+                arrays = [f[k] for k in keys]
+            except Exception as exc:  # noqa: BLE001 - a truncated member
+                raise ValueError(f"slices = {name!r}: a damaged .npz slice table "
+                                 f"({type(exc).__name__})") from None
+            finally:
+                f.close()
+        if version != NPZ_FORMAT_VERSION:
+            raise ValueError(f"slices.format_version = {version}: this airdrop reads version "
+                             f"{NPZ_FORMAT_VERSION}")
+        return cls(*arrays, purpose)
 
     def to_npz(self, path) -> str:
         """Write ``altitude_m, x_edges_m, y_edges_m, density, purpose`` to ``path`` (.npz),
@@ -143,7 +178,8 @@ class SliceTable:
             with os.fdopen(fd, "wb") as fh:
                 np.savez(fh, altitude_m=self.altitude_m, x_edges_m=self.x_edges_m,
                          y_edges_m=self.y_edges_m, density=self.density,
-                         purpose=np.array(self.purpose))
+                         purpose=np.array(self.purpose),
+                         format_version=np.array(NPZ_FORMAT_VERSION))
             os.replace(tmp, path)
         except BaseException:
             if os.path.exists(tmp):

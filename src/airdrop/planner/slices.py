@@ -36,6 +36,15 @@ from .joint import GroundSamples
 
 ESTIMATORS = ("mass", "thesis")
 
+#: Version of the slices file layout, written as the ``slices_format_version`` attribute and
+#: checked by :func:`open_slices` (files from before the attribute, which carry
+#: ``airdrop_version``, are version 1).
+SLICES_FORMAT_VERSION = 1
+
+#: The variables of a slices file and their dimensions.
+_LAYOUT = {"density": ("altitude_m", "i", "j"), "x_edges_m": ("altitude_m", "i_edge"),
+           "y_edges_m": ("altitude_m", "j_edge")}
+
 
 @dataclass
 class Slices:
@@ -86,6 +95,7 @@ class Slices:
             coords={"altitude_m": self.altitude_m},
             attrs={**{k: _attr(v) for k, v in self.attrs.items()},
                    "airdrop_version": __version__,
+                   "slices_format_version": SLICES_FORMAT_VERSION,
                    "frame": "x north, y east, altitude above ground positive up"})
         return ds
 
@@ -114,13 +124,87 @@ def _attr(v):
 
 
 def open_slices(path) -> Slices:
-    """Read slices written by :meth:`Slices.save`."""
+    """Read slices written by :meth:`Slices.save`, validated.
+
+    Raises
+    ------
+    InputError
+        One line naming what is wrong: no such file, not a readable netCDF file, not a slices
+        file (missing variables, e.g. a cost map), an unknown ``slices_format_version``,
+        transposed or mis-shaped arrays, non-finite or negative densities, edges or altitudes
+        out of order, or densities that are zero everywhere (no probability to fly to).
+    """
+    import os
+
     import xarray as xr
 
-    with xr.open_dataset(path) as ds:
-        ds = ds.load()
-    return Slices(ds.altitude_m.values, ds.x_edges_m.values, ds.y_edges_m.values,
-                  ds.density.values, dict(ds.attrs))
+    name = os.fspath(path)
+    if not os.path.isfile(name):
+        raise InputError("slices", name, "must be an existing slices file from airdrop plan "
+                         "(.nc)")
+    try:
+        with xr.open_dataset(name) as ds:
+            ds = ds.load()
+    except Exception as exc:  # noqa: BLE001 - any unreadable file gets the same one line
+        raise InputError("slices", name, "must be a netCDF slices file from airdrop plan "
+                         f"(cannot read it: {type(exc).__name__})") from None
+    missing = [v for v in (*_LAYOUT, "altitude_m") if v not in ds.variables]
+    if missing:
+        hint = " (this looks like a cost map)" if "cost" in ds.variables else ""
+        raise InputError("slices", name, "must be a slices file from airdrop plan: it has no "
+                         f"{', '.join(missing)}{hint}")
+    version = ds.attrs.get("slices_format_version")
+    if version is None and "airdrop_version" not in ds.attrs:
+        raise InputError("slices", name, "must be a slices file from airdrop plan: it has no "
+                         "slices_format_version (or airdrop_version) attribute")
+    if version is not None and str(version) != str(SLICES_FORMAT_VERSION):
+        raise InputError("slices.slices_format_version", version,
+                         f"this airdrop reads version {SLICES_FORMAT_VERSION}; re-run airdrop "
+                         "plan")
+    for var, dims in _LAYOUT.items():
+        if ds[var].dims != dims:
+            raise InputError(f"slices.{var}", f"dimensions {ds[var].dims}",
+                             f"must be {dims} (transposed or not written by airdrop plan)")
+    s = Slices(np.asarray(ds.altitude_m.values, float), np.asarray(ds.x_edges_m.values, float),
+               np.asarray(ds.y_edges_m.values, float), np.asarray(ds.density.values, float),
+               dict(ds.attrs))
+    check_slices(s)
+    return s
+
+
+def check_slices(s: Slices) -> Slices:
+    """Validate the arrays of a slice set (shapes, finite values, order); see
+    :func:`open_slices`.  Returns ``s``."""
+    alt, xe, ye, d = s.altitude_m, s.x_edges_m, s.y_edges_m, s.density
+    n = alt.size
+    if alt.ndim != 1 or n == 0:
+        raise InputError("slices.altitude_m", f"shape {alt.shape}", "must be (L,) with L >= 1")
+    if d.ndim != 3 or d.shape[0] != n or xe.shape != (n, d.shape[1] + 1) or \
+            ye.shape != (n, d.shape[2] + 1) or min(d.shape[1:]) < 1:
+        raise InputError("slices", f"altitude {alt.shape}, x_edges {xe.shape}, y_edges "
+                         f"{ye.shape}, density {d.shape}",
+                         "shapes must be (L,), (L, p + 1), (L, q + 1), (L, p, q)")
+    for field_name, a in (("altitude_m", alt), ("x_edges_m", xe), ("y_edges_m", ye),
+                          ("density", d)):
+        bad = ~np.isfinite(a)
+        if bad.any():
+            raise InputError(f"slices.{field_name}", f"{int(bad.sum())} non-finite values",
+                             "must all be finite")
+    if np.any(d < 0):
+        raise InputError("slices.density", float(d.min()), "must be >= 0 [m-2]")
+    for field_name, e in (("x_edges_m", xe), ("y_edges_m", ye)):
+        if np.any(np.diff(e, axis=1) <= 0):
+            raise InputError(f"slices.{field_name}", "edges out of order",
+                             "must increase strictly along each slice")
+    if n > 1:
+        step = np.diff(alt)
+        if not (np.all(step > 0) or np.all(step < 0)):
+            raise InputError("slices.altitude_m", "not monotonic", "must be strictly monotonic")
+    if not np.any(d > 0):
+        raise InputError("slices.density", "zero everywhere",
+                         "must carry some probability: re-run airdrop plan (an optimized "
+                         "policy has nothing to aim at)")
+    return s
 
 
 @dataclass(frozen=True)
