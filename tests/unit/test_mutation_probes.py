@@ -1,0 +1,81 @@
+"""Tests that kill the single-line bugs a hand-made mutation probe found surviving (issue 15):
+slice bin areas with the x bin count on both axes (every test had square bins), exclusion hits
+counting only the last region (every test had one), the onboard inflation drift taking the wind
+at ``g + z_inf`` instead of ``g + z_inf / 2`` (no sheared-wind check).  The BVP's 2-D miss is in
+``test_guards.py`` (a 3D-wind re-descent of the returned starts)."""
+
+import numpy as np
+import pytest
+
+import airdrop as ad
+from airdrop.distributions import Gaussian, ImpactDistribution, Region
+from airdrop.montecarlo import impact_metrics
+from airdrop.onboard import OnboardConfig, SliceTable, WindColumn
+from airdrop.onboard.engine import Engine
+from airdrop.planner import PlannerSettings, plan
+
+
+def test_non_square_bins_integrate_to_the_probability_in_the_slices():
+    """Mass estimator: a slice's density times each bin's area (from its own edges, north bins
+    times east bins of different sizes) sums to the probability carried by the converged samples
+    (the Liouville flow conserves it, thesis Eq. 34), on every slice."""
+    dist = ImpactDistribution([Gaussian((0.0, 1300.0), ((4e4, 0.0), (0.0, 1e5)))])
+    r = plan(dist, ad.ConstantWind((1.0, 6.0, 0.0)),
+             settings=PlannerSettings(samples=4000, z_max_m=600.0, z_min_m=520.0, bins=(24, 7),
+                                      seed=2))
+    s = r.slices
+    assert s.density.shape[1:] == (24, 7)
+    area = np.diff(s.x_edges_m, axis=1)[:, :, None] * np.diff(s.y_edges_m, axis=1)[:, None, :]
+    # the bins are not square: the east bins are much wider than the north ones
+    assert np.all(np.diff(s.y_edges_m, axis=1).mean(1) > 2 * np.diff(s.x_edges_m, axis=1).mean(1))
+    total = (s.density * area).sum(axis=(1, 2))
+    np.testing.assert_allclose(total, s.attrs["probability_in_slices"], rtol=1e-9)
+
+
+def test_exclusion_hits_count_impacts_in_any_of_several_regions():
+    """Table 5.1's "hits in exclusion regions" with two regions (one overlapping a third): an
+    impact counts once, in whichever region it falls."""
+    a = Region.rectangle(0, 10, 0, 10)
+    b = Region.rectangle(100, 110, 0, 10)
+    c = Region.rectangle(5, 15, 0, 10)                  # overlaps a
+    imp = np.array([[1, 1], [2, 2], [3, 3],             # in a
+                    [101, 1], [105, 5],                 # in b
+                    [7, 5],                             # in a and c
+                    [50, 50], [-5, 0]], float)          # nowhere
+    assert impact_metrics(imp, (0, 0), exclusions=[a, b], ci=False)["exclusion_hits"] == 6
+    assert impact_metrics(imp, (0, 0), exclusions=[b, a], ci=False)["exclusion_hits"] == 6
+    assert impact_metrics(imp, (0, 0), exclusions=[a, b, c], ci=False)["exclusion_hits"] == 6
+    assert impact_metrics(imp, (0, 0), exclusions=[c], ci=False)["exclusion_hits"] == 1
+
+
+def _table():
+    alt = np.arange(1000.0, 239.0, -4.0)
+    xe = np.repeat(np.linspace(-1500.0, 1500.0, 31)[None], alt.size, 0)
+    ye = np.repeat(np.linspace(-1500.0, 1500.0, 31)[None], alt.size, 0)
+    return SliceTable(alt, xe, ye, np.ones((alt.size, 30, 30)) * 1e-7)
+
+
+@pytest.mark.parametrize("predictor", ["quasi_steady", "numerical"])
+def test_inflation_drift_takes_the_wind_half_way_through_the_inflation(predictor):
+    """During the inflation the package falls ``z_inf`` in ``t_inf`` (thesis Ch. 3): in a wind
+    linear in altitude, ``w(h) = a + b h``, the mean wind over the layer ``[g, g + z_inf]`` is
+    exactly ``w(g + z_inf / 2)``, and the predicted position moves by that times ``t_inf``."""
+    h = np.array([0.0, 3000.0])
+    a_n, b_n, a_e, b_e = 1.0, 0.004, 3.0, 0.01          # 12 and 30 m/s of shear over 3 km
+    wind = WindColumn(h, a_n + b_n * h, a_e + b_e * h)
+    kw = dict(table=_table(), wind=wind, z_inf_m=130.0, predictor=predictor)
+    with_inf = Engine(OnboardConfig(inflation_time_s=5.8, **kw))
+    without = Engine(OnboardConfig(inflation_time_s=0.0, **kw))
+    pos = np.array([[0.0, 0.0, 2500.0], [200.0, -100.0, 1800.0]])
+    vel = np.array([[1.0, 3.0, -30.0], [1.5, 4.0, -25.0]])
+    g = with_inf.grid
+    mid = g + 0.5 * 130.0
+    expect_n, expect_e = (a_n + b_n * mid) * 5.8, (a_e + b_e * mid) * 5.8
+    d = with_inf._grid_positions(pos, vel, True) - without._grid_positions(pos, vel, True)
+    np.testing.assert_allclose(d[0], np.broadcast_to(expect_n, d[0].shape), atol=1e-9)
+    np.testing.assert_allclose(d[1], np.broadcast_to(expect_e, d[1].shape), atol=1e-9)
+    zc = np.broadcast_to(g[::7], (2, g[::7].size))
+    x1, y1 = with_inf._positions(pos, vel, zc, True)
+    x0, y0 = without._positions(pos, vel, zc, True)
+    np.testing.assert_allclose(x1 - x0, (a_n + b_n * (zc + 65.0)) * 5.8, atol=1e-9)
+    np.testing.assert_allclose(y1 - y0, (a_e + b_e * (zc + 65.0)) * 5.8, atol=1e-9)
