@@ -139,7 +139,9 @@ def test_npz_round_trip_and_from_slices(tmp_path):
         np.testing.assert_array_equal(getattr(back, k), getattr(table, k))
     assert back.purpose == "distribution"
     with np.load(path, allow_pickle=False) as f:
-        assert set(f.files) == {"altitude_m", "x_edges_m", "y_edges_m", "density", "purpose"}
+        assert set(f.files) == {"altitude_m", "x_edges_m", "y_edges_m", "density", "purpose",
+                                "format_version"}
+        assert int(f["format_version"]) == 1
     # the planner's Slices (duck-typed; also a plain namespace)
     from airdrop.planner import Slices
 
