@@ -54,7 +54,7 @@ class MainDescent:
 
 #: Lane-steps (samples x altitude steps) each chunk of the kernel integrates per call: between
 #: calls Python runs, so Ctrl-C (KeyboardInterrupt) is seen within a fraction of a second.
-LANE_STEPS_PER_CALL = 1_000_000
+LANE_STEPS_PER_CALL = 500_000
 
 #: Largest wind-plane stack (one plane per half-level) built for a 3D grid [bytes].
 PLANES_MAX_BYTES = 512 * 2 ** 20

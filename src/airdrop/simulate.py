@@ -28,7 +28,7 @@ STATUS_NAMES = {kernel.RUNNING: "running", kernel.LANDED: "landed",
 #: (KeyboardInterrupt) is seen within a fraction of a second however long the drops take.  The
 #: drops are independent and the kernel restarts exactly where it stopped (state, phase and the
 #: global step index), so the numbers do not depend on it.
-DROP_STEPS_PER_CALL = 2_000_000
+DROP_STEPS_PER_CALL = 500_000
 
 #: Most time steps one drop may take (a fall of 10^6 s at 0.1 s): beyond it a scenario is not
 #: a drop (a package that hardly descends, a tiny step) and would run for hours.

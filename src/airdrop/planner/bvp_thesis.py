@@ -89,7 +89,7 @@ LAMBDA_UP, LAMBDA_DOWN, LAMBDA_MAX = 1.05, 1.25, 2.0
 _SHOOT, _CORRECT, _FINAL, _DONE = 0, 1, 2, 3
 
 #: Sample-steps per kernel call (see :meth:`_Shooter.run`).
-SAMPLE_STEPS_PER_CALL = 2_000_000
+SAMPLE_STEPS_PER_CALL = 1_000_000
 
 
 class _Shooter:
