@@ -79,3 +79,64 @@ def test_inflation_drift_takes_the_wind_half_way_through_the_inflation(predictor
     x0, y0 = without._positions(pos, vel, zc, True)
     np.testing.assert_allclose(x1 - x0, (a_n + b_n * (zc + 65.0)) * 5.8, atol=1e-9)
     np.testing.assert_allclose(y1 - y0, (a_e + b_e * (zc + 65.0)) * 5.8, atol=1e-9)
+
+
+# -- survivors of the mutmut run (tools/mutation.sh) over montecarlo/metrics -------------------
+def test_impact_metrics_every_value_by_hand():
+    """Every number impact_metrics returns, against a hand computation (Table 5.1 columns):
+    target-centred CEP50/90 (numpy percentiles of the distances to the target, not to the
+    mean), mean errors north and east, and the seeded bootstrap intervals (default on, seed 0)."""
+    from airdrop.montecarlo import bootstrap_ci, cep
+
+    rng = np.random.default_rng(8)
+    imp = np.column_stack([rng.normal(30.0, 40.0, 301), rng.normal(-20.0, 70.0, 301)])
+    tgt = (10.0, 5.0)
+    r = np.hypot(imp[:, 0] - 10.0, imp[:, 1] - 5.0)
+    m = impact_metrics(imp, tgt)
+    assert m["runs"] == 301
+    assert m["cep50_m"] == pytest.approx(np.percentile(r, 50), rel=1e-12)
+    assert m["cep90_m"] == pytest.approx(np.percentile(r, 90), rel=1e-12)
+    assert m["cep90_m"] > m["cep50_m"]
+    assert m["mean_error_north_m"] == pytest.approx(imp[:, 0].mean() - 10.0, rel=1e-12)
+    assert m["mean_error_east_m"] == pytest.approx(imp[:, 1].mean() - 5.0, rel=1e-12)
+    for q in (50, 90):
+        ci = m[f"cep{q}_ci_m"]
+        assert ci == bootstrap_ci(imp, lambda s: cep(s, np.array(tgt), q), seed=0)
+        assert ci[0] < m[f"cep{q}_m"] < ci[1]
+    assert impact_metrics(imp, tgt, seed=4)["cep50_ci_m"] != m["cep50_ci_m"]
+    assert "cep50_ci_m" not in impact_metrics(imp, tgt, ci=False)
+
+
+@pytest.mark.parametrize("roads, field", [
+    ([np.array([[0.0, 0.0], [1.0, 1.0]]), np.array([[5.0, 5.0]])], "roads[1]"),
+    ([np.array([[0.0, 0.0, 0.0], [1.0, 1.0, 1.0]])], "roads[0]"),
+    ([np.array([[0.0, 0.0], [np.nan, 1.0]])], "roads[0]"),
+    ([np.array([0.0, 1.0, 2.0])], "roads[0]"),
+])
+def test_bad_road_polylines_name_the_road(roads, field):
+    from airdrop.errors import InputError
+    from airdrop.montecarlo import distance_to_polylines
+
+    with pytest.raises(InputError) as e:
+        distance_to_polylines(np.zeros((3, 2)), roads)
+    assert str(e.value).startswith(field)
+    with pytest.raises(InputError) as e:
+        distance_to_polylines(np.zeros((3, 2)), [])
+    assert str(e.value) == "roads = [] is not allowed: needs at least one polyline"
+
+
+def test_distance_to_many_segments_is_exact():
+    """More segments than one block of the vectorized search (512): a zig-zag road of 1,500
+    segments, against the distance computed segment by segment."""
+    from airdrop.montecarlo import distance_to_polylines
+
+    x = np.arange(1501.0) * 10.0
+    road = np.column_stack([x, np.where(np.arange(1501) % 2 == 0, 0.0, 10.0)])
+    rng = np.random.default_rng(2)
+    imp = np.column_stack([rng.uniform(-100, 15100, 50), rng.uniform(-200, 200, 50)])
+    d = distance_to_polylines(imp, [road[:700], road[699:]])
+    ref = np.full(50, np.inf)
+    for a, b in zip(road[:-1], road[1:]):
+        t = np.clip(((imp - a) @ (b - a)) / ((b - a) @ (b - a)), 0, 1)
+        ref = np.minimum(ref, np.hypot(*(imp - a - t[:, None] * (b - a)).T))
+    np.testing.assert_allclose(d, ref, atol=1e-9)
