@@ -140,3 +140,52 @@ def test_distance_to_many_segments_is_exact():
         t = np.clip(((imp - a) @ (b - a)) / ((b - a) @ (b - a)), 0, 1)
         ref = np.minimum(ref, np.hypot(*(imp - a - t[:, None] * (b - a)).T))
     np.testing.assert_allclose(d, ref, atol=1e-9)
+
+
+# -- survivors ("no tests") of mutmut over planner/slices ------------------------------------
+def test_compute_slices_is_the_plan_of_one_chunk():
+    """compute_slices (all samples in one chunk) and plan (the same steps on fixed chunks) give
+    the same slices when plan's one chunk holds every sample, for both estimators."""
+    from airdrop.planner import compute_slices
+
+    wind = ad.ConstantWind((1.0, 6.0, 0.0))
+    dist = ImpactDistribution([Gaussian((0.0, 1300.0), ((4e4, 0.0), (0.0, 1e5)))])
+    for estimator in ("mass", "thesis"):
+        st = PlannerSettings(samples=1500, z_max_m=600.0, z_min_m=540.0, bins=(12, 9),
+                             estimator=estimator, chunk_samples=4000, seed=5)
+        r = plan(dist, wind, settings=st)
+        s = compute_slices(r.samples, r.bvp, wind, 600.0, 540.0, bins=(12, 9),
+                           estimator=estimator)
+        np.testing.assert_array_equal(s.altitude_m, r.slices.altitude_m)
+        np.testing.assert_allclose(s.x_edges_m, r.slices.x_edges_m, rtol=1e-12)
+        np.testing.assert_allclose(s.y_edges_m, r.slices.y_edges_m, rtol=1e-12)
+        np.testing.assert_allclose(s.density, r.slices.density, rtol=1e-9, atol=1e-300)
+        assert s.attrs["estimator"] == estimator and s.attrs["bins"] == "12x9"
+
+
+def test_sample_positions_draw_each_bin_with_its_probability():
+    """Slices.sample_positions: a bin is chosen with probability density x area (unequal,
+    non-square bins) and the point is uniform inside it; ``level`` picks the nearest slice."""
+    from airdrop.planner import Slices
+
+    alt = np.array([600.0, 560.0])
+    xe = np.array([[0.0, 10.0, 40.0], [0.0, 1.0, 2.0]])          # bins 10 m and 30 m north
+    ye = np.array([[0.0, 5.0, 7.0, 27.0], [0.0, 1.0, 2.0, 3.0]])  # 5, 2 and 20 m east
+    d = np.zeros((2, 2, 3))
+    d[0] = [[1.0, 0.0, 2.0], [0.5, 3.0, 0.0]]
+    d[1] = 1.0
+    s = Slices(alt, xe, ye, d)
+    assert s.level(590.0) == 0 and s.level(570.0) == 1 and s.level(100.0) == 1
+    area = np.outer(np.diff(xe[0]), np.diff(ye[0]))
+    p = (d[0] * area).ravel() / (d[0] * area).sum()
+    n = 40_000
+    pts = s.sample_positions(601.0, n, np.random.default_rng(3))
+    i = np.searchsorted(xe[0], pts[:, 0], side="right") - 1
+    j = np.searchsorted(ye[0], pts[:, 1], side="right") - 1
+    assert np.all((0 <= i) & (i < 2) & (0 <= j) & (j < 3))
+    freq = np.bincount(i * 3 + j, minlength=6) / n
+    # binomial standard error below 0.0025 for every bin: 5 sigma
+    np.testing.assert_allclose(freq, p, atol=0.0125)
+    # uniform inside a bin: the mean position in bin (1, 1) is its centre
+    sel = (i == 1) & (j == 1)
+    np.testing.assert_allclose(pts[sel].mean(axis=0), [25.0, 6.0], atol=0.3)
