@@ -87,6 +87,9 @@ def rk4_step_limit_m(drag_coef, cd) -> float:
     for ``dh <= 2.785 / (2 k)``.  For the Appendix B vehicle at sea level (k = 0.0858 m-1) that
     is 16.2 m; the planner's 4 m is well inside, 20 m diverges.
     """
+    cd = np.asarray(cd, float)
+    if cd.size == 0:            # no sample: nothing can diverge
+        return float("inf")
     k = float(np.max(drag_coef)) * float(np.max(cd))
     return RK4_REAL_STABILITY / (2.0 * k)
 

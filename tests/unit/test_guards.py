@@ -281,3 +281,8 @@ def test_simulate_refuses_a_time_limit_of_too_many_steps():
     with pytest.raises(InputError):
         ad.simulate(ad.Release(0.0, 0.0, 1000.0), ad.FixedAltitude(500.0), ad.ConstantWind(),
                     ad.Vehicle(mass_kg=1e-9))
+
+
+
+def test_step_limit_of_no_sample_is_unbounded():
+    assert rk4_step_limit_m([0.1], []) == float("inf")
