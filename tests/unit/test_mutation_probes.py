@@ -189,3 +189,39 @@ def test_sample_positions_draw_each_bin_with_its_probability():
     # uniform inside a bin: the mean position in bin (1, 1) is its centre
     sel = (i == 1) & (j == 1)
     np.testing.assert_allclose(pts[sel].mean(axis=0), [25.0, 6.0], atol=0.3)
+
+
+def test_bootstrap_ci_by_hand_and_its_limits():
+    """The percentile bootstrap redone by hand with the same generator (every row may be drawn,
+    ``level`` sets the quantiles), the default seed 0, 2 rows the fewest, one-line refusals."""
+    from airdrop.errors import InputError
+    from airdrop.montecarlo import bootstrap_ci
+
+    v = np.array([3.0, 1.0, 4.0, 1.0, 5.0, 9.0, 2.0])
+    rng = np.random.default_rng(np.random.SeedSequence(0))
+    stats = np.array([v[rng.integers(0, 7, 7)].mean() for _ in range(300)])
+    lo, hi = bootstrap_ci(v, np.mean, n_boot=300, level=0.8)
+    assert (lo, hi) == (np.quantile(stats, 0.1), np.quantile(stats, 0.9))
+    assert bootstrap_ci(v, np.mean) == bootstrap_ci(v, np.mean, seed=0, n_boot=2000)
+    assert bootstrap_ci(v[:2], np.mean, n_boot=50)[0] <= bootstrap_ci(v[:2], np.mean,
+                                                                      n_boot=50)[1]
+    with pytest.raises(InputError) as e:
+        bootstrap_ci(v[:1], np.mean)
+    assert str(e.value) == "values = 1 is not allowed: needs at least 2 rows to bootstrap"
+
+
+def test_metric_details_roads_and_seeds():
+    from airdrop.montecarlo import distance_to_polylines
+
+    imp = np.array([[0.0, 3.0], [10.0, 4.0], [20.0, 0.5], [0.3, 0.2]])
+    # a zero-length segment (repeated vertex) and segments shorter than a metre
+    road = np.array([[0.0, 0.0], [0.0, 0.0], [0.5, 0.0], [0.5, 0.5], [20.0, 0.5]])
+    d = distance_to_polylines(imp, [road])
+    np.testing.assert_allclose(d, [np.hypot(0.5, 2.5), 3.5, 0.0, 0.2], atol=1e-12)
+    m = impact_metrics(imp, (0.0, 0.0), roads=[road], ci=False)
+    assert m["road_mean_m"] == pytest.approx(d.mean())
+    assert m["road_median_m"] == pytest.approx(np.median(d))
+    rng = np.random.default_rng(1)
+    many = rng.normal(0.0, 30.0, (200, 2))
+    a, b = impact_metrics(many, (0, 0)), impact_metrics(many, (0, 0), seed=4)
+    assert a["cep90_ci_m"] != b["cep90_ci_m"] and a["cep50_ci_m"] != b["cep50_ci_m"]
