@@ -6,12 +6,16 @@
 #   bash tools/mutation.sh                       # all three, one worker
 #   MODULES=metrics bash tools/mutation.sh       # one of them
 #   JOBS=2 WORKDIR=/tmp/mut bash tools/mutation.sh
+#   MODULES=engine bash tools/mutation.sh 'airdrop.onboard.engine.xǁEngineǁ_prepare*'
+#                                                # only the mutants whose names match
 #
 # It copies src/, tests/ and pyproject.toml into WORKDIR (a temporary folder by default), so the
 # work tree is never touched, and runs for each mutant only the tests that reach the mutated
 # function (mutmut's per-function test map) out of the test files listed below.  The numba
 # kernels are not mutated (they are checked against scipy and closed forms elsewhere).  Long:
-# minutes for metrics, tens of minutes for slices and engine on one core.  Prints mutmut's
+# about 15 minutes for metrics (361 mutants) on a loaded 2-core machine; slices (1,013) and
+# engine (2,102 mutants, test_onboard.py alone takes 3.5 minutes) take hours: give them
+# mutant-name patterns.  Prints mutmut's
 # summary and the surviving mutants; `cd WORKDIR && mutmut show NAME` shows one.
 set -euo pipefail
 repo=$(cd "$(dirname "$0")/.." && pwd)
@@ -48,10 +52,13 @@ cd "$work"
     echo "pytest_add_cli_args ="
     echo "    -p"
     echo "    no:cacheprovider"
+    # these two inspect the onboard package's own imports, which mutmut's trampolines change
+    echo "    --deselect=tests/unit/test_onboard.py::test_onboard_imports_only_numpy_and_the_standard_library"
+    echo "    --deselect=tests/unit/test_onboard.py::test_onboard_runs_without_scipy_xarray_numba_or_airdrop"
 } > setup.cfg
 unset PYTHONPATH   # mutmut puts mutants/src first on sys.path itself
 echo "mutating ${only[*]} in $work with $jobs worker(s)"
-nice -n 10 mutmut run --max-children "$jobs" || true
+nice -n 10 mutmut run --max-children "$jobs" "$@" || true
 mutmut export-cicd-stats >/dev/null 2>&1 || true
 if [ -f mutants/mutmut-cicd-stats.json ]; then cat mutants/mutmut-cicd-stats.json; echo; fi
 echo "surviving mutants:"
