@@ -18,7 +18,7 @@
 # mutant-name patterns.  Prints mutmut's
 # summary and the surviving mutants; `cd WORKDIR && mutmut show NAME` shows one.
 set -euo pipefail
-repo=$(cd "$(dirname "$0")/.." && pwd)
+repo=${REPO:-$(cd "$(dirname "$0")/.." && pwd)}
 work=${WORKDIR:-$(mktemp -d -t airdrop-mutation-XXXXXX)}
 jobs=${JOBS:-1}
 modules=${MODULES:-"metrics slices engine"}
