@@ -547,6 +547,11 @@ def run_command(argv=None) -> int:
     except clicks as exc:  # usage errors (bad option, missing argument, unknown command)
         _show_usage_error(exc)
         return 2
+    except SystemError as exc:
+        # Ctrl-C during a call into a numba kernel: "returned a result with an exception set"
+        if isinstance(exc.__cause__, KeyboardInterrupt):
+            return _interrupted()
+        raise
     except OSError as exc:
         if exc.filename is None:
             raise

@@ -98,6 +98,20 @@ def test_ctrl_c_exits_130_and_keeps_the_earlier_output(scenario, tmp_path, monke
     assert sorted(p.name for p in tmp_path.iterdir()) == ["i.csv", "s.toml"]
 
 
+def test_ctrl_c_inside_a_numba_call_is_an_interrupt(scenario, monkeypatch, capsys):
+    """numba's dispatcher turns a KeyboardInterrupt that arrives during its call into a
+    SystemError ("returned a result with an exception set"): the probe saw a traceback."""
+    from airdrop.scenario import Scenario
+
+    def interrupted(self, *args, **kwargs):
+        raise SystemError("CPUDispatcher(...) returned a result with an exception set") \
+            from KeyboardInterrupt()
+
+    monkeypatch.setattr(Scenario, "simulate", interrupted)
+    assert run_command(["simulate", str(scenario)]) == 130
+    assert "interrupted" in capsys.readouterr().err
+
+
 def test_ctrl_c_while_writing_a_study_keeps_the_earlier_folder(scenario, tmp_path,
                                                                monkeypatch, capsys):
     """An interrupted rerun used to leave seed-2 metrics beside seed-1 impacts and figures."""
