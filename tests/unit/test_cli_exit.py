@@ -3,6 +3,7 @@ the work, whole study folders, help texts.  In-process (:func:`airdrop.cli.run_c
 the long-running work replaced by a stand-in that fails the test if it is reached."""
 
 import re
+import sys
 
 import pytest
 import typer
@@ -275,3 +276,21 @@ def test_plan_and_montecarlo_help_name_their_sections(capsys):
     assert "with a [planner] section" in capsys.readouterr().out
     run_command(["montecarlo", "--help"])
     assert "[planner] and [montecarlo] sections" in " ".join(capsys.readouterr().out.split())
+
+
+def test_ctrl_c_while_the_command_line_is_still_importing(monkeypatch, capsys):
+    """The console script's wrapper (airdrop._entry) turns a Ctrl-C during the imports of the
+    first seconds into ``interrupted`` and status 130, not a traceback."""
+    import types
+
+    import airdrop._entry as entry
+
+    class Interrupted(types.ModuleType):
+        def __getattr__(self, name):
+            raise KeyboardInterrupt
+
+    monkeypatch.setitem(sys.modules, "airdrop.cli", Interrupted("airdrop.cli"))
+    with pytest.raises(SystemExit) as exc:
+        entry.main([])
+    assert exc.value.code == 130
+    assert capsys.readouterr().err == "interrupted\n"
