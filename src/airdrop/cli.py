@@ -249,13 +249,14 @@ def bvp_compare(
 ):
     """Rerun the thesis's BVP study (Tables 3.1-3.4): SSM, MSSM and the fast solver."""
     from . import io
-    from .planner.bvp_compare import compare, format_tables
+    from .planner.bvp_compare import compare
+    from .reproduce.bvp import thesis_tables
 
     if out is not None and out.suffix not in (".md", ".json"):
         raise InputError("--out", str(out), "must end in .md or .json")
     with console.status("solving the BVPs ..."):
         results = compare(n=samples, seed=seed, quick=quick)
-    text = format_tables(results)
+    text = thesis_tables(results)
     typer.echo(text)
     if out is not None:
         io.write_text(out, text if out.suffix == ".md" else json.dumps(results, indent=2) + "\n")

@@ -8,11 +8,15 @@ target, so a failed or interrupted write never leaves a half-written output behi
 
 from __future__ import annotations
 
+import json
+import math
 import os
 import tempfile
 from contextlib import contextmanager
 from importlib import resources
 from pathlib import Path
+
+import numpy as np
 
 #: Prefix of a file shipped with the package (``bundled:p3_dropsonde_20200117.csv``).
 BUNDLED_PREFIX = "bundled:"
@@ -62,6 +66,27 @@ def write_text(target, text: str) -> Path:
     with atomic_path(target) as tmp:
         tmp.write_text(text, encoding="utf-8")
     return Path(target)
+
+
+def jsonable(v):
+    """``v`` as plain JSON values: dicts (keys as strings), lists (from tuples and arrays),
+    bools, ints and floats from their numpy kinds, non-finite floats as ``None`` (null)."""
+    if isinstance(v, dict):
+        return {str(k): jsonable(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple, np.ndarray)):
+        return [jsonable(x) for x in v]
+    if isinstance(v, (bool, np.bool_)):
+        return bool(v)
+    if isinstance(v, (np.integer, int)):
+        return int(v)
+    if isinstance(v, (np.floating, float)):
+        return float(v) if math.isfinite(float(v)) else None
+    return v
+
+
+def write_json(target, doc) -> Path:
+    """Write ``doc`` (through :func:`jsonable`) to ``target`` as indented JSON, atomically."""
+    return write_text(target, json.dumps(jsonable(doc), indent=2) + "\n")
 
 
 def write_dataset(ds, target) -> Path:

@@ -20,13 +20,11 @@
 
 from __future__ import annotations
 
-import json
-import math
 from pathlib import Path
 
 import numpy as np
 
-from .io import write_text
+from .io import write_json, write_text
 from .montecarlo import impacts_to_csv, impacts_to_geojson
 from .onboard import OnboardOptimizer
 from .plotting import plot_altitude_downrange, plot_campaign, plot_phi_d
@@ -36,19 +34,6 @@ from .study import MonteCarloStudy
 
 #: Altitudes [m] of the nominal descent at which phi_d(z) is shown.
 PHI_D_ALTITUDES_M = (3000.0, 2000.0, 1400.0)
-
-
-
-def _jsonable(v):
-    if isinstance(v, dict):
-        return {str(k): _jsonable(x) for k, x in v.items()}
-    if isinstance(v, (list, tuple, np.ndarray)):
-        return [_jsonable(x) for x in v]
-    if isinstance(v, (np.floating, float)):
-        return None if not math.isfinite(float(v)) else float(v)
-    if isinstance(v, np.integer):
-        return int(v)
-    return v
 
 
 def _nominal_histories(study: MonteCarloStudy) -> dict:
@@ -89,26 +74,41 @@ def _decisions(study: MonteCarloStudy, history) -> list:
     return out
 
 
-def write_study(study: MonteCarloStudy, out_dir, *, figures: bool = True) -> dict:
-    """Write the study's files into ``out_dir``; returns name -> path."""
-    out = Path(out_dir)
+def metrics_document(study: MonteCarloStudy) -> dict:
+    """The content of ``metrics.json``: the run settings, metrics per policy, timings,
+    warnings and the scenario as TOML (``scenario_toml``, so the study can be rerun)."""
     sc, camp = study.scenario, study.campaign
-    paths = {}
-    meta = {"scenario": sc.name, "runs": sc.montecarlo.runs, "seed": sc.montecarlo.seed,
+    return {"scenario": sc.name, "runs": sc.montecarlo.runs, "seed": sc.montecarlo.seed,
             "target_xy_m": study.target_xy_m, "release_centre_xy_m": study.release_centre_xy_m,
             "release_area_m": sc.montecarlo.release_area_m, "perturb": sc.montecarlo.perturb,
             "z_inf_m": study.z_inf_m, "inflation_time_s": study.inflation_time_s,
             "fixed_transition_altitude_m": sc.transition.altitude_m,
             "metrics": camp.metrics, "seconds": {**study.seconds, **camp.seconds},
             "warnings": study.warnings, "scenario_toml": sc.to_toml()}
-    paths["metrics"] = write_text(out / "metrics.json",
-                                  json.dumps(_jsonable(meta), indent=2) + "\n")
-    paths["impacts_csv"] = impacts_to_csv(camp, out / "impacts.csv")
+
+
+def write_metrics(study: MonteCarloStudy, out_dir) -> dict:
+    """Write the study's data files into ``out_dir``: ``metrics.json``
+    (:func:`metrics_document`), ``impacts.csv`` and, when ``[site]`` places the frame,
+    ``impacts.geojson``; returns name -> path."""
+    out = Path(out_dir)
+    sc, camp = study.scenario, study.campaign
+    paths = {"metrics": write_json(out / "metrics.json", metrics_document(study)),
+             "impacts_csv": impacts_to_csv(camp, out / "impacts.csv")}
     if sc.site.latitude_deg is not None and sc.site.longitude_deg is not None:
         paths["impacts_geojson"] = impacts_to_geojson(
             camp, out / "impacts.geojson", sc.site.latitude_deg, sc.site.longitude_deg,
             target_xy=study.target_xy_m, exclusions=study.distribution.exclusions,
             regions=study.regions or None)
+    return paths
+
+
+def write_study(study: MonteCarloStudy, out_dir, *, figures: bool = True) -> dict:
+    """Write the study's files into ``out_dir``: :func:`write_metrics`, then the figures and
+    ``summary.md``; returns name -> path."""
+    out = Path(out_dir)
+    sc, camp = study.scenario, study.campaign
+    paths = write_metrics(study, out)
     if figures:
         paths["campaign"] = plot_campaign(
             camp, study.target_xy_m, out / "campaign.png", distribution=study.distribution,

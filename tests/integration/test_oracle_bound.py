@@ -1,7 +1,9 @@
-"""The per-drop bounds of ``airdrop.reproduce.oracle`` (what no transition policy can beat
-under the correlated wind error, docs/learning.md).
+"""The per-drop bounds of :mod:`airdrop.montecarlo.bounds`, flown for a study by
+``airdrop.reproduce.oracle`` (what no transition policy can beat under the correlated wind
+error, docs/learning.md).
 
-Independent checks: the Rice and rectangle probabilities against direct sampling; the unseen
+Independent checks (the Rice and rectangle probabilities against direct sampling are in
+tests/unit/test_bounds.py): the unseen
 drift ``D`` (quasi-steady weights on the truth profile) against the simulator's own impacts,
 whose crosswind component must move one for one with ``D`` (regression slope 1) while ``D``'s
 stated std matches its spread; the bounds' ordering against policies flown on the same draws.
@@ -20,22 +22,6 @@ from airdrop.scenario import parse_scenario
 from airdrop.study import run_study
 
 RUNS = 300
-
-
-def test_within_and_zone_probabilities_match_sampling():
-    """200,000 isotropic normal draws: the Rice CDF and the rectangle product within 0.005
-    (the sampling error is ~0.001)."""
-    rng = np.random.default_rng(3)
-    c = np.array([[30.0, 40.0], [-5.0, 80.0], [0.0, 0.0]])
-    s = np.array([20.0, 35.0, 50.0])
-    d = rng.standard_normal((200_000, 1, 2)) * s[None, :, None] + c[None]
-    for r in (25.0, 60.0, 120.0):
-        emp = (np.hypot(d[..., 0], d[..., 1]) < r).mean(axis=0)
-        np.testing.assert_allclose(oracle.within_probability(c, s, r), emp, atol=0.005)
-    box = (10.0, 60.0, -20.0, 90.0)
-    inside = ((d[..., 0] >= box[0]) & (d[..., 0] <= box[1])
-              & (d[..., 1] >= box[2]) & (d[..., 1] <= box[3])).mean(axis=0)
-    np.testing.assert_allclose(oracle.zone_probability(c, s, box), inside, atol=0.005)
 
 
 @pytest.fixture(scope="module")

@@ -8,6 +8,7 @@ import airdrop
 from airdrop.planner import bvp_compare as bc
 from airdrop.planner import bvp_thesis as bt
 from airdrop.planner.bvp import solve_fast
+from airdrop.reproduce.thesis import BVP_TABLES
 
 N = 60
 TOP = bc.TOP_ALTITUDE_M
@@ -225,6 +226,10 @@ def test_compare_tables(winds):
     res = bc.compare(n=6, winds=coarse)
     assert set(res) == set(WINDS)
     assert set(res["field3d"]) == {"ssm", "mssm", "fast", "mssm_nobounds"}
-    text = bc.format_tables(res)
+    text = bc.format_tables(res, BVP_TABLES)
     for t in ("Table 3.1", "Table 3.2", "Table 3.3", "Table 3.4", "8.78", "13.17", "4.18"):
         assert t in text
+    # the library's tables alone: our columns, no thesis numbers
+    ours = bc.format_tables(res)
+    assert "Table 3.4" in ours and "(thesis)" not in ours and "13.17" not in ours
+    assert ours.count("| Number Not Converged |") == 4

@@ -2,10 +2,12 @@
 
 from .campaign import CampaignResult, CampaignSpec, run_campaign
 from .export import impacts_to_csv, impacts_to_geojson, local_to_lonlat
-from .metrics import (bootstrap_ci, cep, distance_to_polylines, fraction_in, hits_in,
-                      impact_metrics)
+from .metrics import (cep, distance_to_polylines, downwind_unit, fraction_in, hits_in,
+                      impact_metrics, road_distances, wind_frame_errors)
+from .statistics import bootstrap_ci, paired_bootstrap_ci, wilson_interval
 from .reference import ExpectedValuePolicy, score_candidates
 
 __all__ = ["CampaignResult", "CampaignSpec", "run_campaign", "bootstrap_ci", "cep", "distance_to_polylines", "fraction_in", "hits_in",
-           "impact_metrics", "ExpectedValuePolicy", "score_candidates",
+           "impact_metrics", "downwind_unit", "road_distances", "wind_frame_errors",
+           "paired_bootstrap_ci", "wilson_interval", "ExpectedValuePolicy", "score_candidates",
            "impacts_to_csv", "impacts_to_geojson", "local_to_lonlat"]

@@ -4,7 +4,9 @@
   that holds 50 % / 90 % of the impacts (Fig. 5.5, Table 5.1);
 * hits inside exclusion regions (Table 5.1) and fractions of impacts per region (Cases 9-10);
 * distance from each impact to the nearest road (Table 5.2), roads given as polylines;
-* percentile bootstrap confidence intervals, seeded, for any of them.
+* along-wind and crosswind components of the errors (:func:`wind_frame_errors`);
+* percentile bootstrap confidence intervals, seeded, for any of them
+  (:mod:`airdrop.montecarlo.statistics`).
 """
 
 from __future__ import annotations
@@ -12,6 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import InputError, finite_array
+from .statistics import bootstrap_ci
 
 
 def _xy(impacts_xy) -> np.ndarray:
@@ -67,20 +70,42 @@ def distance_to_polylines(impacts_xy, polylines) -> np.ndarray:
     return best
 
 
-def bootstrap_ci(values, statistic, *, n_boot: int = 2000, level: float = 0.95,
-                 seed: int = 0):
-    """Percentile bootstrap interval of ``statistic(values[idx])``, resampling rows.
+def downwind_unit(line_of_control) -> np.ndarray:
+    """Unit vector (north, east) from a line of control's z_t,min impact to its z_t,max
+    impact: the direction a later deployment moves the impact, i.e. downwind."""
+    d = line_of_control.impact_xy_m[-1] - line_of_control.impact_xy_m[0]
+    return d / np.hypot(*d)
 
-    Returns ``(low, high)``; reproducible from ``seed``.
+
+def wind_frame_errors(error_xy, downwind_xy) -> tuple[np.ndarray, np.ndarray]:
+    """Along-wind and crosswind components [m] of impact errors.
+
+    Parameters
+    ----------
+    error_xy : array_like, (..., 2)
+        Impact minus target (north, east) [m]: one error, a mean error or one per run.
+    downwind_xy : array_like, (2,)
+        Unit vector (north, east) pointing downwind (:func:`downwind_unit`).
+
+    Returns
+    -------
+    along, cross : ndarray, (...)
+        ``along`` positive downwind; ``cross`` along ``(-d_east, d_north)``, i.e. positive
+        to the right of downwind seen from above (south for a wind towards the east).
     """
-    v = np.asarray(values)
-    if v.shape[0] < 2:
-        raise InputError("values", v.shape[0], "needs at least 2 rows to bootstrap")
-    rng = np.random.default_rng(np.random.SeedSequence(seed))
-    stats = np.array([statistic(v[rng.integers(0, v.shape[0], v.shape[0])])
-                      for _ in range(int(n_boot))])
-    a = (1.0 - level) / 2.0
-    return float(np.quantile(stats, a)), float(np.quantile(stats, 1.0 - a))
+    e = np.asarray(error_xy, float)
+    d = np.asarray(downwind_xy, float)
+    return e @ d, e @ np.array([-d[1], d[0]])
+
+
+def road_distances(impacts_xy, polylines) -> np.ndarray:
+    """Distance [m] from each run's impact to the nearest road, NaN where the run did not land
+    (a non-finite impact); (N,).  See :func:`distance_to_polylines`."""
+    a = np.asarray(impacts_xy, float)
+    ok = np.all(np.isfinite(a), axis=1)
+    out = np.full(a.shape[0], np.nan)
+    out[ok] = distance_to_polylines(a[ok], polylines)
+    return out
 
 
 def impact_metrics(impacts_xy, target_xy, *, exclusions=(), regions=None, roads=None,

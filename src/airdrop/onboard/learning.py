@@ -284,6 +284,25 @@ class LearningPolicy:
         out = table[i] * (1 - t)[..., None, None] + table[i + 1] * t[..., None, None]
         return out if i.ndim == 1 else np.swapaxes(out, 1, 2)
 
+    def unseen_drift(self, z_t_m: float, z_inf_m: float) -> np.ndarray:
+        """Per prior draw, the drift [m] under the main that the wind error at the deployment
+        altitude does not predict, ``(draws, 2)`` (north, east).
+
+        For a transition at ``z_t_m`` (main deployed ``z_inf_m`` higher), each draw of the
+        prior's error profile ``u`` is split at the deployment altitude ``h_d = z_t + z_inf``:
+        the exponential kernel continues ``u(h_d)`` below it as ``u(h_d) exp(-(h_d - h) / L)``,
+        and what is left, drifted over the main's descent from ``z_t_m`` at the nominal C_d,
+        is what no policy can see when it decides.  Its spread is the floor below which no
+        transition decision brings the correlated error's scatter.
+        """
+        i, t = self._loc(np.array([z_t_m + z_inf_m]))
+        iz, tz = self._loc(np.array([z_t_m]))
+        u_hd = self._at(self.u_T, i, t)[0]                                  # (D, 2)
+        ex_hd = float(self._at(self.ex, i, t)[0])
+        B = float(self._at(self.B_m, iz, tz)[0])
+        U = self._at(self.U_m_T, iz, tz)[0]
+        return (-u_hd / ex_hd) * B + U
+
     # -- the decision ----------------------------------------------------------------------------
     def scores(self, pos, vel, mean, cov, cand):
         """Mean phi_PI (M, K) of deploying at candidates ``cand`` (M, K) (NaN: not a candidate)

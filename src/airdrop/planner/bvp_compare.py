@@ -9,6 +9,9 @@ variance 1e5 m^2 on each axis, and the Appendix B uncertainty), drawn with
 * ``field3d``: :func:`analytic_field`, a smooth but strongly varying analytic 3D field (the
   thesis's WRF data are not available; a real WRF field comes later).
 
+The thesis's published tables are in :mod:`airdrop.reproduce.thesis` (``BVP_TABLES``), which
+:func:`format_tables` sets beside ours when given them (``airdrop bvp-compare`` does).
+
 Each wind is solved by the SSM, the MSSM (:mod:`airdrop.planner.bvp_thesis`) and this package's
 :func:`~airdrop.planner.bvp.solve_fast`; the 3D field also by the MSSM without bounds
 (Table 3.4).  The thesis solvers run at their defaults (tolerance 1 m, lambda_0 0.3 / 1, 50
@@ -22,7 +25,6 @@ something.
 """
 
 from __future__ import annotations
-
 
 import numpy as np
 
@@ -46,37 +48,6 @@ _ROW_NAMES = {"runs": "Total Runs", "not_converged": "Number Not Converged",
               "seconds_per_solve": "Average Iteration Time",
               "iterations_per_s": "Average Iterations / Runtime",
               "mean_miss_m": "Average Distance to Target at Ground"}
-
-#: Thesis Table 3.1: constant wind BVP comparison.
-THESIS_TABLE_3_1 = {
-    "ssm": {"runs": 500, "not_converged": 0, "mean_iterations": 8.78,
-            "seconds_per_solve": 0.09, "iterations_per_s": 99.66, "mean_miss_m": 0.72},
-    "mssm": {"runs": 500, "not_converged": 0, "mean_iterations": 2.0,
-             "seconds_per_solve": 0.10, "iterations_per_s": 20.54, "mean_miss_m": 0.0},
-}
-#: Thesis Table 3.2: wind stick BVP comparison.
-THESIS_TABLE_3_2 = {
-    "ssm": {"runs": 500, "not_converged": 0, "mean_iterations": 8.0,
-            "seconds_per_solve": 0.09, "iterations_per_s": 104.19, "mean_miss_m": 0.79},
-    "mssm": {"runs": 500, "not_converged": 0, "mean_iterations": 2.0,
-             "seconds_per_solve": 0.11, "iterations_per_s": 20.18, "mean_miss_m": 0.0},
-}
-#: Thesis Table 3.3: 3D wind BVP comparison.
-THESIS_TABLE_3_3 = {
-    "ssm": {"runs": 500, "not_converged": 17, "mean_iterations": 13.17,
-            "seconds_per_solve": 0.25, "iterations_per_s": 60.34, "mean_miss_m": 0.85},
-    "mssm": {"runs": 500, "not_converged": 10, "mean_iterations": 4.96,
-             "seconds_per_solve": 0.32, "iterations_per_s": 20.96, "mean_miss_m": 0.42},
-}
-#: Thesis Table 3.4: MSSM with bounds vs without bounds, 3D wind.
-THESIS_TABLE_3_4 = {
-    "mssm": {"runs": 500, "not_converged": 10, "mean_iterations": 4.96,
-             "seconds_per_solve": 0.32, "iterations_per_s": 20.96, "mean_miss_m": 0.42},
-    "mssm_nobounds": {"runs": 500, "not_converged": 10, "mean_iterations": 4.18,
-                      "seconds_per_solve": 0.34, "iterations_per_s": 14.03,
-                      "mean_miss_m": 0.47},
-}
-
 
 def analytic_field(half_width_m: float = 8000.0, spacing_m: float = 200.0,
                    top_m: float = 1100.0, dz_m: float = 50.0) -> GridWind:
@@ -198,32 +169,42 @@ def _table(title, columns):
     return "\n".join(lines)
 
 
-def format_tables(results: dict) -> str:
-    """Markdown Tables 3.1-3.4 with the thesis's numbers beside ours."""
+#: The tables of :func:`format_tables`: (title, wind, [(header, solver)]).
+TABLES = (
+    ("Table 3.1: Constant wind BVP comparison", "constant",
+     [("SSM", "ssm"), ("MSSM", "mssm"), ("fast", "fast")]),
+    ("Table 3.2: Wind stick BVP comparison", "stick",
+     [("SSM", "ssm"), ("MSSM", "mssm"), ("fast", "fast")]),
+    ("Table 3.3: 3D wind BVP comparison", "field3d",
+     [("SSM", "ssm"), ("MSSM", "mssm"), ("fast", "fast")]),
+    ("Table 3.4: Bounds vs No Bounds BVP comparison (3D wind)", "field3d",
+     [("Bounds", "mssm"), ("No Bounds", "mssm_nobounds")]),
+)
+
+
+def format_tables(results: dict, reference: dict | None = None,
+                  reference_name: str = "thesis") -> str:
+    """Markdown Tables 3.1-3.4 of :func:`compare`'s ``results``.
+
+    ``reference`` (the same layout, ``{wind: {solver: row}}``, e.g. the thesis's published
+    tables, :data:`airdrop.reproduce.thesis.BVP_TABLES`) puts a ``(reference_name)`` column
+    beside each of ours where it has that solver; a table whose solvers are missing from
+    ``results`` is left out.
+    """
     out = []
-    spec = [("Table 3.1: Constant wind BVP comparison", "constant", THESIS_TABLE_3_1),
-            ("Table 3.2: Wind stick BVP comparison", "stick", THESIS_TABLE_3_2),
-            ("Table 3.3: 3D wind BVP comparison", "field3d", THESIS_TABLE_3_3)]
-    for title, wname, thesis in spec:
-        if wname not in results:
+    ref = reference or {}
+    for title, wname, solvers in TABLES:
+        r = results.get(wname, {})
+        if not all(s in r for _, s in solvers):
             continue
-        r = results[wname]
-        cols = [("SSM (thesis)", thesis["ssm"]), ("SSM (ours)", r["ssm"]),
-                ("MSSM (thesis)", thesis["mssm"]), ("MSSM (ours)", r["mssm"]),
-                ("fast (ours)", r["fast"])]
+        cols = []
+        for header, s in solvers:
+            if s in ref.get(wname, {}):
+                cols.append((f"{header} ({reference_name})", ref[wname][s]))
+            cols.append((f"{header} (ours)", r[s]))
         out.append(_table(title, cols))
-    if "field3d" in results and "mssm_nobounds" in results["field3d"]:
-        r = results["field3d"]
-        t = THESIS_TABLE_3_4
-        cols = [("Bounds (thesis)", t["mssm"]), ("Bounds (ours)", r["mssm"]),
-                ("No Bounds (thesis)", t["mssm_nobounds"]),
-                ("No Bounds (ours)", r["mssm_nobounds"])]
-        out.append(_table("Table 3.4: Bounds vs No Bounds BVP comparison (3D wind)", cols))
-    out.append("Thesis: C++, one sample at a time, its WRF 3D field. Ours: batched numba, "
-               "time = wall time / samples on this machine; our 3D field is the analytic "
-               "`analytic_field`. Miss averaged over converged samples.")
+    out.append(("Thesis: C++, one sample at a time, its WRF 3D field. " if reference else "")
+               + "Ours: batched numba, time = wall time / samples on this machine; our 3D "
+               "field is the analytic `analytic_field`. Miss averaged over converged samples.")
     return "\n\n".join(out)
 
-
-if __name__ == "__main__":  # pragma: no cover
-    print(format_tables(compare()))

@@ -17,14 +17,13 @@ the ``if __name__ == "__main__":`` guard.
 
 from __future__ import annotations
 
-import json
 import os
 import time
 from pathlib import Path
 
 from .._version import __version__
 from ..errors import InputError
-from ..io import write_text
+from ..io import write_json, write_text
 from .backprop import run_backprop
 from .bvp import run_bvp
 from .cases import sizes
@@ -33,7 +32,6 @@ from .exclusion import run_exclusion
 from .learning import run_learning
 from .multizone import run_multizone
 from .roads import run_roads
-from .exports import jsonable
 from .part import Part
 from .report import checks, render, verdicts
 from .thesis import SOURCES, THESIS
@@ -171,7 +169,7 @@ def run(out, quick: bool = False, progress=None, parts=PARTS, processes: int | N
     doc = {**results, "meta": meta, "thesis": THESIS, "thesis_sources": SOURCES,
            "verdicts": vmap, "checks": checklist, "diagnostics": diag,
            "choices": {n: p.notes for n, p in done.items()}}
-    write_text(out / "results.json", json.dumps(jsonable(doc), indent=2) + "\n")
+    write_json(out / "results.json", doc)
     write_text(out / "report.md", render(results, done, checklist, vmap, meta))
     return doc
 

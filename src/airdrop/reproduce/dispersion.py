@@ -15,6 +15,7 @@ import numpy as np
 from ..montecarlo import CampaignSpec, cep
 from ..onboard import OnboardOptimizer, OnboardPolicy
 from ..planner import line_of_control
+from ..outputs import write_metrics
 from ..plotting import plot_altitude_downrange, plot_campaign, plot_phi_d
 from ..policy import FixedAltitude
 from ..scenario import parse_scenario
@@ -26,7 +27,6 @@ from .cases import (CASE3_Y, CASE4_Y, FIG54_ALTITUDE_M, FIG55_CEP50_M, FIG55_CHO
                     FIG55_FIXED_M, FIG55_SMOOTH_BINS, FIG55_TARGET, FIG55_WIND,
                     REFERENCE_CHOICE, Sizes, fig55_scenario)
 from .figures import save, trade_study_figure
-from .exports import write_case
 from .part import Part
 
 STATE_VARS = ("x_m", "y_m", "altitude_m", "vx_ms", "vy_ms", "vh_ms")
@@ -173,7 +173,7 @@ def run_dispersion(sz: Sizes, out: Path, say) -> Part:
                "optimized_no_uncertainty": _policy_metrics(m["no_uncertainty"])}
     results["release"] = {"centre_y_m": centre_y, "half_width_m": hw,
                           "fixed_cep50_predicted_m": cal["predicted_cep50_m"]}
-    write_case(main, out / "fig5_5")
+    write_metrics(main, out / "fig5_5")
     if same:
         results["reference"] = _policy_metrics(m["reference"])
         results["optimized_on_reference_draws"] = results["optimized"]

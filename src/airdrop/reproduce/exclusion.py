@@ -15,7 +15,8 @@ from pathlib import Path
 import numpy as np
 
 from ..distributions import Region
-from ..montecarlo import hits_in
+from ..montecarlo import downwind_unit, hits_in, wind_frame_errors
+from ..outputs import write_metrics
 from ..planner import carp
 from ..policy import FixedAltitude
 from ..simulate import Release, simulate
@@ -25,14 +26,7 @@ from ..study import run_study
 from .cases import (EXCL_RECT, EXCL_TARGET, EXCLUSION_CHOICE, EXCLUSION_PENALTY, Sizes,
                     exclusion_scenario)
 from .figures import save, wind_geometry_figure
-from .exports import write_case
 from .part import Part
-
-
-def _downwind(loc) -> np.ndarray:
-    """Unit vector from the line of control's z_t,min end to its z_t,max end: downwind."""
-    d = loc.impact_xy_m[-1] - loc.impact_xy_m[0]
-    return d / np.hypot(*d)
 
 
 def _case(campaign, name, excl, downwind) -> dict:
@@ -40,11 +34,10 @@ def _case(campaign, name, excl, downwind) -> dict:
     xy = np.column_stack([imp.impact_x_m.values, imp.impact_y_m.values])
     xy = xy[np.all(np.isfinite(xy), axis=1)]
     m = campaign.metrics[name]
-    err = xy.mean(axis=0) - np.asarray(EXCL_TARGET)
+    along, cross = wind_frame_errors(xy.mean(axis=0) - np.asarray(EXCL_TARGET), downwind)
     return {"cep50_m": m["cep50_m"], "cep90_m": m["cep90_m"], "hits": int(hits_in(xy, excl)),
             "runs": m["runs"], "cep50_ci_m": list(m["cep50_ci_m"]),
-            "mean_along_wind_error_m": float(err @ downwind),
-            "mean_crosswind_error_m": float(err @ np.array([-downwind[1], downwind[0]])),
+            "mean_along_wind_error_m": float(along), "mean_crosswind_error_m": float(cross),
             "mean_time_under_main_s": m.get("mean_time_under_main_s")}
 
 
@@ -88,9 +81,9 @@ def run_exclusion(sz: Sizes, out: Path, say) -> Part:
                                                     policies=["optimized"],
                                                     release_centre=centre), "case 6"),
                   progress=progress("Case 6"))
-    write_case(a, out / "cases5-8")
-    write_case(b, out / "case6")
-    down = _downwind(a.line_of_control)
+    write_metrics(a, out / "cases5-8")
+    write_metrics(b, out / "case6")
+    down = downwind_unit(a.line_of_control)
     results = {"case5": _case(a.campaign, "fixed", excl, down),
                "case6": _case(b.campaign, "optimized", excl, down),
                "case7": _case(a.campaign, "optimized", excl, down),

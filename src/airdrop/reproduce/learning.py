@@ -26,7 +26,8 @@ from pathlib import Path
 import numpy as np
 
 from ..distributions import Region
-from ..montecarlo import bootstrap_ci, cep
+from ..montecarlo import (cep, downwind_unit, paired_bootstrap_ci, wilson_interval,
+                          wind_frame_errors)
 from ..montecarlo.learning import learning_policy
 from ..montecarlo.wind_error import WindErrorModel
 from ..plotting import plot_campaign
@@ -35,10 +36,9 @@ from ..study import fly_on_study_draws, run_study
 from .cases import (EXCL_RECT, EXCL_TARGET, EXCLUSION_PENALTY, FIG55_TARGET, Sizes,
                     exclusion_scenario, fig55_scenario)
 from .dispersion import calibrate_half_width, nominal_drift_m
-from .exports import write_case
+from ..outputs import write_metrics
 from . import oracle
 from .part import Part
-from .report import wilson
 
 #: The correlated truth model of the comparison.
 SIGMA_MPS = 1.0
@@ -84,9 +84,7 @@ def _xy(campaign, name):
 def _policy_entry(campaign, name, target, excl, downwind) -> dict:
     m = campaign.metrics[name]
     xy = _xy(campaign, name)
-    err = xy - np.asarray(target)
-    along = err @ downwind
-    cross = err @ np.array([-downwind[1], downwind[0]])
+    along, cross = wind_frame_errors(xy - np.asarray(target), downwind)
     out = {"cep50_m": m["cep50_m"], "cep50_ci_m": list(m["cep50_ci_m"]),
            "cep90_m": m["cep90_m"], "cep90_ci_m": list(m["cep90_ci_m"]), "runs": m["runs"],
            "mean_along_wind_error_m": float(np.nanmean(along)),
@@ -95,7 +93,7 @@ def _policy_entry(campaign, name, target, excl, downwind) -> dict:
     if excl is not None:
         hits = int(excl.contains(xy[:, 0], xy[:, 1]).sum())
         out["hits"] = hits
-        out["hits_ci"] = list(wilson(hits, m["runs"]))
+        out["hits_ci"] = list(wilson_interval(hits, m["runs"]))
     return out
 
 
@@ -104,20 +102,19 @@ def _paired(campaign, a, b, target, excl, seed) -> dict:
     interval (runs resampled jointly), and the hit difference b - a."""
     xa, xb = _xy(campaign, a), _xy(campaign, b)
     ok = np.all(np.isfinite(xa), axis=1) & np.all(np.isfinite(xb), axis=1)
-    both = np.column_stack([xa[ok], xb[ok]])
     t = np.asarray(target)
 
-    def ratio(s):
-        return cep(s[:, 2:], t, 50) / cep(s[:, :2], t, 50)
+    def ratio(sa, sb):
+        return cep(sb, t, 50) / cep(sa, t, 50)
 
-    out = {"cep50_ratio": float(ratio(both)),
-           "cep50_ratio_ci": list(bootstrap_ci(both, ratio, seed=seed))}
+    out = {"cep50_ratio": float(ratio(xa[ok], xb[ok])),
+           "cep50_ratio_ci": list(paired_bootstrap_ci(xa, xb, ratio, seed=seed))}
     if excl is not None:
-        def hit_diff(s):
-            return float(excl.contains(s[:, 2], s[:, 3]).sum()
-                         - excl.contains(s[:, 0], s[:, 1]).sum())
-        out["hits_difference"] = hit_diff(both)
-        out["hits_difference_ci"] = list(bootstrap_ci(both, hit_diff, seed=seed))
+        def hit_diff(sa, sb):
+            return float(excl.contains(sb[:, 0], sb[:, 1]).sum()
+                         - excl.contains(sa[:, 0], sa[:, 1]).sum())
+        out["hits_difference"] = hit_diff(xa[ok], xb[ok])
+        out["hits_difference_ci"] = list(paired_bootstrap_ci(xa, xb, hit_diff, seed=seed))
     return out
 
 
@@ -134,15 +131,7 @@ def irreducible_floor(config_policy, z_t_m: float, z_inf_m: float, *, draws: int
     big = LearningPolicy(LearningConfig(c.base, c.ground, c.main, 0.0, c.estimator,
                                         draws=draws, seed=c.seed + 1,
                                         grid_top_m=c.grid_top_m))
-    hd = z_t_m + z_inf_m
-    i, t = big._loc(np.array([hd]))
-    iz, tz = big._loc(np.array([z_t_m]))
-    u_hd = big._at(big.u_T, i, t)[0]                                      # (D, 2)
-    ex_hd = float(big._at(big.ex, i, t)[0])
-    coef = -u_hd / ex_hd
-    B = float(big._at(big.B_m, iz, tz)[0])
-    U = big._at(big.U_m_T, iz, tz)[0]
-    drift = coef * B + U                                                 # (D, 2)
+    drift = big.unseen_drift(z_t_m, z_inf_m)                              # (D, 2)
     return float(np.sqrt(np.mean(np.var(drift, axis=0))))
 
 
@@ -195,7 +184,7 @@ def _run_setup(name, scenario_of, target, excl, downwind_of, sz, out, say, seed)
                                                           target, excl, seed)
         entry["model"] = _wind_error_dict(model)
         res[model_name] = entry
-        write_case(study, out / f"learning_{name}_{model_name}")
+        write_metrics(study, out / f"learning_{name}_{model_name}")
         path = out / f"figures/learning_{name}_{model_name}.png"
         plot_campaign(camp, target, path, distribution=study.distribution,
                       exclusions=[excl] if excl is not None else (),
@@ -232,8 +221,7 @@ def _fig55_downwind(study):
 
 
 def _loc_downwind(study):
-    d = study.line_of_control.impact_xy_m[-1] - study.line_of_control.impact_xy_m[0]
-    return d / np.hypot(*d)
+    return downwind_unit(study.line_of_control)
 
 
 def _table51_scenario(sz: Sizes) -> dict:

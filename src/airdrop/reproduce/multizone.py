@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from ..planner import line_of_control
+from ..outputs import write_metrics
 from ..plotting import plot_campaign
 from ..policy import FixedAltitude
 from ..scenario import parse_scenario
@@ -22,7 +23,6 @@ from ..study import run_study
 from ..wind import ConstantWind
 from .cases import (MULTIZONE_CHOICE, MZ9_MARGIN_M, MZ10_GAP_M, MZ10_MARGIN_M, MZ_FIXED_M,
                     MZ_HALF_WIDTH_M, MZ_RELEASE, Sizes, multizone_geometry, multizone_scenario)
-from .exports import write_case
 from .part import Part
 
 
@@ -51,7 +51,7 @@ def run_multizone(sz: Sizes, out: Path, say) -> Part:
         st = run_study(parse_scenario(multizone_scenario(sz, case, span, yb), f"case {case}"),
                        progress=lambda stage, done=None, total=None, c=case:
                        say(f"Case {c}: {stage}", done, total))
-        write_case(st, out / f"case{case}")
+        write_metrics(st, out / f"case{case}")
         m = st.campaign.metrics
         o, f, lr = m["optimized"], m["fixed"], m["learning"]
         results[f"case{case}"] = {"u1": o["fraction_U1"], "u2": o["fraction_U2"],

@@ -1,54 +1,17 @@
-"""What no transition policy can beat under the correlated wind error: a per-drop bound.
-
-Any policy, causal or not, only chooses *when* the main opens: for drop ``i`` of a campaign its
-impact is ``L_i(h)`` for the deployment altitude ``h`` it fires at, with ``h`` in the window
-``[z_min + z_inf, z_max + z_inf]``.  This module flies every drop of a study's campaign at every
-``h`` of a grid over that window (fixed triggers on the campaign's own draws: the same release
-points, parameters and truth wind profiles) and derives two bounds.
-
-**Clairvoyant** (knows the whole truth): drop ``i`` lands no closer than ``min_h |L_i(h)|``.
-Every quantile of the miss distance, CEP50 included, is at least that of these minima, and the
-hits are at least the drops for which every ``h`` lands in the exclusion zone.
-
-**Causal** (decides at ``h`` on what is known at ``h``): the exponential-kernel error
-(:mod:`airdrop.montecarlo.wind_error`) is Markov in altitude, so below ``h`` it is
-``e(h') = exp(-(h - h') / L) e(h) + I(h')`` with an innovation ``I`` independent of everything
-above ``h``.  Split the impact into ``L_i(h) = c_i(h) + D_i(h)``, ``D_i(h)`` the drift the
-innovation causes (weights: the time per metre of altitude, ``1 / v_main(h', C_d)`` under the
-main at the drop's own C_d, ``t_inf / z_inf`` over the inflation): ``D`` is isotropic Gaussian,
-std ``s_i(h)`` per component, independent of ``c_i(h)``.  Even an oracle that knows the drop's
-C_d, wind scale and direction and the error ``e(h)`` exactly lands within ``r`` of the target
-with probability at most ``p_i(h, r) = P(|c_i(h) + D| < r)`` (a Rice distribution) when it
-fires at ``h``.  For any stopping rule ``tau``, ``P(miss < r) = E[p_i(tau, r)] <=
-E[max_h p_i(h, r)]``, so over the campaign
-
-    F*(r) = mean_i max_h p_i(h, r)
-
-bounds the expected fraction of impacts within ``r`` of *every* causal policy, and the radius
-where ``F* = 1/2`` bounds its CEP50 (in expectation; the campaign's own fraction scatters about
-that by ``sqrt(F (1 - F) / n)``).  Likewise ``sum_i min_h P(c_i(h) + D in zone)`` bounds its
-expected exclusion hits.  The oracle knows more than any onboard policy (C_d, the exact wind),
-so the bounds are loose in its favour; the approximations (the drift weights, the grid of
-``h``) are a few metres (``D``'s weights against the simulator: the lag under the main is
-~1 s).
-"""
+"""The per-drop bounds of :mod:`airdrop.montecarlo.bounds` for a finished study: its
+campaign's draws flown again at every deployment altitude of the window (fixed triggers: the
+same release points, parameters and truth wind profiles), then both bounds."""
 
 from __future__ import annotations
 
 import numpy as np
-from scipy import stats
 
+from ..montecarlo import bounds as mb
 from ..policy import FixedAltitude
 from ..study import fly_on_study_draws
-from ..vehicle import steady_descent_rate
-
-#: Altitude step of the deployment grid [m] (the learning policy's candidate step).
-GRID_STEP_M = 8.0
-#: Altitude step of the drift weights [m].
-WEIGHT_STEP_M = 5.0
 
 
-def fly_window(study, step_m: float = GRID_STEP_M, workers=None):
+def fly_window(study, step_m: float = mb.GRID_STEP_M, workers=None):
     """Fly the study's campaign draws with a fixed deployment at every altitude of the window.
 
     Returns ``(h, deployed, xy, cd)``: the trigger altitudes ``(K,)`` [m], the actual
@@ -56,123 +19,30 @@ def fly_window(study, step_m: float = GRID_STEP_M, workers=None):
     C_d ``(n,)``.
     """
     ps = study.scenario.planner
-    lo, hi = ps.z_min_m + study.z_inf_m, ps.z_max_m + study.z_inf_m
-    h = np.arange(lo, hi + 1e-9, step_m)
-    if h[-1] < hi - 1e-9:
-        h = np.append(h, hi)
+    h = mb.deployment_grid(ps.z_min_m + study.z_inf_m, ps.z_max_m + study.z_inf_m, step_m)
     camp = fly_on_study_draws(study, {f"h{k}": FixedAltitude(float(v)) for k, v in enumerate(h)},
                               workers=workers)
-    dep = np.column_stack([camp.impacts[f"h{k}"].transition_altitude_m.values
-                           for k in range(h.size)])
-    xy = np.stack([np.column_stack([camp.impacts[f"h{k}"].impact_x_m.values,
-                                    camp.impacts[f"h{k}"].impact_y_m.values])
-                   for k in range(h.size)], axis=1)
-    cd = np.asarray(camp.parameters.main_drag_coefficient, float)
-    return h, dep, xy, cd
+    imp = [camp.impacts[f"h{k}"] for k in range(h.size)]
+    dep = np.column_stack([i.transition_altitude_m.values for i in imp])
+    xy = np.stack([np.column_stack([i.impact_x_m.values, i.impact_y_m.values]) for i in imp],
+                  axis=1)
+    return h, dep, xy, np.asarray(camp.parameters.main_drag_coefficient, float)
 
 
-def drift_weights(study, deployed, cd, grid):
-    """Time per metre of altitude [s m-1] on ``grid`` below each deployment altitude: the
-    main's steady rate at the drop's C_d below ``deployed - z_inf``, ``t_inf / z_inf`` over the
-    inflation, 0 above; multiplied by the grid step (``(n, K, G)``)."""
-    v = study.vehicle
-    z_inf, t_inf = study.z_inf_m, study.inflation_time_s
-    inv_main = 1.0 / steady_descent_rate(v.main, v.mass_kg, grid[None, :], study.atmosphere,
-                                         np.asarray(cd)[:, None])             # (n, G)
-    below = grid[None, None, :] <= (deployed[..., None] - z_inf)
-    infl = (~below) & (grid[None, None, :] <= deployed[..., None])
-    w = np.where(below, inv_main[:, None, :], 0.0) + np.where(infl, t_inf / z_inf, 0.0)
-    return w * (grid[1] - grid[0])
-
-
-def unseen_drift(study, deployed, cd, *, step_m: float = WEIGHT_STEP_M):
-    """The innovation's drift ``D_i(h)`` as flown ``(n, K, 2)`` [m] and its std per component
-    ``s_i(h)`` ``(n, K)`` [m] (module docstring)."""
-    model = study.scenario.montecarlo.wind_error.build()
-    n = deployed.shape[0]
-    top = float(study.scenario.release.altitude_m)
-    lv = model.levels(top)
-    prof = model.profiles(np.arange(n), top, study.scenario.montecarlo.seed)  # (n, nh, 2)
-    grid = np.arange(0.5 * step_m, float(np.nanmax(deployed)) + step_m, step_m)
-    L, s2 = model.length_m, model.sigma_mps ** 2
-    e = np.stack([np.stack([np.interp(grid, lv, p[:, c]) for c in range(2)], axis=-1)
-                  for p in prof])                                                # (n, G, 2)
-    e_dep = np.stack([np.stack([np.interp(deployed[i], lv, prof[i, :, c]) for c in range(2)],
-                               axis=-1) for i in range(n)])                     # (n, K, 2)
-    w = drift_weights(study, deployed, cd, grid)                                 # (n, K, G)
-    a = np.exp(-np.clip(deployed[..., None] - grid[None, None, :], 0.0, None) / L)
-    D = np.einsum("nkg,ngc->nkc", w, e) - np.einsum("nkg,nkg->nk", w, a)[..., None] * e_dep
-    K = np.exp(-np.abs(grid[:, None] - grid[None, :]) / L)
-    wK = np.einsum("nkg,gh->nkh", w, K)
-    var = s2 * (np.einsum("nkh,nkh->nk", wK, w) - np.einsum("nkg,nkg->nk", w, a) ** 2)
-    return D, np.sqrt(np.maximum(var, 0.0))
-
-
-def within_probability(c, s, r):
-    """``P(|c + D| < r)`` for ``D`` isotropic normal of std ``s`` per component (Rice CDF)."""
-    nu = np.hypot(c[..., 0], c[..., 1])
-    return stats.rice.cdf(r / s, nu / s)
-
-
-def zone_probability(c, s, bounds):
-    """``P(c + D in rectangle)``, ``bounds = (x_min, x_max, y_min, y_max)``."""
-    x0, x1, y0, y1 = bounds
-    px = stats.norm.cdf((x1 - c[..., 0]) / s) - stats.norm.cdf((x0 - c[..., 0]) / s)
-    py = stats.norm.cdf((y1 - c[..., 1]) / s) - stats.norm.cdf((y0 - c[..., 1]) / s)
-    return px * py
-
-
-def causal_fraction_within(c, s, r) -> float:
-    """``F*(r)``: bound on the expected fraction of impacts within ``r`` [m]."""
-    return float(np.mean(np.max(within_probability(c, s, r), axis=1)))
-
-
-def causal_cep50(c, s, *, tol_m: float = 0.05) -> float:
-    """The radius [m] where ``F*`` reaches 1/2 (bisection): no causal policy's expected
-    fraction within a smaller radius reaches one half."""
-    lo, hi = 0.0, float(np.max(np.hypot(c[..., 0], c[..., 1])) + 10.0 * np.max(s))
-    while hi - lo > tol_m:
-        mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if causal_fraction_within(c, s, mid) < 0.5 else (lo, mid)
-    return 0.5 * (lo + hi)
+def unseen_drift(study, deployed, cd):
+    """:func:`airdrop.montecarlo.bounds.unseen_drift` for the study's error and drop model."""
+    sc = study.scenario
+    return mb.unseen_drift(sc.montecarlo.wind_error.build(), float(sc.release.altitude_m),
+                           sc.montecarlo.seed, deployed, cd, vehicle=study.vehicle,
+                           atmosphere=study.atmosphere, z_inf_m=study.z_inf_m,
+                           inflation_time_s=study.inflation_time_s)
 
 
 def bounds(study, *, exclusion=None, reference_cep50_m=None, cut=None,
-           step_m: float = GRID_STEP_M, workers=None) -> dict:
-    """Both bounds for a study flown under the correlated error (module docstring).
-
-    Parameters
-    ----------
-    study : MonteCarloStudy
-        Its campaign's draws are flown again at every deployment altitude of the window.
-    exclusion : (x_min, x_max, y_min, y_max), optional
-        A rectangular exclusion zone [m]: the hit bounds too.
-    reference_cep50_m, cut : float, optional
-        The thesis policy's CEP50 [m] and the issue's target cut: ``F*`` at
-        ``(1 - cut) * reference`` is reported.
-    """
+           step_m: float = mb.GRID_STEP_M, workers=None) -> dict:
+    """:func:`airdrop.montecarlo.bounds.per_drop_bounds` of a study flown under the correlated
+    error (``exclusion``, ``reference_cep50_m`` and ``cut`` as there)."""
     h, dep, xy, cd = fly_window(study, step_m, workers)
-    t = np.asarray(study.target_xy_m, float)
-    miss = xy - t
     D, s = unseen_drift(study, dep, cd)
-    c = miss - D
-    n = miss.shape[0]
-    dist = np.hypot(miss[..., 0], miss[..., 1])
-    out = {"runs": int(n), "deployment_grid_m": [float(h[0]), float(h[-1]), float(step_m)],
-           "unseen_drift_std_m": {"min": float(s.min()), "median": float(np.median(s)),
-                                  "max": float(s.max())},
-           "clairvoyant_cep50_m": float(np.median(dist.min(axis=1))),
-           "causal_cep50_m": causal_cep50(c, s)}
-    if reference_cep50_m is not None and cut is not None:
-        r = (1.0 - cut) * float(reference_cep50_m)
-        f = causal_fraction_within(c, s, r)
-        out["target_cep50_m"] = r
-        out["causal_fraction_within_target"] = f
-        out["causal_fraction_within_target_sd"] = float(np.sqrt(f * (1.0 - f) / n))
-    if exclusion is not None:
-        x0, x1, y0, y1 = exclusion
-        inside = (xy[..., 0] >= x0) & (xy[..., 0] <= x1) & (xy[..., 1] >= y0) & (xy[..., 1] <= y1)
-        out["clairvoyant_hits"] = int(np.all(inside, axis=1).sum())
-        out["causal_hits"] = float(np.sum(np.min(zone_probability(c + t, s, exclusion),
-                                                 axis=1)))
-    return out
+    return mb.per_drop_bounds(h, xy, study.target_xy_m, D, s, step_m=step_m, exclusion=exclusion,
+                              reference_cep50_m=reference_cep50_m, cut=cut)

@@ -16,15 +16,14 @@ from pathlib import Path
 import numpy as np
 
 from ..costmap import OSM_CREDIT, compute_costmap, load_map, plot_costmap, road_polylines
-from ..montecarlo import bootstrap_ci
-from ..montecarlo.metrics import distance_to_polylines
+from ..montecarlo import bootstrap_ci, paired_bootstrap_ci, road_distances
+from ..outputs import write_metrics
 from ..plotting import plot_campaign
 from ..policy import FixedAltitude
 from ..scenario import parse_scenario
 from ..simulate import Release, simulate
 from ..study import run_study
 from .cases import ROADS_CHOICE, Sizes, roads_scenario
-from .exports import write_case
 from .figures import save
 from .part import Part
 
@@ -48,27 +47,23 @@ def site_origin(sc) -> tuple:
 def _distances(campaign, name, roads) -> np.ndarray:
     """Distance to the nearest road [m] per run (NaN where the run did not land)."""
     imp = campaign.impacts[name]
-    xy = np.column_stack([imp.impact_x_m.values, imp.impact_y_m.values])
-    ok = np.all(np.isfinite(xy), axis=1)
-    out = np.full(xy.shape[0], np.nan)
-    out[ok] = distance_to_polylines(xy[ok], roads)
-    return out
+    return road_distances(np.column_stack([imp.impact_x_m.values, imp.impact_y_m.values]), roads)
 
 
 def median_reduction_ci(d_fixed, d_opt, seed: int) -> tuple:
     """95 % paired bootstrap interval of ``1 - median(d_opt) / median(d_fixed)``: the runs
     are resampled together, since both policies fly the same draws."""
-    pair = np.column_stack([d_fixed, d_opt])
-    pair = pair[np.all(np.isfinite(pair), axis=1)]
-    return bootstrap_ci(pair, lambda s: 1.0 - np.median(s[:, 1]) / np.median(s[:, 0]),
-                        seed=seed)
+    return paired_bootstrap_ci(d_fixed, d_opt, lambda f, o: 1.0 - np.median(o) / np.median(f),
+                               seed=seed)
 
 
 def _policy(campaign, name, d, seed) -> dict:
+    """The road metrics of the campaign (``road_*_m``) with a bootstrap interval of the median
+    and the fractions near and far from a road, from the per-run distances ``d`` [m]."""
     d = d[np.isfinite(d)]
     m = campaign.metrics[name]
-    return {"mean_m": float(d.mean()), "median_m": float(np.median(d)),
-            "max_m": float(d.max()), "runs": int(d.size),
+    return {"mean_m": m["road_mean_m"], "median_m": m["road_median_m"],
+            "max_m": m["road_max_m"], "runs": int(d.size),
             "median_ci_m": list(bootstrap_ci(d, np.median, seed=seed)),
             "within_10m": float(np.mean(d <= 10.0)), "beyond_50m": float(np.mean(d > 50.0)),
             "cep50_m": m["cep50_m"], "mean_time_under_main_s": m.get("mean_time_under_main_s")}
@@ -112,7 +107,7 @@ def run_roads(sz: Sizes, out: Path, say) -> Part:
         f"{sz.roads_runs} runs x fixed 625 m, optimized")
     st = run_study(sc, progress=lambda stage, done=None, total=None:
                    say(f"Table 5.2: {stage}", done, total))
-    write_case(st, out / "roads")
+    write_metrics(st, out / "roads")
     d_fixed = _distances(st.campaign, "fixed", roads)
     d_opt = _distances(st.campaign, "optimized", roads)
     fixed = _policy(st.campaign, "fixed", d_fixed, sc.montecarlo.seed)

@@ -1,7 +1,8 @@
 """The thesis's published numbers that ``airdrop reproduce`` sets ours beside, with their sources.
 
 Every value is copied from ../shared/thesis.md (the 2016 Georgia Tech thesis): Chapter 3's
-Tables 3.1-3.4 and Chapter 5's text, figures and tables.  ``None`` means the thesis states the
+Tables 3.1-3.4 (also set beside ours by ``airdrop bvp-compare``) and Chapter 5's text, figures
+and tables.  ``None`` means the thesis states the
 result only in words (the source string quotes them); such a metric gets no better/worse verdict.
 Counts are kept as counts with the thesis's number of runs beside them, so rates can be compared
 with ours whatever our number of runs.
@@ -9,8 +10,41 @@ with ours whatever our number of runs.
 
 from __future__ import annotations
 
-from ..planner.bvp_compare import (THESIS_TABLE_3_1, THESIS_TABLE_3_2, THESIS_TABLE_3_3,
-                                   THESIS_TABLE_3_4)
+#: Thesis Table 3.1: constant wind BVP comparison.
+THESIS_TABLE_3_1 = {
+    "ssm": {"runs": 500, "not_converged": 0, "mean_iterations": 8.78,
+            "seconds_per_solve": 0.09, "iterations_per_s": 99.66, "mean_miss_m": 0.72},
+    "mssm": {"runs": 500, "not_converged": 0, "mean_iterations": 2.0,
+             "seconds_per_solve": 0.10, "iterations_per_s": 20.54, "mean_miss_m": 0.0},
+}
+#: Thesis Table 3.2: wind stick BVP comparison.
+THESIS_TABLE_3_2 = {
+    "ssm": {"runs": 500, "not_converged": 0, "mean_iterations": 8.0,
+            "seconds_per_solve": 0.09, "iterations_per_s": 104.19, "mean_miss_m": 0.79},
+    "mssm": {"runs": 500, "not_converged": 0, "mean_iterations": 2.0,
+             "seconds_per_solve": 0.11, "iterations_per_s": 20.18, "mean_miss_m": 0.0},
+}
+#: Thesis Table 3.3: 3D wind BVP comparison.
+THESIS_TABLE_3_3 = {
+    "ssm": {"runs": 500, "not_converged": 17, "mean_iterations": 13.17,
+            "seconds_per_solve": 0.25, "iterations_per_s": 60.34, "mean_miss_m": 0.85},
+    "mssm": {"runs": 500, "not_converged": 10, "mean_iterations": 4.96,
+             "seconds_per_solve": 0.32, "iterations_per_s": 20.96, "mean_miss_m": 0.42},
+}
+#: Thesis Table 3.4: MSSM with bounds vs without bounds, 3D wind.
+THESIS_TABLE_3_4 = {
+    "mssm": {"runs": 500, "not_converged": 10, "mean_iterations": 4.96,
+             "seconds_per_solve": 0.32, "iterations_per_s": 20.96, "mean_miss_m": 0.42},
+    "mssm_nobounds": {"runs": 500, "not_converged": 10, "mean_iterations": 4.18,
+                      "seconds_per_solve": 0.34, "iterations_per_s": 14.03,
+                      "mean_miss_m": 0.47},
+}
+#: The four tables in the layout of :func:`airdrop.planner.bvp_compare.compare`'s results
+#: (``{wind: {solver: row}}``), for :func:`airdrop.planner.bvp_compare.format_tables`; Table
+#: 3.4's MSSM with bounds is Table 3.3's.
+BVP_TABLES = {"constant": THESIS_TABLE_3_1, "stick": THESIS_TABLE_3_2,
+              "field3d": {**THESIS_TABLE_3_3,
+                          "mssm_nobounds": THESIS_TABLE_3_4["mssm_nobounds"]}}
 
 _BVP_KEYS = ("runs", "not_converged", "mean_iterations", "mean_miss_m", "seconds_per_solve")
 

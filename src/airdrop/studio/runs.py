@@ -16,7 +16,8 @@ import numpy as np
 
 from ..costmap import compute_costmap, parse_costmap, plot_costmap
 from ..costmap.geo import LocalFrame
-from ..outputs import _jsonable, write_study
+from ..io import jsonable
+from ..outputs import write_study
 from ..scenario import CostmapComponentSpec, RegionSpec, Scenario, parse_scenario
 from ..study import run_study
 from .maps import COMPUTE_LOCK, MapStore
@@ -148,7 +149,7 @@ def run_scenario(sc: Scenario, workdir: Path, folder: Path, maps: MapStore, prog
     study = run_study(run, workdir, progress=progress)
     progress("writing")
     paths = write_study(study, folder)
-    metrics = _jsonable(study.campaign.metrics)
+    metrics = jsonable(study.campaign.metrics)
     from ..distributions import Raster
 
     raster = Raster(costmap.x, costmap.y, costmap.values)
