@@ -33,7 +33,8 @@ from .learning import run_learning
 from .multizone import run_multizone
 from .roads import run_roads
 from .part import Part
-from .report import checks, render, verdicts
+from .checks import evaluate_all
+from .report import render, verdicts
 from .thesis import SOURCES, THESIS
 
 #: The parts in the order they run.
@@ -165,7 +166,7 @@ def run(out, quick: bool = False, progress=None, parts=PARTS, processes: int | N
             "sizes": sz.__dict__}
     vmap = verdicts(results)
     diag = {n: p.diagnostics for n, p in done.items()}
-    checklist = checks(results, diag)
+    checklist = evaluate_all(results, diag)
     doc = {**results, "meta": meta, "thesis": THESIS, "thesis_sources": SOURCES,
            "verdicts": vmap, "checks": checklist, "diagnostics": diag,
            "choices": {n: p.notes for n, p in done.items()}}

@@ -18,7 +18,6 @@ bootstrap intervals (the same runs resampled for both policies).
 
 from __future__ import annotations
 
-import math
 import tempfile
 import time
 from pathlib import Path
@@ -38,6 +37,7 @@ from .cases import (EXCL_RECT, EXCL_TARGET, EXCLUSION_PENALTY, FIG55_TARGET, Siz
 from .dispersion import calibrate_half_width, nominal_drift_m
 from ..outputs import write_metrics
 from . import oracle
+from .checks import CEP_CUT
 from .part import Part
 
 #: The correlated truth model of the comparison.
@@ -58,8 +58,6 @@ NAMES = {"fixed": "fixed", "optimized": "thesis", "learning": "learning",
          "learning_prior": "learning_prior"}
 #: Name of the estimation-off policy flown on the thesis's map (no exclusion penalty).
 PLAIN_PRIOR = "learning_prior_thesis_map"
-#: Targets of the issue.
-CEP_CUT, HITS_CUT = 0.30, 0.50
 
 
 def models() -> dict:
@@ -275,108 +273,6 @@ def run_learning(sz: Sizes, out: Path, say) -> Part:
 # -- the report -----------------------------------------------------------------------------------
 def _ci(v):
     return f"[{v[0]:.1f}, {v[1]:.1f}]" if isinstance(v, list) and len(v) == 2 else "n/a"
-
-
-def checks(results: dict) -> list:
-    """The issue's targets on ``results['learning']``."""
-    r = results.get("learning")
-    out = []
-    if not r:
-        return out
-    f = r["fig55"]["correlated"]["learning_vs_thesis"]
-    cut = 1.0 - f["cep50_ratio"]
-    bd = r["fig55"]["correlated"].get("bound", {})
-    th = r["fig55"]["correlated"]["thesis"]["cep50_m"]
-    out.append({"check": "learning: Fig. 5.5 CEP50 cut, correlated error",
-                "requirement": f">= {CEP_CUT:.0%} of the thesis policy's",
-                "ours": f"{cut:.1%} (ratio {f['cep50_ratio']:.3f}, 95 % {_ci2(f['cep50_ratio_ci'])})",
-                "passed": cut >= CEP_CUT,
-                "impossible": bool(cut < CEP_CUT and bd.get("causal_cep50_m", 0.0)
-                                   > bd.get("target_cep50_m", math.inf)),
-                "why": "" if cut >= CEP_CUT else _cep_why(r, bd, th)})
-    t = r["table51"]["correlated"]
-    h0, h1 = t["thesis"]["hits"], t["learning"]["hits"]
-    hcut = 1.0 - h1 / h0 if h0 else math.nan
-    bt = t.get("bound", {})
-    out.append({"check": "learning: Table 5.1 exclusion hits cut, correlated error",
-                "requirement": f">= {HITS_CUT:.0%} of the thesis policy's",
-                "ours": f"{h0} -> {h1} ({hcut:.0%}; difference 95 % "
-                        f"{_ci2(t['learning_vs_thesis']['hits_difference_ci'])})",
-                "passed": bool(h0) and hcut >= HITS_CUT,
-                "why": (f"{h0} -> {h1} hits of {t['thesis']['runs']}: paired difference "
-                        f"{t['learning_vs_thesis']['hits_difference']:+.0f} (95 % "
-                        f"{_ci(t['learning_vs_thesis']['hits_difference_ci'])}); "
-                        + _hits_why(bt, h0))})
-    out[-1]["impossible"] = bool(not out[-1]["passed"] and bt and h0
-                                 and bt["causal_hits"] > (1.0 - HITS_CUT) * h0)
-    for setup in ("fig55", "table51"):
-        u = r[setup]["uniform"]["learning_vs_thesis"]
-        out.append({"check": f"learning: no loss under the uniform error ({setup})",
-                    "requirement": "CEP50 ratio learning/thesis interval reaches <= 1",
-                    "ours": f"{u['cep50_ratio']:.3f} {_ci2(u['cep50_ratio_ci'])}",
-                    "passed": u["cep50_ratio_ci"][0] <= 1.0,
-                    "why": f"the learning policy's CEP50 is {u['cep50_ratio']:.2f} times the "
-                           f"thesis policy's over {r[setup]['uniform']['thesis']['runs']} runs"})
-        for model in ("uniform", "correlated"):
-            e = r[setup][model]
-            plain = "prior_thesis_map_vs_thesis" in e
-            p = e["prior_thesis_map_vs_thesis" if plain else "prior_vs_thesis"]
-            q = e["prior_vs_thesis"]
-            out.append({"check": f"learning: estimation off no worse than thesis ({setup}, "
-                                 f"{model})",
-                        "requirement": "CEP50 ratio learning_prior/thesis interval reaches <= 1"
-                                       + (" (on the thesis's map, no exclusion penalty)"
-                                          if plain else ""),
-                        "ours": f"{p['cep50_ratio']:.3f} {_ci2(p['cep50_ratio_ci'])}"
-                                + (f"; with the learning policies' penalty "
-                                   f"{q['cep50_ratio']:.3f} {_ci2(q['cep50_ratio_ci'])}, hits "
-                                   f"{e['learning_prior']['hits']} against the thesis's "
-                                   f"{e['thesis']['hits']}" if plain else ""),
-                        "passed": p["cep50_ratio_ci"][0] <= 1.0,
-                        "why": "the prior-only expected-value optimizer's drift model (quasi-"
-                               "steady, ~3.5 m bias) is cruder than the thesis engine's "
-                               f"predictor: ratio {p['cep50_ratio']:.2f} over "
-                               f"{r[setup][model]['thesis']['runs']} runs"})
-    for c in out:
-        c["passed"] = bool(c["passed"])
-        if c["passed"]:
-            c["why"] = ""
-    return out
-
-
-def _cep_why(r, bd, th) -> str:
-    """Why the Fig. 5.5 correlated CEP50 cut falls short, from the per-drop bounds."""
-    if not bd:
-        return "no per-drop bound computed"
-    reach = bd["causal_cep50_m"] > bd["target_cep50_m"]
-    room = th - bd["causal_cep50_m"]
-    gain = ((th - r["fig55"]["correlated"]["learning"]["cep50_m"]) / room if room > 0
-            else math.nan)
-    return (("out of reach of any policy that decides on what it has seen: an oracle knowing "
-             if reach else "within reach in principle: an oracle knowing ")
-            + "each drop's C_d, wind scale and direction and the wind error at its deployment "
-            "altitude exactly, choosing per drop, lands an expected "
-            f"{bd['causal_fraction_within_target']:.1%} (+-"
-            f"{bd['causal_fraction_within_target_sd']:.1%}) of the runs within the target's "
-            f"{bd['target_cep50_m']:.1f} m (its CEP50 >= {bd['causal_cep50_m']:.1f} m, a cut "
-            f"of {1 - bd['causal_cep50_m'] / th:.0%}); only a clairvoyant that also knows the "
-            f"wind below its deployment reaches {bd['clairvoyant_cep50_m']:.1f} m "
-            f"({1 - bd['clairvoyant_cep50_m'] / th:.0%}); the learning policy gets "
-            f"{gain:.0%} of the gain the oracle bound leaves")
-
-
-def _hits_why(bt, h0) -> str:
-    if not bt:
-        return "no per-drop bound computed"
-    if not h0:
-        return "the thesis policy had no hits to cut in these runs"
-    if bt["causal_hits"] > (1.0 - HITS_CUT) * h0:
-        return (f"out of reach: even the per-drop oracle (C_d and the wind at the deployment "
-                f"known) expects {bt['causal_hits']:.1f} hits")
-    return (f"within reach in principle: the per-drop oracle (C_d and the wind at the "
-            f"deployment known) expects {bt['causal_hits']:.2f} hits, so the hits left come "
-            "from the posterior's uncertainty (the lag-limited wind at the deployment, the "
-            "unknown C_d) against the objective's pull towards the target beside the zone")
 
 
 def _ci2(v):
