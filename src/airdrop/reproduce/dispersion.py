@@ -150,7 +150,105 @@ def _examples(study, centre_y, half_width, params34, others=()):
     return (hist, cases, *diags)
 
 
+def _reference(sz, main, centre_y, hw, say, results, diag):
+    """The brute-force reference (Fig. 5.5, ours): on the main campaign's draws when it flies
+    as many runs, else in a campaign of its own beside the optimizer; fills ``results``
+    and returns (its campaign, the policies to plot, the sentence saying where it flew)."""
+    m = main.campaign.metrics
+    if sz.reference_runs == sz.dispersion_runs:
+        results["reference"] = _policy_metrics(m["reference"])
+        results["optimized_on_reference_draws"] = results["optimized"]
+        ref_campaign, ref_policies = main.campaign, ["fixed", "optimized", "reference"]
+        where = (f"It flew the same {sz.dispersion_runs} draws as the other policies, with "
+                 f"{sz.reference_draws} parameter draws per candidate.")
+    else:
+        say(f"Fig. 5.5 reference: {sz.reference_runs} runs x optimized, reference")
+        ref = _study(fig55_scenario(sz, centre_y_m=centre_y, half_width_m=hw,
+                                    samples=sz.dispersion_samples, runs=sz.reference_runs,
+                                    policies=["optimized", "reference"]),
+                     "Fig. 5.5 reference", say)
+        rm = ref.campaign.metrics
+        results["reference"] = _policy_metrics(rm["reference"])
+        results["optimized_on_reference_draws"] = _policy_metrics(rm["optimized"])
+        ref_campaign, ref_policies = ref.campaign, ["optimized", "reference"]
+        where = (f"It is too slow for {sz.dispersion_runs} runs here, so it flew a separate "
+                 f"campaign of {sz.reference_runs} runs (same release range and laws, seed "
+                 f"{ref.scenario.montecarlo.seed}) together with the optimizer, which is "
+                 f"compared with it on those identical draws "
+                 f"(`optimized_on_reference_draws`), with {sz.reference_draws} parameter draws "
+                 "per candidate.")
+        diag["reference_seconds"] = ref.seconds.get("campaign")
+    return ref_campaign, ref_policies, where
+
+
+def _fig55_figures(sz, main, ref_campaign, ref_policies, out) -> list:
+    """Fig. 5.5: fixed and optimized impacts; the reference against the optimizer."""
+    figs = []
+    figdir = out / "figures"
+    path = plot_campaign(main.campaign, FIG55_TARGET, figdir / "fig5_5_dispersion.png",
+                         distribution=main.distribution, line_of_control=main.line_of_control,
+                         policies=["fixed", "optimized"],
+                         title=f"Fig. 5.5: {sz.dispersion_runs} runs, N = "
+                               f"{sz.dispersion_samples:,}, Delta r = 4 m")
+    figs.append(("Fig. 5.5: fixed 625 m (left) and optimized (right) impacts",
+                 str(path.relative_to(out))))
+    n_ref = ref_campaign.metrics["reference"]["runs"]
+    path = plot_campaign(ref_campaign, FIG55_TARGET, figdir / "fig5_5_reference.png",
+                         distribution=main.distribution, policies=ref_policies,
+                         title=f"Reference vs optimized on the same draws: {n_ref} runs")
+    figs.append(("Fig. 5.5 (ours): the brute-force reference policy on the same draws as the "
+                 "optimizer", str(path.relative_to(out))))
+    return figs
+
+
+def _trade_study(sz, centre_y, hw, out, say):
+    """Fig. 5.6: the optimized policy for each (N, Delta r) of ``sz.trade_points`` on
+    unsmoothed slices, as the thesis's (the same draws as Fig. 5.5 when the runs agree).
+    Returns (rows, the OnboardConfigs of Fig. 5.4's N at 4 m, the figure entry)."""
+    rows, configs = [], {}
+    for j, (n, dr) in enumerate(sz.trade_points):
+        say(f"Fig. 5.6 trade study {j + 1}/{len(sz.trade_points)}: N = {n:,}, "
+            f"Delta r = {dr:g} m")
+        s = _study(fig55_scenario(sz, centre_y_m=centre_y, half_width_m=hw, samples=n,
+                                  resolution_m=dr, runs=sz.trade_runs, policies=["optimized"],
+                                  smooth_bins=0.0),
+                   f"Fig. 5.6 N = {n:,} dr = {dr:g}", say)
+        om = s.campaign.metrics["optimized"]
+        rows.append({"n": int(n), "dr_m": float(dr), "cep50_m": om["cep50_m"],
+                     "cep90_m": om["cep90_m"],
+                     "mean_along_wind_error_m": om["mean_error_east_m"],
+                     "runs": om["runs"]})
+        if dr == 4.0 and n in sz.fig54_samples:
+            configs[n] = s.onboard["optimized"]
+    fig = ("Fig. 5.6: CEP vs Delta r and N (optimized, unsmoothed slices)",
+           str(save(trade_study_figure(rows), out / "figures/fig5_6_trade_study.png")
+               .relative_to(out)))
+    return rows, configs, fig
+
+
+def _fig54(sz, hist, configs, out) -> list:
+    """Fig. 5.4: phi_d(z) at one instant of Case 4's descent, for two N."""
+    figs = []
+    t, pos, vel, alt = _history_state(hist[f"Case 4 (release y = {CASE4_Y:.0f} m)"],
+                                      FIG54_ALTITUDE_M)
+    decisions = []
+    for n in sz.fig54_samples:
+        if n in configs:
+            d = OnboardOptimizer(configs[n]).update(t, pos, vel)
+            if d.phi_d is not None:
+                decisions.append((f"N = {n:,}", d))
+    if decisions:
+        figs.append((f"Fig. 5.4: phi_d(z) seen at {alt:.0f} m of Case 4's drogue descent",
+                     str(plot_phi_d(decisions, out / "figures/fig5_4_phi_d.png",
+                                    title=f"phi_d(z), Case 4 at {alt:.0f} m")
+                         .relative_to(out))))
+    return figs
+
+
 def run_dispersion(sz: Sizes, out: Path, say) -> Part:
+    """Part 3: the calibrated Fig. 5.5 campaign (fixed, optimized, no-uncertainty slices,
+    reference), Cases 3 and 4 with the nominal-drop diagnostic, the Fig. 5.6 trade study and
+    Fig. 5.4."""
     t0 = time.perf_counter()
     figs, notes, diag = [], [], {}
     drift = nominal_drift_m()
@@ -174,46 +272,12 @@ def run_dispersion(sz: Sizes, out: Path, say) -> Part:
     results["release"] = {"centre_y_m": centre_y, "half_width_m": hw,
                           "fixed_cep50_predicted_m": cal["predicted_cep50_m"]}
     write_metrics(main, out / "fig5_5")
-    if same:
-        results["reference"] = _policy_metrics(m["reference"])
-        results["optimized_on_reference_draws"] = results["optimized"]
-        ref_campaign, ref_policies = main.campaign, ["fixed", "optimized", "reference"]
-        where = (f"It flew the same {sz.dispersion_runs} draws as the other policies, with "
-                 f"{sz.reference_draws} parameter draws per candidate.")
-    else:
-        say(f"Fig. 5.5 reference: {sz.reference_runs} runs x optimized, reference")
-        ref = _study(fig55_scenario(sz, centre_y_m=centre_y, half_width_m=hw,
-                                    samples=sz.dispersion_samples, runs=sz.reference_runs,
-                                    policies=["optimized", "reference"]),
-                     "Fig. 5.5 reference", say)
-        rm = ref.campaign.metrics
-        results["reference"] = _policy_metrics(rm["reference"])
-        results["optimized_on_reference_draws"] = _policy_metrics(rm["optimized"])
-        ref_campaign, ref_policies = ref.campaign, ["optimized", "reference"]
-        where = (f"It is too slow for {sz.dispersion_runs} runs here, so it flew a separate "
-                 f"campaign of {sz.reference_runs} runs (same release range and laws, seed "
-                 f"{ref.scenario.montecarlo.seed}) together with the optimizer, which is "
-                 f"compared with it on those identical draws "
-                 f"(`optimized_on_reference_draws`), with {sz.reference_draws} parameter draws "
-                 "per candidate.")
-        diag["reference_seconds"] = ref.seconds.get("campaign")
+    ref_campaign, ref_policies, where = _reference(sz, main, centre_y, hw, say, results,
+                                                   diag)
     notes.append(REFERENCE_CHOICE.format(draws=sz.reference_draws, where=where) +
                  "  Its draws are of all three Appendix B parameters (the campaign perturbs "
                  "C_d and wind magnitude only).")
-    figdir = out / "figures"
-    path = plot_campaign(main.campaign, FIG55_TARGET, figdir / "fig5_5_dispersion.png",
-                         distribution=main.distribution, line_of_control=main.line_of_control,
-                         policies=["fixed", "optimized"],
-                         title=f"Fig. 5.5: {sz.dispersion_runs} runs, N = "
-                               f"{sz.dispersion_samples:,}, Delta r = 4 m")
-    figs.append(("Fig. 5.5: fixed 625 m (left) and optimized (right) impacts",
-                 str(path.relative_to(out))))
-    n_ref = ref_campaign.metrics["reference"]["runs"]
-    path = plot_campaign(ref_campaign, FIG55_TARGET, figdir / "fig5_5_reference.png",
-                         distribution=main.distribution, policies=ref_policies,
-                         title=f"Reference vs optimized on the same draws: {n_ref} runs")
-    figs.append(("Fig. 5.5 (ours): the brute-force reference policy on the same draws as the "
-                 "optimizer", str(path.relative_to(out))))
+    figs += _fig55_figures(sz, main, ref_campaign, ref_policies, out)
     if sz.matched_variant:
         say("Fig. 5.5 variant: optimized, planned without the direction uncertainty")
         mv = _study(fig55_scenario(sz, centre_y_m=centre_y, half_width_m=hw,
@@ -238,41 +302,9 @@ def run_dispersion(sz: Sizes, out: Path, say) -> Part:
                                              title="Cases 3 and 4: optimized transition")
                      .relative_to(out))))
 
-    # Fig. 5.6: trade study, unsmoothed slices as the thesis's (the same draws as Fig. 5.5 when
-    # the runs agree)
-    rows, configs = [], {}
-    for j, (n, dr) in enumerate(sz.trade_points):
-        say(f"Fig. 5.6 trade study {j + 1}/{len(sz.trade_points)}: N = {n:,}, "
-            f"Delta r = {dr:g} m")
-        s = _study(fig55_scenario(sz, centre_y_m=centre_y, half_width_m=hw, samples=n,
-                                  resolution_m=dr, runs=sz.trade_runs, policies=["optimized"],
-                                  smooth_bins=0.0),
-                   f"Fig. 5.6 N = {n:,} dr = {dr:g}", say)
-        om = s.campaign.metrics["optimized"]
-        rows.append({"n": int(n), "dr_m": float(dr), "cep50_m": om["cep50_m"],
-                     "cep90_m": om["cep90_m"],
-                     "mean_along_wind_error_m": om["mean_error_east_m"],
-                     "runs": om["runs"]})
-        if dr == 4.0 and n in sz.fig54_samples:
-            configs[n] = s.onboard["optimized"]
-    results["trade_study"] = rows
-    figs.append(("Fig. 5.6: CEP vs Delta r and N (optimized, unsmoothed slices)",
-                 str(save(trade_study_figure(rows), out / "figures/fig5_6_trade_study.png")
-                     .relative_to(out))))
-
-    # Fig. 5.4: phi_d(z) at one instant of Case 4's descent, for two N
-    t, pos, vel, alt = _history_state(hist[f"Case 4 (release y = {CASE4_Y:.0f} m)"],
-                                      FIG54_ALTITUDE_M)
-    decisions = []
-    for n in sz.fig54_samples:
-        if n in configs:
-            d = OnboardOptimizer(configs[n]).update(t, pos, vel)
-            if d.phi_d is not None:
-                decisions.append((f"N = {n:,}", d))
-    if decisions:
-        figs.append((f"Fig. 5.4: phi_d(z) seen at {alt:.0f} m of Case 4's drogue descent",
-                     str(plot_phi_d(decisions, out / "figures/fig5_4_phi_d.png",
-                                    title=f"phi_d(z), Case 4 at {alt:.0f} m")
-                         .relative_to(out))))
+    # Fig. 5.6: trade study; Fig. 5.4 from its N at 4 m
+    results["trade_study"], configs, fig = _trade_study(sz, centre_y, hw, out, say)
+    figs.append(fig)
+    figs += _fig54(sz, hist, configs, out)
     return Part("dispersion", results, figs, notes, diagnostics=diag,
                 seconds=time.perf_counter() - t0)

@@ -138,8 +138,134 @@ def _sources(prefix) -> str:
     return "Thesis values: " + "; ".join(s) + "." if s else ""
 
 
-def render(results: dict, parts: dict, checklist: list, verdict_map: dict, meta: dict) -> str:
-    """The markdown report."""
+def _backprop_section(results, verdict_map, p) -> list:
+    """Part 1: Cases 1 and 2."""
+    L = []
+    L += ["## 1. PDF back-propagation: Cases 1 and 2 (Fig. 5.1, 5.2)", ""]
+    L += _metric_table(results, verdict_map, "backprop") + ["", _sources("backprop"), ""]
+    L += [f"Choices: {n}" for n in p.notes] + [""] + _figures(p)
+    return L
+
+
+def _bvp_section(results, verdict_map, p) -> list:
+    """Part 2: Tables 3.1-3.4."""
+    L = []
+    L += ["## 2. BVP solvers: Tables 3.1-3.4", ""]
+    L += ["Verdicts (every number is in the tables below):", ""]
+    L += _metric_table(results, verdict_map, "bvp", judged_only=True) + [""]
+    L += p.tables + ["", f"Choices: {p.notes[0]}", ""]
+    return L
+
+
+def _dispersion_section(results, verdict_map, p) -> list:
+    """Part 3: Cases 3-4, Fig. 5.3-5.6."""
+    L = []
+    d = results["dispersion"]
+    L += ["## 3. Dispersion reduction: Cases 3-4, Fig. 5.3-5.6", ""]
+    for pol in ("fixed", "optimized", "reference", "optimized_on_reference_draws",
+                "optimized_matched_uncertainty"):
+        if pol == "optimized_on_reference_draws" and d.get(pol) == d.get("optimized"):
+            L += ["(The reference flew the optimizer's draws: `optimized_on_reference_draws`"
+                  " is `optimized`.)", ""]
+            continue
+        if pol in d:
+            L += [f"**{pol}**", ""]
+            L += _metric_table(results, verdict_map, f"dispersion.{pol}") + [""]
+    L += [_sources("dispersion"), ""]
+    rel = d.get("release", {})
+    L += [f"Calibration: the fixed policy's 50 % CEP predicted "
+          f"{_fmt(rel.get('fixed_cep50_predicted_m'))} m for the chosen range, flown "
+          f"{_fmt(d['fixed']['cep50_m'])} m.", ""]
+    for c in ("case3", "case4"):
+        if c in d:
+            L.append(f"Case {c[-1]} (thesis: 'impacts very near the center'): miss "
+                     f"{d[c]['miss_m']:.1f} m, main deployed at "
+                     f"{d[c]['transition_altitude_m']:.0f} m, drawn C_d "
+                     f"{d[c].get('main_drag_coefficient', math.nan):.3f} and wind scale "
+                     f"{d[c].get('wind_magnitude_scale', math.nan):.3f} (a wind scale away "
+                     "from 1 moves the impact after the main opens, which no z_t can undo: 7 m "
+                     "per percent of scale over 100 s under the main in this 7 m/s wind).")
+    L += ["", "**Fig. 5.6 trade study** (optimized policy, the Fig. 5.5 draws, unsmoothed "
+          "slices as the thesis's)", "",
+          "| N | Delta r [m] | 50 % CEP [m] | 90 % CEP [m] | mean along-wind error [m] |",
+          "|---:|---:|---:|---:|---:|"]
+    for r in d.get("trade_study", []):
+        L.append(f"| {r['n']:,} | {r['dr_m']:g} | {r['cep50_m']:.1f} | {r['cep90_m']:.1f} | "
+                 f"{r['mean_along_wind_error_m']:+.1f} |")
+    nom = p.diagnostics.get("nominal_drops", [])
+    nom0 = p.diagnostics.get("nominal_drops_no_uncertainty") or [{}] * len(nom)
+    if nom:
+        L += ["", "**Diagnostic: unperturbed drops under the optimizer** (z_inf = "
+              f"{p.diagnostics.get('z_inf_m', math.nan):.1f} m, inflation drift "
+              f"{p.diagnostics.get('inflation_time_s', math.nan):.2f} s), on the thesis's "
+              "slices and on slices planned without uncertainty", "",
+              "| release y [m] | needed (line of control) [m] | main deployed at [m] | "
+              "along-wind miss [m] | without uncertainty: deployed at [m] | miss [m] |",
+              "|---:|---:|---:|---:|---:|---:|"]
+        for n, n0 in zip(nom, nom0):
+            L.append(f"| {n['release_y_m']:.1f} | {n['deploy_altitude_needed_m']:.1f} | "
+                     f"{n['deploy_altitude_m']:.1f} | {n['along_wind_miss_m']:+.1f} | "
+                     f"{n0.get('deploy_altitude_m', math.nan):.1f} | "
+                     f"{n0.get('along_wind_miss_m', math.nan):+.1f} |")
+    L += [""] + [f"Choices: {n}" for n in p.notes] + [""] + _figures(p)
+    return L
+
+
+def _exclusion_section(results, verdict_map, p) -> list:
+    """Part 4: Cases 5-8."""
+    L = []
+    L += ["## 4. Exclusion regions: Cases 5-8 (Fig. 5.7-5.11, Table 5.1)", ""]
+    L += _metric_table(results, verdict_map, "exclusion",
+                       keys=("cep50_m", "hits", "runs")) + ["", _sources("exclusion"), ""]
+    L += [f"Choices: {n}" for n in p.notes] + [""] + _figures(p)
+    return L
+
+
+def _multizone_section(results, verdict_map, p) -> list:
+    """Part 5: Cases 9 and 10."""
+    L = []
+    L += ["## 5. Multiple zones, probabilistic z_t*: Cases 9 and 10 (Fig. 5.12, 5.13)", ""]
+    L += _metric_table(results, verdict_map, "multizone") + ["", _sources("multizone"), ""]
+    L += ["Ideal (the desired distribution's masses): Case 9 U1 2/3, U2 1/3; Case 10 U1 "
+          "3/4, U2 1/4.  `fixed_*`: the fixed 773 m comparison on the same draws.", ""]
+    L += [f"Choices: {n}" for n in p.notes] + [""] + _figures(p)
+    return L
+
+
+def _roads_section(results, verdict_map, p) -> list:
+    """Part 6: Table 5.2."""
+    L = []
+    rd = results["roads"]
+    L += ["## 6. Complex drop zone on a road network: Fig. 5.14-5.17, Table 5.2", ""]
+    L += ["Distance from each impact to the nearest road [m], fixed z_t = 625 m against "
+          "the optimized z_t (Eq. 35), the same draws:", ""]
+    L += _metric_table(results, verdict_map, "roads",
+                       keys=("mean_m", "median_m", "max_m", "runs", "median_ci_m",
+                             "within_10m", "beyond_50m", "cep50_m")) + [""]
+    L += [f"Reduction by the optimizer: median {rd['median_reduction']:.0%} (thesis 71 %), "
+          f"mean {rd['mean_reduction']:.0%} (thesis 63 %), max "
+          f"{rd['max_reduction']:.0%} (thesis 57 %); 95 % paired bootstrap interval of the "
+          f"median's reduction {_fmt(rd.get('median_reduction_ci'))}.  `within_10m` / `beyond_50m`: fraction "
+          "of impacts within 10 m of a road / farther than 50 m; `cep50_m`: about A (no thesis value: the optimizer aims "
+          "at the roads, not at A alone).", "", _sources("roads"), ""]
+    L += [f"Choices: {n}" for n in p.notes] + [""] + _figures(p)
+    return L
+
+
+def _learning_section(results, verdict_map, p) -> list:
+    """Part 7: the learning policy (:func:`.learning.render`)."""
+    return learning_section(results, p)
+
+
+#: The report's section of each part, in the report's order.
+SECTIONS = {"backprop": _backprop_section, "bvp": _bvp_section,
+            "dispersion": _dispersion_section, "exclusion": _exclusion_section,
+            "multizone": _multizone_section, "roads": _roads_section,
+            "learning": _learning_section}
+
+
+def _header(checklist: list, meta: dict) -> list:
+    """The title, the run's settings and the checks table."""
     quick = meta.get("quick")
     L = ["# Thesis Chapter 5, rerun: `airdrop reproduce`", ""]
     mode = ("**--quick** (reduced sizes, for CI: the numbers below are not the comparison; "
@@ -163,99 +289,15 @@ def render(results: dict, parts: dict, checklist: list, verdict_map: dict, meta:
         L += ["", "(--quick: the checks are meant for the full run; with these sizes they show "
               "only that every path works.)"]
     L.append("")
+    return L
 
-    p = parts.get("backprop")
-    if p:
-        L += ["## 1. PDF back-propagation: Cases 1 and 2 (Fig. 5.1, 5.2)", ""]
-        L += _metric_table(results, verdict_map, "backprop") + ["", _sources("backprop"), ""]
-        L += [f"Choices: {n}" for n in p.notes] + [""] + _figures(p)
-    p = parts.get("bvp")
-    if p:
-        L += ["## 2. BVP solvers: Tables 3.1-3.4", ""]
-        L += ["Verdicts (every number is in the tables below):", ""]
-        L += _metric_table(results, verdict_map, "bvp", judged_only=True) + [""]
-        L += p.tables + ["", f"Choices: {p.notes[0]}", ""]
-    p = parts.get("dispersion")
-    if p:
-        d = results["dispersion"]
-        L += ["## 3. Dispersion reduction: Cases 3-4, Fig. 5.3-5.6", ""]
-        for pol in ("fixed", "optimized", "reference", "optimized_on_reference_draws",
-                    "optimized_matched_uncertainty"):
-            if pol == "optimized_on_reference_draws" and d.get(pol) == d.get("optimized"):
-                L += ["(The reference flew the optimizer's draws: `optimized_on_reference_draws`"
-                      " is `optimized`.)", ""]
-                continue
-            if pol in d:
-                L += [f"**{pol}**", ""]
-                L += _metric_table(results, verdict_map, f"dispersion.{pol}") + [""]
-        L += [_sources("dispersion"), ""]
-        rel = d.get("release", {})
-        L += [f"Calibration: the fixed policy's 50 % CEP predicted "
-              f"{_fmt(rel.get('fixed_cep50_predicted_m'))} m for the chosen range, flown "
-              f"{_fmt(d['fixed']['cep50_m'])} m.", ""]
-        for c in ("case3", "case4"):
-            if c in d:
-                L.append(f"Case {c[-1]} (thesis: 'impacts very near the center'): miss "
-                         f"{d[c]['miss_m']:.1f} m, main deployed at "
-                         f"{d[c]['transition_altitude_m']:.0f} m, drawn C_d "
-                         f"{d[c].get('main_drag_coefficient', math.nan):.3f} and wind scale "
-                         f"{d[c].get('wind_magnitude_scale', math.nan):.3f} (a wind scale away "
-                         "from 1 moves the impact after the main opens, which no z_t can undo: 7 m "
-                         "per percent of scale over 100 s under the main in this 7 m/s wind).")
-        L += ["", "**Fig. 5.6 trade study** (optimized policy, the Fig. 5.5 draws, unsmoothed "
-              "slices as the thesis's)", "",
-              "| N | Delta r [m] | 50 % CEP [m] | 90 % CEP [m] | mean along-wind error [m] |",
-              "|---:|---:|---:|---:|---:|"]
-        for r in d.get("trade_study", []):
-            L.append(f"| {r['n']:,} | {r['dr_m']:g} | {r['cep50_m']:.1f} | {r['cep90_m']:.1f} | "
-                     f"{r['mean_along_wind_error_m']:+.1f} |")
-        nom = p.diagnostics.get("nominal_drops", [])
-        nom0 = p.diagnostics.get("nominal_drops_no_uncertainty") or [{}] * len(nom)
-        if nom:
-            L += ["", "**Diagnostic: unperturbed drops under the optimizer** (z_inf = "
-                  f"{p.diagnostics.get('z_inf_m', math.nan):.1f} m, inflation drift "
-                  f"{p.diagnostics.get('inflation_time_s', math.nan):.2f} s), on the thesis's "
-                  "slices and on slices planned without uncertainty", "",
-                  "| release y [m] | needed (line of control) [m] | main deployed at [m] | "
-                  "along-wind miss [m] | without uncertainty: deployed at [m] | miss [m] |",
-                  "|---:|---:|---:|---:|---:|---:|"]
-            for n, n0 in zip(nom, nom0):
-                L.append(f"| {n['release_y_m']:.1f} | {n['deploy_altitude_needed_m']:.1f} | "
-                         f"{n['deploy_altitude_m']:.1f} | {n['along_wind_miss_m']:+.1f} | "
-                         f"{n0.get('deploy_altitude_m', math.nan):.1f} | "
-                         f"{n0.get('along_wind_miss_m', math.nan):+.1f} |")
-        L += [""] + [f"Choices: {n}" for n in p.notes] + [""] + _figures(p)
-    p = parts.get("exclusion")
-    if p:
-        L += ["## 4. Exclusion regions: Cases 5-8 (Fig. 5.7-5.11, Table 5.1)", ""]
-        L += _metric_table(results, verdict_map, "exclusion",
-                           keys=("cep50_m", "hits", "runs")) + ["", _sources("exclusion"), ""]
-        L += [f"Choices: {n}" for n in p.notes] + [""] + _figures(p)
-    p = parts.get("multizone")
-    if p:
-        L += ["## 5. Multiple zones, probabilistic z_t*: Cases 9 and 10 (Fig. 5.12, 5.13)", ""]
-        L += _metric_table(results, verdict_map, "multizone") + ["", _sources("multizone"), ""]
-        L += ["Ideal (the desired distribution's masses): Case 9 U1 2/3, U2 1/3; Case 10 U1 "
-              "3/4, U2 1/4.  `fixed_*`: the fixed 773 m comparison on the same draws.", ""]
-        L += [f"Choices: {n}" for n in p.notes] + [""] + _figures(p)
-    p = parts.get("roads")
-    if p:
-        rd = results["roads"]
-        L += ["## 6. Complex drop zone on a road network: Fig. 5.14-5.17, Table 5.2", ""]
-        L += ["Distance from each impact to the nearest road [m], fixed z_t = 625 m against "
-              "the optimized z_t (Eq. 35), the same draws:", ""]
-        L += _metric_table(results, verdict_map, "roads",
-                           keys=("mean_m", "median_m", "max_m", "runs", "median_ci_m",
-                                 "within_10m", "beyond_50m", "cep50_m")) + [""]
-        L += [f"Reduction by the optimizer: median {rd['median_reduction']:.0%} (thesis 71 %), "
-              f"mean {rd['mean_reduction']:.0%} (thesis 63 %), max "
-              f"{rd['max_reduction']:.0%} (thesis 57 %); 95 % paired bootstrap interval of the "
-              f"median's reduction {_fmt(rd.get('median_reduction_ci'))}.  `within_10m` / `beyond_50m`: fraction "
-              "of impacts within 10 m of a road / farther than 50 m; `cep50_m`: about A (no thesis value: the optimizer aims "
-              "at the roads, not at A alone).", "", _sources("roads"), ""]
-        L += [f"Choices: {n}" for n in p.notes] + [""] + _figures(p)
-    if parts.get("learning"):
-        L += learning_section(results, parts["learning"])
+
+def render(results: dict, parts: dict, checklist: list, verdict_map: dict, meta: dict) -> str:
+    """The markdown report."""
+    L = _header(checklist, meta)
+    for name, section in SECTIONS.items():
+        if parts.get(name):
+            L += section(results, verdict_map, parts[name])
     L += ["## Files", "", "`results.json` (every metric, the thesis's values, verdicts, checks, "
           "diagnostics, choices); `figures/*.png`; per Monte Carlo case, `<case>/metrics.json` "
           "(metrics per policy and the case's scenario as `scenario_toml`, so it can be rerun "

@@ -10,35 +10,29 @@ with ours whatever our number of runs.
 
 from __future__ import annotations
 
+from .checks import get
+
+#: Columns of Tables 3.1-3.4, in the thesis's row order.
+_BVP_COLUMNS = ("runs", "not_converged", "mean_iterations", "seconds_per_solve",
+                "iterations_per_s", "mean_miss_m")
+
+
+def _table(**solvers) -> dict:
+    return {s: dict(zip(_BVP_COLUMNS, row)) for s, row in solvers.items()}
+
+
 #: Thesis Table 3.1: constant wind BVP comparison.
-THESIS_TABLE_3_1 = {
-    "ssm": {"runs": 500, "not_converged": 0, "mean_iterations": 8.78,
-            "seconds_per_solve": 0.09, "iterations_per_s": 99.66, "mean_miss_m": 0.72},
-    "mssm": {"runs": 500, "not_converged": 0, "mean_iterations": 2.0,
-             "seconds_per_solve": 0.10, "iterations_per_s": 20.54, "mean_miss_m": 0.0},
-}
+THESIS_TABLE_3_1 = _table(ssm=(500, 0, 8.78, 0.09, 99.66, 0.72),
+                          mssm=(500, 0, 2.0, 0.10, 20.54, 0.0))
 #: Thesis Table 3.2: wind stick BVP comparison.
-THESIS_TABLE_3_2 = {
-    "ssm": {"runs": 500, "not_converged": 0, "mean_iterations": 8.0,
-            "seconds_per_solve": 0.09, "iterations_per_s": 104.19, "mean_miss_m": 0.79},
-    "mssm": {"runs": 500, "not_converged": 0, "mean_iterations": 2.0,
-             "seconds_per_solve": 0.11, "iterations_per_s": 20.18, "mean_miss_m": 0.0},
-}
+THESIS_TABLE_3_2 = _table(ssm=(500, 0, 8.0, 0.09, 104.19, 0.79),
+                          mssm=(500, 0, 2.0, 0.11, 20.18, 0.0))
 #: Thesis Table 3.3: 3D wind BVP comparison.
-THESIS_TABLE_3_3 = {
-    "ssm": {"runs": 500, "not_converged": 17, "mean_iterations": 13.17,
-            "seconds_per_solve": 0.25, "iterations_per_s": 60.34, "mean_miss_m": 0.85},
-    "mssm": {"runs": 500, "not_converged": 10, "mean_iterations": 4.96,
-             "seconds_per_solve": 0.32, "iterations_per_s": 20.96, "mean_miss_m": 0.42},
-}
+THESIS_TABLE_3_3 = _table(ssm=(500, 17, 13.17, 0.25, 60.34, 0.85),
+                          mssm=(500, 10, 4.96, 0.32, 20.96, 0.42))
 #: Thesis Table 3.4: MSSM with bounds vs without bounds, 3D wind.
-THESIS_TABLE_3_4 = {
-    "mssm": {"runs": 500, "not_converged": 10, "mean_iterations": 4.96,
-             "seconds_per_solve": 0.32, "iterations_per_s": 20.96, "mean_miss_m": 0.42},
-    "mssm_nobounds": {"runs": 500, "not_converged": 10, "mean_iterations": 4.18,
-                      "seconds_per_solve": 0.34, "iterations_per_s": 14.03,
-                      "mean_miss_m": 0.47},
-}
+THESIS_TABLE_3_4 = _table(mssm=(500, 10, 4.96, 0.32, 20.96, 0.42),
+                          mssm_nobounds=(500, 10, 4.18, 0.34, 14.03, 0.47))
 #: The four tables in the layout of :func:`airdrop.planner.bvp_compare.compare`'s results
 #: (``{wind: {solver: row}}``), for :func:`airdrop.planner.bvp_compare.format_tables`; Table
 #: 3.4's MSSM with bounds is Table 3.3's.
@@ -115,11 +109,7 @@ SOURCES = {
 
 def thesis_value(path: str):
     """The thesis value at a dotted ``path`` of results.json, or None."""
-    node = THESIS
-    for part in path.split("."):
-        if not isinstance(node, dict) or part not in node:
-            return None
-        node = node[part]
+    node = get(THESIS, path)
     return node if not isinstance(node, dict) else None
 
 
