@@ -315,3 +315,37 @@ def test_sampled_deployments_follow_the_drawn_density():
     zt = r.impacts.transition_altitude_m.values - b.z_inf_m
     assert np.all((zt > b.z_min_m - 30.0) & (zt < b.z_max_m + 30.0))
     assert abs(np.mean(zt < 620.0) - 2.0 / 3.0) < 0.035
+
+
+def test_unseen_drift_matches_a_brute_force_kernel_split():
+    """:meth:`LearningPolicy.unseen_drift` against error profiles drawn here, independently:
+    an exponential-kernel AR(1) process on a 1 m grid (sigma 1 m/s, L 1,000 m), split at the
+    deployment altitude h_d = z_t + z_inf into its kernel continuation and the rest, the rest
+    integrated over the main's descent from z_t (time per metre 1 / v_main).  The per-component
+    std of the two agree within 8 % (2,000 draws each: ~2.2 % sampling error of the ratio) for
+    z_t = 300 and 800 m; it is exactly 0 for a transition at the ground, and grows with z_t."""
+    c = _config()
+    pol = LearningPolicy(LearningConfig(c.base, c.ground, c.main, 0.0, c.estimator, draws=2000,
+                                        seed=5, grid_top_m=3000.0))
+    z_inf = c.base.z_inf_m
+    assert np.all(pol.unseen_drift(0.0, z_inf) == 0.0)
+    rng = np.random.default_rng(9)
+    L, s, dz = 1000.0, 1.0, 1.0
+    stds = []
+    for z_t in (300.0, 800.0):
+        hd = z_t + z_inf
+        h = np.arange(0.0, hd + dz / 2, dz)                          # ground .. h_d
+        rho = np.exp(-dz / L)
+        u = np.empty((2000, h.size, 2))
+        u[:, -1] = s * rng.standard_normal((2000, 2))
+        for j in range(h.size - 2, -1, -1):
+            u[:, j] = rho * u[:, j + 1] + s * np.sqrt(1 - rho ** 2) * rng.standard_normal((2000, 2))
+        rest = u - np.exp(-(hd - h) / L)[None, :, None] * u[:, -1:, :]
+        below = h <= z_t
+        w = 1.0 / c.main.descent_rate(h[below], c.base.ground_elevation_m)
+        brute = np.trapezoid(rest[:, below] * w[None, :, None], dx=dz, axis=1)   # (D, 2)
+        got = pol.unseen_drift(z_t, z_inf)
+        ratio = got.std(axis=0) / brute.std(axis=0)
+        assert np.all(np.abs(ratio - 1.0) < 0.08), (z_t, ratio)
+        stds.append(got.std())
+    assert stds[1] > stds[0] > 0.0
