@@ -198,7 +198,8 @@ def test_bad_out_is_one_line_and_exit_2(tmp_path):
 
 def test_verdict_rules():
     """The better / equal / worse rules of airdrop.reproduce.report, on made-up numbers."""
-    from airdrop.reproduce.report import verdict, wilson
+    from airdrop.montecarlo import wilson_interval as wilson
+    from airdrop.reproduce.report import verdict
 
     def opt(cep, lo, hi):
         return {"dispersion": {"optimized": {"cep50_m": cep, "cep50_ci_m": [lo, hi],

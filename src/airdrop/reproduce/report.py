@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import math
 
-from ..montecarlo import wilson_interval as wilson
+from ..montecarlo import wilson_interval
 from .checks import get as _get, number as _number
 from .learning import render as learning_section
 from .thesis import SOURCES, THESIS, thesis_value
@@ -60,14 +60,14 @@ def verdict(path: str, results: dict) -> str | None:
         if isinstance(ci, list) and len(ci) == 2:
             return compare_interval(ci[0], ci[1], thesis)
     if name in ("hits", "not_converged") and _number(runs) and _number(t_runs):
-        lo, hi = wilson(ours, runs)
+        lo, hi = wilson_interval(ours, runs)
         return compare_interval(lo, hi, thesis / t_runs)
     if name == "outside" and _number(runs):
-        lo, hi = wilson(ours * runs, runs)
+        lo, hi = wilson_interval(ours * runs, runs)
         return compare_interval(lo, hi, thesis)
     if path in IDEAL and _number(runs):
         ideal = IDEAL[path]
-        lo, hi = wilson(ours * runs, runs)
+        lo, hi = wilson_interval(ours * runs, runs)
         h = 0.5 * (hi - lo)
         d_ours, d_thesis = abs(ours - ideal), abs(thesis - ideal)
         return "equal" if abs(d_ours - d_thesis) <= h else ("better" if d_ours < d_thesis
