@@ -94,9 +94,8 @@ def run_demo(out_dir, runs: int | None = None, *, progress=None,
              workers: int | None = None) -> DemoRun:
     """Run the demo: part 1 is written into ``out_dir``, part 2's study is returned.
 
-    The study's files are written by :func:`airdrop.outputs.write_study` (a sibling layer, so
-    the caller composes the two, as ``airdrop demo`` does), then :func:`write_report` writes the
-    report::
+    The study's files are written by :func:`airdrop.outputs.write_study` (the caller composes
+    the two, as ``airdrop demo`` does), then :func:`write_report` writes the report::
 
         run = run_demo(out, runs)
         files = write_study(run.study, out / "montecarlo")
