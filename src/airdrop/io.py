@@ -19,12 +19,16 @@ behind, and the earlier output stays as it was:
 
 from __future__ import annotations
 
+import json
+import math
 import os
 import shutil
 import tempfile
 from contextlib import contextmanager
 from importlib import resources
 from pathlib import Path
+
+import numpy as np
 
 from .errors import InputError
 
@@ -226,6 +230,27 @@ def table_columns(ds):
             ds = ds.drop_vars(name)
         ds = ds.drop_vars([c for c in ds.coords if dim in ds[c].dims])
     return ds
+
+
+def jsonable(v):
+    """``v`` as plain JSON values: dicts (keys as strings), lists (from tuples and arrays),
+    bools, ints and floats from their numpy kinds, non-finite floats as ``None`` (null)."""
+    if isinstance(v, dict):
+        return {str(k): jsonable(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple, np.ndarray)):
+        return [jsonable(x) for x in v]
+    if isinstance(v, (bool, np.bool_)):
+        return bool(v)
+    if isinstance(v, (np.integer, int)):
+        return int(v)
+    if isinstance(v, (np.floating, float)):
+        return float(v) if math.isfinite(float(v)) else None
+    return v
+
+
+def write_json(target, doc) -> Path:
+    """Write ``doc`` (through :func:`jsonable`) to ``target`` as indented JSON, atomically."""
+    return write_text(target, json.dumps(jsonable(doc), indent=2) + "\n")
 
 
 def write_dataset(ds, target) -> Path:

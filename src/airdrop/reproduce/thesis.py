@@ -1,7 +1,8 @@
 """The thesis's published numbers that ``airdrop reproduce`` sets ours beside, with their sources.
 
 Every value is copied from ../shared/thesis.md (the 2016 Georgia Tech thesis): Chapter 3's
-Tables 3.1-3.4 and Chapter 5's text, figures and tables.  ``None`` means the thesis states the
+Tables 3.1-3.4 (also set beside ours by ``airdrop bvp-compare``) and Chapter 5's text, figures
+and tables.  ``None`` means the thesis states the
 result only in words (the source string quotes them); such a metric gets no better/worse verdict.
 Counts are kept as counts with the thesis's number of runs beside them, so rates can be compared
 with ours whatever our number of runs.
@@ -9,8 +10,35 @@ with ours whatever our number of runs.
 
 from __future__ import annotations
 
-from ..planner.bvp_compare import (THESIS_TABLE_3_1, THESIS_TABLE_3_2, THESIS_TABLE_3_3,
-                                   THESIS_TABLE_3_4)
+from .checks import get
+
+#: Columns of Tables 3.1-3.4, in the thesis's row order.
+_BVP_COLUMNS = ("runs", "not_converged", "mean_iterations", "seconds_per_solve",
+                "iterations_per_s", "mean_miss_m")
+
+
+def _table(**solvers) -> dict:
+    return {s: dict(zip(_BVP_COLUMNS, row)) for s, row in solvers.items()}
+
+
+#: Thesis Table 3.1: constant wind BVP comparison.
+THESIS_TABLE_3_1 = _table(ssm=(500, 0, 8.78, 0.09, 99.66, 0.72),
+                          mssm=(500, 0, 2.0, 0.10, 20.54, 0.0))
+#: Thesis Table 3.2: wind stick BVP comparison.
+THESIS_TABLE_3_2 = _table(ssm=(500, 0, 8.0, 0.09, 104.19, 0.79),
+                          mssm=(500, 0, 2.0, 0.11, 20.18, 0.0))
+#: Thesis Table 3.3: 3D wind BVP comparison.
+THESIS_TABLE_3_3 = _table(ssm=(500, 17, 13.17, 0.25, 60.34, 0.85),
+                          mssm=(500, 10, 4.96, 0.32, 20.96, 0.42))
+#: Thesis Table 3.4: MSSM with bounds vs without bounds, 3D wind.
+THESIS_TABLE_3_4 = _table(mssm=(500, 10, 4.96, 0.32, 20.96, 0.42),
+                          mssm_nobounds=(500, 10, 4.18, 0.34, 14.03, 0.47))
+#: The four tables in the layout of :func:`airdrop.planner.bvp_compare.compare`'s results
+#: (``{wind: {solver: row}}``), for :func:`airdrop.planner.bvp_compare.format_tables`; Table
+#: 3.4's MSSM with bounds is Table 3.3's.
+BVP_TABLES = {"constant": THESIS_TABLE_3_1, "stick": THESIS_TABLE_3_2,
+              "field3d": {**THESIS_TABLE_3_3,
+                          "mssm_nobounds": THESIS_TABLE_3_4["mssm_nobounds"]}}
 
 _BVP_KEYS = ("runs", "not_converged", "mean_iterations", "mean_miss_m", "seconds_per_solve")
 
@@ -81,11 +109,7 @@ SOURCES = {
 
 def thesis_value(path: str):
     """The thesis value at a dotted ``path`` of results.json, or None."""
-    node = THESIS
-    for part in path.split("."):
-        if not isinstance(node, dict) or part not in node:
-            return None
-        node = node[part]
+    node = get(THESIS, path)
     return node if not isinstance(node, dict) else None
 
 

@@ -18,8 +18,8 @@ import numpy as np
 
 from ..costmap import compute_costmap, parse_costmap, plot_costmap
 from ..costmap.geo import LocalFrame
-from ..io import write_text
-from ..outputs import _jsonable, write_study
+from ..io import jsonable, write_text
+from ..outputs import write_study
 from ..scenario import CostmapComponentSpec, RegionSpec, Scenario, parse_scenario
 from ..study import run_study
 from .layers import study_layers
@@ -159,7 +159,7 @@ def run_scenario(sc: Scenario, workdir: Path, folder: Path, maps: MapStore, prog
     paths["layers"] = write_text(folder / "layers.geojson", json.dumps(
         study_layers(study, (site.latitude_deg, site.longitude_deg)), allow_nan=False,
         separators=(",", ":")) + "\n")
-    metrics = _jsonable(study.campaign.metrics)
+    metrics = jsonable(study.campaign.metrics)
     from ..distributions import Raster
 
     raster = Raster(costmap.x, costmap.y, costmap.values)

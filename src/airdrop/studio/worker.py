@@ -59,9 +59,9 @@ def main(argv=None) -> int:
                         "total": total})
 
         metrics, files = run_scenario(sc, workdir, folder, MapStore(workdir), progress)
-        from ..outputs import _jsonable
+        from ..io import jsonable
 
-        _emit(out, {"event": "done", "metrics": _jsonable(metrics), "files": files})
+        _emit(out, {"event": "done", "metrics": jsonable(metrics), "files": files})
         return 0
     except InputError as exc:
         value = exc.value if isinstance(exc.value, (int, float)) else None
