@@ -225,3 +225,10 @@ def test_metric_details_roads_and_seeds():
     many = rng.normal(0.0, 30.0, (200, 2))
     a, b = impact_metrics(many, (0, 0)), impact_metrics(many, (0, 0), seed=4)
     assert a["cep90_ci_m"] != b["cep90_ci_m"] and a["cep50_ci_m"] != b["cep50_ci_m"]
+
+
+def test_cep_defaults_to_the_median():
+    from airdrop.montecarlo import cep
+
+    imp = np.array([[0.0, 1.0], [0.0, 2.0], [0.0, 3.0], [0.0, 4.0], [0.0, 10.0]])
+    assert cep(imp, (0.0, 0.0)) == 3.0 == cep(imp, (0.0, 0.0), 50)
