@@ -2,7 +2,7 @@
 # Mutation testing of the pure-Python modules that turn numbers into decisions (issue 15):
 # montecarlo/metrics, planner/slices, onboard/engine (override with MODULES=...), with mutmut 3.
 #
-#   pip install "mutmut==3.8.1"
+#   pip install -e ".[mutation]"   (mutmut 3.8.1)
 #   bash tools/mutation.sh                       # all three, one worker
 #   MODULES=metrics bash tools/mutation.sh       # one of them
 #   JOBS=2 WORKDIR=/tmp/mut bash tools/mutation.sh
