@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # Mutation testing of the pure-Python modules that turn numbers into decisions (issue 15):
-# montecarlo/metrics, planner/slices, onboard/engine (override with MODULES=...), with mutmut 3.
+# montecarlo/metrics, planner/slices, onboard/engine, and the readers' despiking, IGRA2 reader and
+# QC report ("readers": weather/despike, weather/igra2, quality) (override with MODULES=...),
+# with mutmut 3.
 #
 #   pip install -e ".[mutation]"   (mutmut 3.8.1)
 #   bash tools/mutation.sh                       # all three, one worker
@@ -34,7 +36,11 @@ for m in $modules; do
                          "tests/unit/test_input_files.py") ;;
         engine)  only+=("src/airdrop/onboard/engine.py")
                  tests+=("tests/unit/test_onboard.py" "tests/unit/test_mutation_probes.py") ;;
-        *) echo "unknown module $m (metrics, slices, engine)" >&2; exit 2 ;;
+        readers) only+=("src/airdrop/weather/despike.py" "src/airdrop/weather/igra2.py"
+                         "src/airdrop/quality.py")
+                 tests+=("tests/integration/test_wind_qc.py"
+                         "tests/integration/test_weather_text_soundings.py") ;;
+        *) echo "unknown module $m (metrics, slices, engine, readers)" >&2; exit 2 ;;
     esac
 done
 
