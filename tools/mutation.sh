@@ -47,6 +47,10 @@ done
 mkdir -p "$work"
 rm -rf "$work/src" "$work/tests" "$work/mutants"
 cp -a "$repo/src" "$repo/tests" "$repo/pyproject.toml" "$work/"
+# mutmut runs the tests from WORKDIR/mutants, whose ../shared must be the real data folder
+if [ -d "$repo/../shared" ] && [ ! -e "$work/shared" ]; then
+    ln -s "$(cd "$repo/../shared" && pwd)" "$work/shared"
+fi
 cd "$work"
 {
     echo "[mutmut]"

@@ -1,5 +1,6 @@
 """Scenario files: defaults are Appendix B, round trip through TOML, one schema."""
 
+import math
 import tomllib
 
 import numpy as np
@@ -75,11 +76,25 @@ UNIFORM = st.builds(lambda r, lv, w: {"kind": "uniform", "rectangle_m": r, "weig
 LAW = st.builds(lambda d, p: {"distribution": d, "params": p}, TEXT,
                 st.dictionaries(TEXT, ANY, max_size=3))
 
+
+
+@st.composite
+def _vehicle(draw):
+    """A vehicle within the schema's physical bounds (mass 1-50,000 kg, C_d <= 3, radius
+    0.1-50 m, and a main that descends at least 1 m/s at sea level: Eq. (31) gives the largest
+    radius, taken with a 10 % margin for the apparent mass and the density's rounding)."""
+    mass = draw(st.floats(1.0, 50_000.0))
+    cd = draw(st.floats(0.01, 3.0))
+    r_max = min(50.0, 0.9 * math.sqrt(2.0 * mass * 9.80665 / (1.2257 * math.pi * cd)))
+    return {"mass_kg": mass, "main": {"drag_coefficient": cd,
+                                      "radius_m": draw(st.floats(0.1, max(0.1, r_max)))}}
+
+
+VEHICLE = _vehicle()
 SCENARIOS = st.fixed_dictionaries({
     "name": TEXT,
     "description": TEXT,
-    "vehicle": st.fixed_dictionaries({"mass_kg": POS, "main": st.fixed_dictionaries(
-        {"drag_coefficient": POS, "radius_m": POS})}),
+    "vehicle": VEHICLE,
     "wind": st.one_of(
         st.fixed_dictionaries({"kind": st.just("constant"),
                                "velocity_ms": st.tuples(ANY, ANY, ANY).map(list)}),
@@ -90,7 +105,8 @@ SCENARIOS = st.fixed_dictionaries({
                                       "x_m": ANY, "y_m": ANY}),
     "simulation": st.fixed_dictionaries({"perturb": st.booleans(),
                                          "seed": st.integers(0, 2**63 - 1),
-                                         "max_time_s": st.none() | POS}),
+                                         "max_time_s": st.none() | st.floats(
+                                             0.0, 86_400.0, exclude_min=True)}),
     "uncertainty": st.fixed_dictionaries({"wind_magnitude_scale": LAW}),
     "planner": st.fixed_dictionaries({"distribution": st.fixed_dictionaries({
         "components": st.lists(GAUSS | UNIFORM, min_size=1, max_size=3),
@@ -124,13 +140,13 @@ def test_to_toml_round_trips_every_schema_value(data):
 def test_to_toml_examples_with_special_names():
     s = parse_scenario({"name": 'drop "one"\nsecond line \\ é 🪂',
                         "montecarlo": {"regions": {"drop zone A": {"rectangle_m": [0, 1, 0, 1]},
-                                                   "a.b": {"rectangle_m": [0, 2, 0, 2]}}},
-                        "vehicle": {"mass_kg": 1e-300, "main": {"drag_coefficient": 1e300,
-                                                                "radius_m": 5e-324}}})
+                                                   "a.b": {"rectangle_m": [5e-324, 1e300, 0, 2]}}},
+                        "release": {"x_m": -1e-300, "y_m": 1.7976931348623157e308}})
     back = tomllib.loads(s.to_toml())
     assert back["name"] == s.name
     assert set(back["montecarlo"]["regions"]) == {"drop zone A", "a.b"}
-    assert back["vehicle"]["main"]["radius_m"] == 5e-324
+    assert back["montecarlo"]["regions"]["a.b"]["rectangle_m"][:2] == [5e-324, 1e300]
+    assert back["release"]["y_m"] == 1.7976931348623157e308
     assert parse_scenario(back) == s
 
 
