@@ -18,6 +18,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from . import atmosphere as atm
+from . import defaults as dflt
 from . import uncertainty as unc
 from .costmap.spec import CostmapSpec, parse_costmap
 from .errors import InputError
@@ -39,7 +40,8 @@ class CanopySpec(_Model):
     # 30 m across); outside these no real drop is described and the descent can take for ever
     drag_coefficient: float = Field(gt=0, le=3.0, description="C_d based on S = pi R^2 [-]")
     radius_m: float = Field(ge=0.1, le=50.0, description="fully inflated radius [m]")
-    apparent_mass_coefficient: float = Field(0.25, ge=0, le=10, description="k_a of Eq. (4)")
+    apparent_mass_coefficient: float = Field(dflt.APPARENT_MASS_COEFFICIENT, ge=0, le=10,
+                                             description="k_a of Eq. (4)")
 
 
 class InflationSpec(_Model):
@@ -55,9 +57,11 @@ MIN_MAIN_DESCENT_RATE_MS = 1.0
 
 
 class VehicleSpec(_Model):
-    mass_kg: float = Field(1048.0, ge=1.0, le=50_000.0, description="package mass [kg]")
-    main: CanopySpec = CanopySpec(drag_coefficient=1.0487, radius_m=9.75)
-    drogue: CanopySpec = CanopySpec(drag_coefficient=0.6, radius_m=2.3)
+    mass_kg: float = Field(dflt.PACKAGE_MASS_KG, ge=1.0, le=50_000.0, description="package mass [kg]")
+    main: CanopySpec = CanopySpec(drag_coefficient=dflt.MAIN_DRAG_COEFFICIENT,
+                                  radius_m=dflt.MAIN_RADIUS_M)
+    drogue: CanopySpec = CanopySpec(drag_coefficient=dflt.DROGUE_DRAG_COEFFICIENT,
+                                    radius_m=dflt.DROGUE_RADIUS_M)
     inflation: InflationSpec = InflationSpec()
 
     @model_validator(mode="after")
@@ -197,15 +201,16 @@ class LawSpec(_Model):
 
 class UncertaintySpec(_Model):
     main_drag_coefficient: LawSpec | None = Field(
-        None, description="default: normal around vehicle.main.drag_coefficient, sigma 0.0422")
+        None, description="default: normal around vehicle.main.drag_coefficient, sigma "
+        f"{dflt.SIGMA_MAIN_CD:g}")
     wind_magnitude_scale: LawSpec = LawSpec(
-        params={"loc": 1.0, "scale": unc.SIGMA_WIND_SCALE})
+        params={"loc": 1.0, "scale": dflt.SIGMA_WIND_SCALE})
     wind_direction_offset_rad: LawSpec = LawSpec(
-        params={"loc": 0.0, "scale": unc.SIGMA_WIND_DIRECTION_RAD})
+        params={"loc": 0.0, "scale": dflt.SIGMA_WIND_DIRECTION_RAD})
 
     def build(self, main_cd: float) -> unc.Uncertainty:
         cd = (self.main_drag_coefficient.build() if self.main_drag_coefficient
-              else unc.normal(main_cd, unc.SIGMA_MAIN_CD))
+              else unc.normal(main_cd, dflt.SIGMA_MAIN_CD))
         return unc.Uncertainty(cd, self.wind_magnitude_scale.build(),
                                self.wind_direction_offset_rad.build())
 
@@ -325,8 +330,8 @@ class PlannerSpec(_Model):
     sampling: Literal["importance", "sobol", "halton", "random", "grid"] = Field(
         "importance", description="how the joint PDF is discretized: drawn from it "
         "(importance) or spread over its support box")
-    z_min_m: float = Field(240.0, ge=0, description="z_t,min [m] (Appendix B)")
-    z_max_m: float = Field(1000.0, gt=0, description="z_t,max [m] (Appendix B)")
+    z_min_m: float = Field(dflt.Z_T_MIN_M, ge=0, description="z_t,min [m] (Appendix B)")
+    z_max_m: float = Field(dflt.Z_T_MAX_M, gt=0, description="z_t,max [m] (Appendix B)")
     resolution_m: float = Field(4.0, gt=0, description="altitude between slices, Delta r [m]")
     bins: tuple[int, int] = Field((60, 60), description="p x q bins per slice")
     estimator: Literal["mass", "thesis"] = Field("mass", description="marginal estimator")

@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .defaults import THESIS_Z_INF_M
 from .errors import InputError
 from .montecarlo import CampaignResult, CampaignSpec, run_campaign
 from .onboard import DrogueParams, OnboardConfig, SliceTable, WindColumn
@@ -129,7 +130,8 @@ def run_study(sc: Scenario, base: Path | None = None, *, progress=None,
     window = dict(z_min_m=ps.z_min_m, z_max_m=ps.z_max_m)
 
     say("calibrating the inflation compensation")
-    z_inf, t_inf = inflation_equivalent(vehicle, 0.5 * (ps.z_min_m + ps.z_max_m) + 130.0,
+    # the calibrating drop deploys where a mid-window transition deploys: z_t + the thesis's z_inf
+    z_inf, t_inf = inflation_equivalent(vehicle, 0.5 * (ps.z_min_m + ps.z_max_m) + THESIS_Z_INF_M,
                                         atmosphere=atmosphere, z_inf_m=ob.z_inf_m)
     if ob.inflation_time_s is not None:
         t_inf = ob.inflation_time_s

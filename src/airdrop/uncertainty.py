@@ -14,12 +14,10 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.stats
 
+from .defaults import (MAIN_DRAG_COEFFICIENT, SIGMA_MAIN_CD, SIGMA_WIND_DIRECTION_RAD,
+                       SIGMA_WIND_SCALE)
 from .errors import InputError
 
-#: Appendix B standard deviations.
-SIGMA_MAIN_CD = 0.0422
-SIGMA_WIND_SCALE = 0.05
-SIGMA_WIND_DIRECTION_RAD = 0.0873
 
 
 @dataclass(frozen=True)
@@ -123,19 +121,19 @@ class Uncertainty:
     """Distributions of the three uncertain parameters (Appendix B by default)."""
 
     main_drag_coefficient: Distribution = field(
-        default_factory=lambda: normal(1.0487, SIGMA_MAIN_CD))
+        default_factory=lambda: normal(MAIN_DRAG_COEFFICIENT, SIGMA_MAIN_CD))
     wind_magnitude_scale: Distribution = field(
         default_factory=lambda: normal(1.0, SIGMA_WIND_SCALE))
     wind_direction_offset_rad: Distribution = field(
         default_factory=lambda: normal(0.0, SIGMA_WIND_DIRECTION_RAD))
 
     @classmethod
-    def appendix_b(cls, main_drag_coefficient: float = 1.0487) -> "Uncertainty":
+    def appendix_b(cls, main_drag_coefficient: float = MAIN_DRAG_COEFFICIENT) -> "Uncertainty":
         """Appendix B laws around a given nominal main C_d."""
         return cls(normal(main_drag_coefficient, SIGMA_MAIN_CD))
 
     @classmethod
-    def none(cls, main_drag_coefficient: float = 1.0487) -> "Uncertainty":
+    def none(cls, main_drag_coefficient: float = MAIN_DRAG_COEFFICIENT) -> "Uncertainty":
         """No uncertainty: every draw is the nominal value."""
         return cls(normal(main_drag_coefficient, 0.0), normal(1.0, 0.0), normal(0.0, 0.0))
 

@@ -10,6 +10,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .atmosphere import Atmosphere, ThesisAtmosphere
+from . import defaults as d
 from .core.dynamics import G0
 from .errors import InputError, in_range, positive
 
@@ -30,7 +31,7 @@ class Canopy:
 
     drag_coefficient: float
     radius_m: float
-    apparent_mass_coefficient: float = 0.25
+    apparent_mass_coefficient: float = d.APPARENT_MASS_COEFFICIENT
 
     def __post_init__(self):
         positive("canopy.drag_coefficient", self.drag_coefficient)
@@ -99,9 +100,10 @@ class InflationModel:
 class Vehicle:
     """Package plus drogue and main canopies (thesis Appendix B by default)."""
 
-    mass_kg: float = 1048.0
-    main: Canopy = field(default_factory=lambda: Canopy(1.0487, 9.75, 0.25))
-    drogue: Canopy = field(default_factory=lambda: Canopy(0.6, 2.3, 0.25))
+    mass_kg: float = d.PACKAGE_MASS_KG
+    main: Canopy = field(default_factory=lambda: Canopy(d.MAIN_DRAG_COEFFICIENT, d.MAIN_RADIUS_M))
+    drogue: Canopy = field(default_factory=lambda: Canopy(d.DROGUE_DRAG_COEFFICIENT,
+                                                          d.DROGUE_RADIUS_M))
     inflation: InflationModel = field(default_factory=InflationModel)
 
     def __post_init__(self):

@@ -21,6 +21,7 @@ import time
 import numpy as np
 
 from ..atmosphere import Atmosphere, ThesisAtmosphere
+from ..defaults import Z_T_MAX_M, Z_T_MIN_M
 from ..distributions import ImpactDistribution, Region
 from ..errors import InputError, in_range, positive
 from ..policy import FixedAltitude
@@ -291,7 +292,7 @@ class ExpectedValuePolicy:
     def __init__(self, distribution: ImpactDistribution | None = None,
                  wind: WindField | None = None, *, regions=None, vehicle: Vehicle | None = None,
                  atmosphere: Atmosphere | None = None, uncertainty: Uncertainty | None = None,
-                 draws: int = 64, z_min_m: float = 240.0, z_max_m: float = 1000.0,
+                 draws: int = 64, z_min_m: float = Z_T_MIN_M, z_max_m: float = Z_T_MAX_M,
                  z_inf_m: float | None = None, candidate_step_m: float = 20.0,
                  decide_every_s: float = 1.0, seed: int = 0, time_step_s: float = 0.1,
                  sensor_rate_hz: float = 10.0):

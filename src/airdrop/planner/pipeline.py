@@ -24,6 +24,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..defaults import Z_T_MAX_M, Z_T_MIN_M
 from ..distributions import ImpactDistribution
 from ..errors import InputError, positive
 from ..uncertainty import Parameters, Uncertainty
@@ -80,8 +81,8 @@ class PlannerSettings:
 
     samples: int = 200_000
     sampling: str = "importance"
-    z_min_m: float = 240.0
-    z_max_m: float = 1000.0
+    z_min_m: float = Z_T_MIN_M
+    z_max_m: float = Z_T_MAX_M
     resolution_m: float = 4.0
     bins: tuple = (60, 60)
     estimator: str = "mass"

@@ -34,6 +34,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..atmosphere import Atmosphere
+from ..defaults import Z_T_MAX_M, Z_T_MIN_M
 from ..errors import InputError, finite_array, in_range, positive
 from ..simulate import STATUS_NAMES, Release, inflation_distance, simulate
 from ..vehicle import Vehicle
@@ -41,9 +42,6 @@ from ..wind import WindField
 
 __all__ = ["LineOfControl", "CARP", "line_of_control", "peak_of", "carp"]
 
-#: Transition altitude window of thesis Appendix B, Table B1 [m].
-Z_T_MIN_M = 240.0
-Z_T_MAX_M = 1000.0
 
 
 @dataclass(frozen=True, eq=False)
