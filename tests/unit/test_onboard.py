@@ -618,7 +618,7 @@ def test_a_drops_decisions_do_not_depend_on_the_batch(selection):
 
 # -- the simulator adapter ---------------------------------------------------------------------
 class _WithoutIndex:
-    """The policy behind an older simulator that does not pass row indices."""
+    """The policy asked without row indices (one package: its one row is drop 0)."""
 
     static = False
 
@@ -629,12 +629,12 @@ class _WithoutIndex:
         return self.policy.transition_altitude(time_s, state)
 
 
-def test_policy_tracks_drops_without_index():
+def test_policy_without_index_flies_rows_as_drops_in_order():
     table, _ = gaussian_table()
     wind = ad.ConstantWind((0.0, WIND_E, 0.0))
     cfg = OnboardConfig(table, WindColumn.from_wind_field(wind))
-    rel = ad.Release(np.zeros(6), np.linspace(100.0, 400.0, 6), 3000.0)
-    params = ad.Uncertainty(wind_direction_offset_rad=ad.normal(0.0, 0.0)).sample(6, seed=4)
+    rel = ad.Release(0.0, 250.0, 3000.0)                              # one package
+    params = ad.Uncertainty(wind_direction_offset_rad=ad.normal(0.0, 0.0)).sample(1, seed=4)
     a = ad.simulate(rel, OnboardPolicy(cfg), wind, parameters=params)
     inner = OnboardPolicy(cfg)
     b = ad.simulate(rel, _WithoutIndex(inner), wind, parameters=params)
@@ -644,6 +644,19 @@ def test_policy_tracks_drops_without_index():
     # re-used for a second run: the earlier time resets it
     c = ad.simulate(rel, _WithoutIndex(inner), wind, parameters=params)
     np.testing.assert_array_equal(a.impacts.impact_y_m.values, c.impacts.impact_y_m.values)
+    # a batch without index: rows 0 .. M-1, as with index = arange(M)
+    state = np.array([[0.0, 100.0 * i, 2000.0 + 50.0 * i, 0.0, WIND_E, -45.0]
+                      for i in range(4)])
+    with_index, without = OnboardPolicy(cfg), OnboardPolicy(cfg)
+    for k in range(3):
+        s = state + [0.0, 0.0, -4.5 * k, 0.0, 0.0, 0.0]
+        np.testing.assert_array_equal(with_index.transition_altitude(0.1 * k, s, np.arange(4)),
+                                      without.transition_altitude(0.1 * k, s))
+    # an index that names no drops is refused, said and flown at the default altitude
+    bad = OnboardPolicy(cfg)
+    dep = bad.transition_altitude(0.0, state, np.array([0, 1, -2, 3]))
+    np.testing.assert_array_equal(dep, cfg.default_altitude_m + cfg.z_inf_m)
+    assert len(bad.warnings) == 1 and "index" in bad.warnings[0]
 
 
 # -- numpy only ----------------------------------------------------------------------------------

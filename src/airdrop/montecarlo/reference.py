@@ -23,6 +23,7 @@ import numpy as np
 from ..atmosphere import Atmosphere, ThesisAtmosphere
 from ..defaults import Z_T_MAX_M, Z_T_MIN_M
 from ..distributions import ImpactDistribution, Region
+from ..onboard.plateau import plateau_middle
 from ..errors import InputError, in_range, positive
 from ..policy import FixedAltitude
 from ..simulate import Release, inflation_distance, simulate
@@ -377,11 +378,7 @@ class ExpectedValuePolicy:
     def _best(cand, scores):
         """Index of the best score per row; a plateau of equal maxima gives its middle."""
         s = np.where(np.isfinite(scores), scores, -np.inf)
-        best = np.max(s, axis=1)
-        tie = np.isfinite(s) & (s >= best[:, None] - 1e-12 * np.abs(best[:, None]))
-        count = np.cumsum(tie, axis=1)
-        want = (count[:, -1] + 1) // 2
-        return np.argmax(count >= want[:, None], axis=1), np.isfinite(best)
+        return plateau_middle(s), np.isfinite(np.max(s, axis=1))
 
     # -- the policy ------------------------------------------------------------------------------
     def transition_altitude(self, time_s, state, index=None):

@@ -50,6 +50,7 @@ import numpy as np
 
 from .config import OnboardConfig
 from .numerical import predict_numerical
+from .plateau import middle_of, plateau_mask, plateau_middle
 from .quasi_steady import DriftTable
 
 OK = 0
@@ -485,9 +486,7 @@ class Engine:
         score = np.concatenate([np.where(valid, sm, -1.0),
                                 np.where(now_in & oke[:, 0], pe[:, 0], -1.0)[:, None]], axis=1)
         best_phi = score.max(axis=1)
-        tie = score >= best_phi[:, None] * (1.0 - 1e-12)
-        cum = np.cumsum(tie, axis=1)
-        best = np.argmax(cum >= ((cum[:, -1] + 1) // 2)[:, None], axis=1)   # plateau middle
+        best = plateau_middle(score)
         m = cj.shape[1]
         best_z = np.where(best == m, top, g[cjc[np.arange(n), np.minimum(best, m - 1)]])
         held_phi = np.where(has_held & oke[:, 1], pe[:, 1], -1.0)
@@ -610,14 +609,12 @@ class Engine:
         score[:, k] = phi_e[:, 0]                   # "now" is always a candidate
         best_phi = np.max(score, axis=1)
         # ties (a plateau of maxima): take the middle one
-        tie = score >= best_phi[:, None] * (1.0 - 1e-12)
+        tie = plateau_mask(score)
         best = np.argmax(tie, axis=1)
-        count = np.count_nonzero(tie, axis=1)
-        several = count > 1
+        several = np.count_nonzero(tie, axis=1) > 1
         if several.any():
             r = np.flatnonzero(several)
-            cum = np.cumsum(tie[r], axis=1)
-            best[r] = np.argmax(cum >= ((count[r] + 1) // 2)[:, None], axis=1)
+            best[r] = middle_of(tie[r])
             best_phi = score[np.arange(n), best]
         best_z = np.where(best == k, top, self.grid[np.minimum(best, k - 1)])
         held_phi = np.where(has_held, phi_e[:, 1], -1.0)
@@ -630,9 +627,7 @@ class Engine:
         """:meth:`_argmax` for one drop: ``phi_g`` (k,), ``phi_e`` (2,), ``held`` (1,)."""
         m = self._valid_count(top)
         score = np.append(phi_g[:m], phi_e[0])      # the window's grid candidates, then "now"
-        best_phi = score.max()
-        tie = np.flatnonzero(score >= best_phi * (1.0 - 1e-12))
-        best = int(tie[(tie.size - 1) // 2])        # the middle of a plateau
+        best = plateau_middle(score)                # scores finite >= 0: there is a tie
         best_phi = float(score[best])
         held_phi = float(phi_e[1]) if has_held else -1.0
         if not has_held or best_phi > held_phi * (1.0 + self.cfg.hysteresis):

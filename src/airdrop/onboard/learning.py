@@ -46,7 +46,14 @@ from .config import OnboardConfig
 from .engine import counter_uniform, to_float
 from .estimator import EstimatorConfig, WindEstimator
 from .physics import DrogueParams
-from .policy import OnboardPolicy
+from .plateau import plateau_middle
+from .policy import OnboardPolicy, drop_ids
+
+#: Tie tolerance of this policy's arg max [-], with the *upper* middle of an even plateau.  The
+#: other optimizers take the lower middle within :data:`~airdrop.onboard.plateau.PLATEAU_TOLERANCE`
+#: (1e-12); this policy keeps its own choice because unifying it could move the learning results
+#: of ``airdrop reproduce`` (a plateau of phi_PI means with an even number of candidates).
+LEARNING_TIE_TOLERANCE = 1e-9
 
 
 @dataclass(frozen=True, eq=False)
@@ -379,8 +386,8 @@ class LearningPolicy:
                 half = 0.5 * abs(vel[r, 2]) * b.update_interval_s
                 out[r] = _draw(zc, sv, b.z_min_m, top[r] - half, u[r])
                 continue
-            tied = np.flatnonzero(sv >= best * (1 - 1e-9))
-            out[r] = zc[tied[tied.size // 2]]
+            # kept as it was (upper middle, 1e-9) so the learning results do not move
+            out[r] = zc[plateau_middle(sv, LEARNING_TIE_TOLERANCE, upper=True)]
         self.decisions += ids.size
         return np.clip(out, b.z_min_m, b.z_max_m)
 
@@ -396,8 +403,7 @@ class LearningPolicy:
             with np.errstate(all="ignore"):
                 s = np.asarray(state, dtype=float).reshape(n, 6)
                 thesis = np.asarray(self.fallback.transition_altitude(time_s, s, index), float)
-                ids = self.fallback._ids(to_float(time_s), s, index) if index is None else \
-                    np.asarray(index, dtype=np.int64).reshape(-1)
+                ids = drop_ids(index, n)
                 t = to_float(time_s)
                 # with estimate=False the filter still runs for its fault checks; its
                 # posterior is not used

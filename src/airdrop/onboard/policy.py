@@ -3,12 +3,8 @@
 The simulator asks, at every sensor update, for the deployment altitudes of the drops still under
 the drogue: ``transition_altitude(time_s, state, index)`` with ``state`` (M, 6) and ``index`` (M,)
 the rows' drop numbers in the batch.  This adapter returns ``z_t* + z_inf`` per row, computed
-for all rows at once, with one optimizer state per drop kept under its index.
-
-Without ``index`` (an older simulator) the adapter tracks the drops itself: rows keep their
-order, and a drop leaves the set exactly when the altitude it reported was at or below the
-altitude returned for it (the simulator deploys it then).  When the count does not match (a drop
-left for another reason) rows are matched to the previous rows by dead reckoning.  A call at an
+for all rows at once, with one optimizer state per drop kept under its index.  Without
+``index`` the rows are drops ``0 .. M-1`` (one package: its one row is drop 0).  A call at an
 earlier time than the last one starts a new descent.
 """
 
@@ -18,6 +14,18 @@ import numpy as np
 
 from .config import OnboardConfig
 from .engine import STATUS_TEXT, Engine, to_float
+
+
+def drop_ids(index, n: int) -> np.ndarray:
+    """The drop number of each of ``n`` rows: ``index`` (non-negative integers, one per row),
+    or ``0 .. n-1`` when it is None.  Anything else raises ValueError (the policies catch it
+    and fall back)."""
+    if index is None:
+        return np.arange(n, dtype=np.int64)
+    idx = np.asarray(index).reshape(-1)
+    if idx.size != n or not np.issubdtype(idx.dtype, np.integer) or np.any(idx < 0):
+        raise ValueError(f"index: must be {n} non-negative integers (the rows' drop numbers)")
+    return idx.astype(np.int64)
 
 
 class OnboardPolicy:
@@ -33,8 +41,6 @@ class OnboardPolicy:
 
     def reset(self):
         self._engine.reset()
-        self._prev = None
-        self._next_id = 0
         self._last_time = None
         self.last_status = np.zeros(0, dtype=np.int64)
 
@@ -62,12 +68,11 @@ class OnboardPolicy:
                 t = to_float(time_s)
                 if self._last_time is not None and np.isfinite(t) and t < self._last_time - 1e-9:
                     self.reset()
-                ids = self._ids(t, s, index)
+                ids = drop_ids(index, n)
                 _, dep, now, code, _ = self._engine.step(ids, t, s[:, :3], s[:, 3:])
                 # the simulator deploys once the altitude is at or below what it is given: the
                 # current altitude when the optimizer says "now" (it anticipates half an update)
                 dep = np.where(now & np.isfinite(s[:, 2]), np.maximum(dep, s[:, 2]), dep)
-                self._prev = (ids, s.copy(), dep.copy(), t)
                 if np.isfinite(t):
                     self._last_time = t
                 self.last_status = code
@@ -75,40 +80,3 @@ class OnboardPolicy:
         except Exception as exc:  # noqa: BLE001 - never stop the flight loop
             self.warnings.append(f"policy error: {type(exc).__name__}: {exc}")
             return np.full(n, c.default_altitude_m + c.z_inf_m)
-
-    # -- which drop is each row --------------------------------------------------------------
-    def _fresh(self, n):
-        ids = self._next_id + np.arange(n, dtype=np.int64)
-        self._next_id += n
-        return ids
-
-    def _ids(self, t, s, index):
-        n = len(s)
-        if index is not None:
-            idx = np.asarray(index).reshape(-1)
-            if idx.size == n and np.all(idx >= 0) and np.issubdtype(idx.dtype, np.integer):
-                idx = idx.astype(np.int64)
-                self._next_id = max(self._next_id, int(idx.max()) + 1 if n else 0)
-                return idx
-        if self._prev is None:
-            return self._fresh(n)
-        pids, ps, pdep, pt = self._prev
-        gone = ps[:, 2] <= pdep
-        expected = pids[~gone]
-        if expected.size == n:
-            return expected
-        dt = t - pt if np.isfinite(t) and np.isfinite(pt) else 0.0
-        guess = ps[:, :3] + ps[:, 3:] * dt
-        tol = 1.0 + 10.0 * dt * dt
-        out = np.empty(n, dtype=np.int64)
-        i = 0
-        for j in range(n):
-            while i < len(pids) and not (np.linalg.norm(guess[i] - s[j, :3]) <= tol):
-                i += 1
-            if i == len(pids):
-                self.warnings.append(f"t = {t:g} s: rows could not be matched to the previous "
-                                     "drops; treating them as new drops")
-                return self._fresh(n)
-            out[j] = pids[i]
-            i += 1
-        return out

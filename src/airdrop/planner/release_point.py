@@ -36,6 +36,7 @@ import numpy as np
 from ..atmosphere import Atmosphere
 from ..defaults import Z_T_MAX_M, Z_T_MIN_M
 from ..errors import InputError, finite_array, in_range, positive
+from ..onboard.plateau import plateau_mask
 from ..simulate import STATUS_NAMES, Release, inflation_distance, simulate
 from ..vehicle import Vehicle
 from ..wind import WindField
@@ -408,7 +409,7 @@ def peak_of(distribution, *, resolution_m: float | None = None, refine_levels: i
     if not vmax > 0:
         raise InputError("resolution_m", res, "the grid found no positive density; use a finer "
                          "resolution")
-    ti, tj = np.nonzero(vals >= vmax * (1.0 - 1e-12))
+    ti, tj = np.nonzero(plateau_mask(vals, axis=None))
     pts = np.column_stack([xs[ti], ys[tj]])
     best = pts[np.argmin(np.linalg.norm(pts - pts.mean(axis=0), axis=1))]
     v_best = float(distribution.pdf(best[0], best[1]))
