@@ -31,7 +31,7 @@ from hypothesis import strategies as st
 
 import airdrop as ad
 from airdrop.onboard import (STATUS_TEXT, DrogueParams, OnboardConfig, OnboardOptimizer,
-                             OnboardPolicy, SliceTable, WindColumn, predict_numerical,
+                             OnboardPolicy, Status, SliceTable, WindColumn, predict_numerical,
                              predict_quasi_steady)
 from airdrop.onboard.numerical import drogue_rk4_step
 
@@ -345,7 +345,8 @@ def test_fallbacks_on_bad_sensors():
     c = _config()
     opt = OnboardOptimizer(c)
     d = opt.update(0.0, (0.0, np.nan, 3000.0), (0.0, WIND_E, -45.0))
-    assert d.status == STATUS_TEXT[2] and d.transition_altitude_m == c.default_altitude_m == 625.0
+    assert d.status == STATUS_TEXT[Status.INVALID_SENSORS_DEFAULT]
+    assert d.transition_altitude_m == c.default_altitude_m == 625.0
     assert not d.deploy_now
     good = opt.update(0.1, (0.0, 400.0, 3000.0), (0.0, WIND_E, -45.0))
     assert good.status == "ok" and good.phi_d is not None and good.phi_d.max() > 0
@@ -357,24 +358,35 @@ def test_fallbacks_on_bad_sensors():
                      ((0.0, 400.0), (0.0, WIND_E, -45.0)),             # two numbers
                      ("garbage", None)]:
         d = opt.update(0.2, pos, vel)
-        assert d.status == STATUS_TEXT[1], (pos, vel, d.status)
+        assert d.status == STATUS_TEXT[Status.INVALID_SENSORS_HELD], (pos, vel, d.status)
         assert d.transition_altitude_m == good.transition_altitude_m and not d.deploy_now
     d = opt.update(np.nan, (0.0, 400.0, 2990.0), (0.0, WIND_E, -45.0))
-    assert d.status == STATUS_TEXT[1]
+    assert d.status == STATUS_TEXT[Status.INVALID_SENSORS_HELD]
     # a velocity that is bad while the altitude is good still deploys when the altitude says so
     d = opt.update(0.3, (0.0, 400.0, good.deploy_altitude_m - 1.0), (np.nan, 0.0, 0.0))
-    assert d.status == STATUS_TEXT[1] and d.deploy_now
+    assert d.status == STATUS_TEXT[Status.INVALID_SENSORS_HELD] and d.deploy_now
     assert opt.update(0.4, (0, 0, 3000.0), (0, 0, -45.0)) is d        # latched
+
+
+def test_status_codes_keep_their_values():
+    """The codes stored in Engine.last_code and OnboardPolicy.last_status are the Status
+    values, 0-7 as before they had names; each has its text."""
+    assert [int(v) for v in Status] == list(range(8))
+    assert Status.OK == 0 and Status.BELOW_WINDOW == 5 and Status.INTERNAL_ERROR_DEFAULT == 7
+    assert set(STATUS_TEXT) == set(Status) and STATUS_TEXT[0] == "ok"
+    assert all(STATUS_TEXT[v].startswith("fallback: ") for v in Status if v != Status.OK)
 
 
 def test_fallbacks_no_density_too_low_and_internal_error(monkeypatch):
     c = _config()
     opt = OnboardOptimizer(c)
     d = opt.update(0.0, (5e4, 400.0, 3000.0), (0.0, WIND_E, -45.0))   # path far from the map
-    assert d.status == STATUS_TEXT[4] and d.transition_altitude_m == c.default_altitude_m
+    assert d.status == STATUS_TEXT[Status.NO_DENSITY_DEFAULT]
+    assert d.transition_altitude_m == c.default_altitude_m
     opt.reset()
     d = opt.update(0.0, (0.0, 400.0, c.z_min_m + c.z_inf_m - 10.0), (0.0, WIND_E, -7.0))
-    assert d.status == STATUS_TEXT[5] and d.deploy_now and d.transition_altitude_m == c.z_min_m
+    assert d.status == STATUS_TEXT[Status.BELOW_WINDOW]
+    assert d.deploy_now and d.transition_altitude_m == c.z_min_m
     opt.reset()
     good = opt.update(0.0, (0.0, 400.0, 3000.0), (0.0, WIND_E, -45.0))
 
@@ -383,7 +395,8 @@ def test_fallbacks_no_density_too_low_and_internal_error(monkeypatch):
 
     monkeypatch.setattr(opt._engine, "_decide", boom)
     d = opt.update(0.1, (0.0, 400.0, 2995.0), (0.0, WIND_E, -45.0))
-    assert d.status == STATUS_TEXT[6] and d.transition_altitude_m == good.transition_altitude_m
+    assert d.status == STATUS_TEXT[Status.INTERNAL_ERROR_HELD]
+    assert d.transition_altitude_m == good.transition_altitude_m
     assert "simulated fault" in opt.last_error
 
 

@@ -12,21 +12,21 @@ imported as a top-level package.
 Contents: :class:`SliceTable` (slices as arrays, ``.npz`` storage, ``density_along``),
 :class:`WindColumn`, :class:`DrogueParams`, the predictors :func:`predict_quasi_steady` (onboard)
 and :func:`predict_numerical` (RK4 reference), :class:`OnboardConfig`, :class:`OnboardOptimizer`
-(one package, :class:`Decision` per update) and :class:`OnboardPolicy` (the optimizer as a
-transition policy of :func:`airdrop.simulate`, vectorized over drops).
+(one package, :class:`Decision` per update, its :class:`Status`) and :class:`OnboardPolicy` (the
+optimizer as a transition policy of :func:`airdrop.simulate`, vectorized over drops).
 """
 
 from .config import OnboardConfig
 from .decision import Decision
-from .engine import STATUS_TEXT
 from .numerical import predict_numerical
 from .optimizer import OnboardOptimizer
 from .physics import DrogueParams, air_density
 from .policy import OnboardPolicy
 from .quasi_steady import DriftTable, Track, predict_quasi_steady
+from .status import STATUS_TEXT, Status
 from .table import SliceTable
 from .wind import WindColumn
 
-__all__ = ["OnboardConfig", "Decision", "STATUS_TEXT", "predict_numerical", "OnboardOptimizer",
-           "DrogueParams", "air_density", "OnboardPolicy", "DriftTable", "Track",
-           "predict_quasi_steady", "SliceTable", "WindColumn"]
+__all__ = ["OnboardConfig", "Decision", "STATUS_TEXT", "Status", "predict_numerical",
+           "OnboardOptimizer", "DrogueParams", "air_density", "OnboardPolicy", "DriftTable",
+           "Track", "predict_quasi_steady", "SliceTable", "WindColumn"]

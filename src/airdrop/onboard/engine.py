@@ -52,18 +52,8 @@ from .config import OnboardConfig
 from .numerical import predict_numerical
 from .plateau import middle_of, plateau_mask, plateau_middle
 from .quasi_steady import DriftTable
+from .status import Status
 
-OK = 0
-STATUS_TEXT = {
-    0: "ok",
-    1: "fallback: invalid sensor data; keeping the last decision",
-    2: "fallback: invalid sensor data; default altitude",
-    3: "fallback: the predicted path meets no density; keeping the last decision",
-    4: "fallback: the predicted path meets no density; default altitude",
-    5: "fallback: below z_min + z_inf; deploy now",
-    6: "fallback: internal error; keeping the last decision",
-    7: "fallback: internal error; default altitude",
-}
 _TOL_M = 1e-9
 #: Grid candidates per column block of the smoothing kernel's banded matrix.
 _BLOCK = 32
@@ -244,7 +234,8 @@ class Engine:
                     held = np.full(n, np.nan)
                 keep = np.isfinite(held)
                 z = np.where(keep, held, c.default_altitude_m)
-                code = np.where(keep, 6, 7).astype(np.int64)
+                code = np.where(keep, Status.INTERNAL_ERROR_HELD,
+                                Status.INTERNAL_ERROR_DEFAULT).astype(np.int64)
                 info = None
                 if h is None:
                     h = np.full(n, np.nan)
@@ -256,7 +247,7 @@ class Engine:
             try:
                 latched = self.deployed[ids]
                 now = latched | (alt_ok & (h <= dep + self._half_step(ids, time_s, vel)))
-                ok = code == OK
+                ok = code == Status.OK
                 if ok.all():
                     self.held[ids] = z
                 else:
@@ -311,15 +302,16 @@ class Engine:
         if run.all():
             return self._optimize(ids, t, pos, vel, top, held, detail)
         z = np.full(n, c.default_altitude_m)
-        code = np.full(n, 2, dtype=np.int64)
+        code = np.full(n, Status.INVALID_SENSORS_DEFAULT, dtype=np.int64)
 
         keep = np.isfinite(held)
         bad = ~sane & ~latched
         z[bad] = np.where(keep, held, c.default_altitude_m)[bad]
-        code[bad] = np.where(keep, 1, 2)[bad]
+        code[bad] = np.where(keep, Status.INVALID_SENSORS_HELD,
+                             Status.INVALID_SENSORS_DEFAULT)[bad]
         low = sane & ~latched & (top < c.z_min_m)
         z[low] = c.z_min_m
-        code[low] = 5
+        code[low] = Status.BELOW_WINDOW
         z[latched] = self.last_z[ids][latched]
         code[latched] = self.last_code[ids][latched]
         info = None
@@ -399,11 +391,12 @@ class Engine:
                 z = z.copy()
                 z[i] = self._refine(xy[:, i], z[i], top[i], held[i], pos[i], vel[i])
         if found.all():
-            code = np.zeros(n, dtype=np.int64)         # OK
+            code = np.full(n, Status.OK, dtype=np.int64)
         else:
             keep = np.isfinite(held)
             z = np.where(found, z, np.where(keep, held, c.default_altitude_m))
-            code = np.where(found, OK, np.where(keep, 3, 4)).astype(np.int64)
+            code = np.where(found, Status.OK, np.where(
+                keep, Status.NO_DENSITY_HELD, Status.NO_DENSITY_DEFAULT)).astype(np.int64)
         info = None
         if detail:
             m = self._valid_count(top[0])               # the valid grid candidates, then "now"

@@ -6,7 +6,8 @@ import numpy as np
 
 from .config import OnboardConfig
 from .decision import Decision
-from .engine import STATUS_TEXT, Engine, to_float
+from .engine import Engine, to_float
+from .status import STATUS_TEXT, Status
 
 
 def _vector3(value):
@@ -66,7 +67,8 @@ class OnboardOptimizer:
             zt = c.default_altitude_m
             if self.last_decision is not None:
                 zt = self.last_decision.transition_altitude_m
-            d = Decision(zt, zt + c.z_inf_m, False, STATUS_TEXT[7 if self.last_decision is None
-                                                                 else 6], None, None, t)
+            d = Decision(zt, zt + c.z_inf_m, False, STATUS_TEXT[
+                Status.INTERNAL_ERROR_DEFAULT if self.last_decision is None
+                else Status.INTERNAL_ERROR_HELD], None, None, t)
         self.last_decision = d
         return d

@@ -13,7 +13,8 @@ from __future__ import annotations
 import numpy as np
 
 from .config import OnboardConfig
-from .engine import STATUS_TEXT, Engine, to_float
+from .engine import Engine, to_float
+from .status import STATUS_TEXT
 
 
 def drop_ids(index, n: int) -> np.ndarray:
