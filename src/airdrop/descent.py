@@ -7,6 +7,7 @@ trajectory reaches the ground after the same number of altitude steps.
 
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass
 
 import numpy as np
@@ -209,12 +210,18 @@ def descend_main(x_m, y_m, start_altitude_m: float, wind: WindField,
                        path if record_path else None, status, out[:, 7].copy())
 
 
+#: Wind object -> {level set: planes}: the altitude-interpolated planes of the last two level
+#: sets per wind (up to 2 x 512 MiB for a large grid).  Held here, not on the wind, so that a
+#: wind pickled into a worker's task does not carry them; an entry goes with its wind.
+_PLANES_CACHE = weakref.WeakKeyDictionary()
+
+
 def _wind_planes(wind: WindField, half, lvl_k, lvl_f):
     """The 3D field interpolated in altitude to each half-level, level-major (2n+1, nx, ny, 3),
-    cached on the wind object for the last few level sets (the planner descends the same levels
-    often)."""
+    cached (:data:`_PLANES_CACHE`) for the last two level sets of each wind (the planner descends
+    the same levels often)."""
     key = (float(half[0]), float(half[-1]), half.size)
-    cache = wind.__dict__.setdefault("_planes_cache", {})
+    cache = _PLANES_CACHE.setdefault(wind, {})
     if key not in cache:
         w = wind.velocity_ms
         k1 = np.minimum(lvl_k + 1, w.shape[2] - 1)
