@@ -135,6 +135,7 @@ def demo(
 
     from .demo import run_demo, write_report
     from .io import atomic_folder
+    from .montecarlo import metric_rows
     from .outputs import write_study
 
     with atomic_folder(out, overwrite, field="--out") as tmp, \
@@ -164,14 +165,9 @@ def demo(
     mc.add_column("metric")
     for p in policies:
         mc.add_column(p, justify="right")
-    for label, key, fmt in (("median distance to road [m]", "road_median_m", "{:.1f}"),
-                            ("mean distance to road [m]", "road_mean_m", "{:.1f}"),
-                            ("max distance to road [m]", "road_max_m", "{:.1f}"),
-                            ("50 % CEP [m]", "cep50_m", "{:.1f}"),
-                            ("90 % CEP [m]", "cep90_m", "{:.1f}"),
-                            ("exclusion hits", "exclusion_hits", "{:d}"),
-                            ("mean error north [m]", "mean_error_north_m", "{:+.1f}"),
-                            ("mean error east [m]", "mean_error_east_m", "{:+.1f}")):
+    for label, key, fmt in metric_rows(("road_median_m", "road_mean_m", "road_max_m", "cep50_m",
+                                        "cep90_m", "exclusion_hits", "mean_error_north_m",
+                                        "mean_error_east_m")):
         cells = [fmt.format(summary[f"{p}_{key}"]) if f"{p}_{key}" in summary else ""
                  for p in policies]
         if any(cells):
@@ -316,6 +312,7 @@ def montecarlo(
     from rich.progress import TimeElapsedColumn, TimeRemainingColumn
 
     from .io import atomic_folder, check_output_folder
+    from .montecarlo import metric_rows
     from .outputs import write_study
     from .scenario import load_scenario
     from .study import run_study
@@ -357,14 +354,8 @@ def montecarlo(
     table.add_column("metric")
     for name in m:
         table.add_column(name, justify="right")
-    keys = [("50 % CEP [m]", "cep50_m", "{:.1f}"), ("90 % CEP [m]", "cep90_m", "{:.1f}"),
-            ("mean error north [m]", "mean_error_north_m", "{:+.1f}"),
-            ("mean error east [m]", "mean_error_east_m", "{:+.1f}"),
-            ("exclusion hits", "exclusion_hits", "{:d}"),
-            ("median road distance [m]", "road_median_m", "{:.1f}"),
-            ("time under main [s]", "mean_time_under_main_s", "{:.1f}")]
-    keys += [(k, k, "{:.1%}") for k in sorted({k for v in m.values() for k in v
-                                                 if k.startswith("fraction_")})]
+    keys = metric_rows(("cep50_m", "cep90_m", "mean_error_north_m", "mean_error_east_m",
+                        "exclusion_hits", "road_median_m", "mean_time_under_main_s"), m)
     from rich.markup import escape
 
     for label, key, fmt in keys:

@@ -32,6 +32,7 @@ import numpy as np
 
 from . import io
 from .costmap import OSM_CREDIT, compute_costmap, load_map, plot_costmap, road_polylines
+from .montecarlo import metric_rows
 from .plotting import plot_dispersion, plot_trajectory
 from .scenario import Scenario, load_scenario
 from .study import MonteCarloStudy, run_study
@@ -48,15 +49,9 @@ MAP_SOURCE = ("Map: the OpenStreetMap extract of Kotka/Karhula, Finland (60.52-6
               f"{OSM_CREDIT} (`airdrop/data/LICENSE.osm`).")
 
 #: Rows of the fixed-vs-optimized table: label, metric key, format.
-_ROWS = (("mean distance to road [m]", "road_mean_m", "{:.1f}"),
-         ("median distance to road [m]", "road_median_m", "{:.1f}"),
-         ("max distance to road [m]", "road_max_m", "{:.1f}"),
-         ("50 % CEP about the target [m]", "cep50_m", "{:.1f}"),
-         ("90 % CEP about the target [m]", "cep90_m", "{:.1f}"),
-         ("exclusion-zone hits", "exclusion_hits", "{:d}"),
-         ("mean error north [m]", "mean_error_north_m", "{:+.1f}"),
-         ("mean error east [m]", "mean_error_east_m", "{:+.1f}"),
-         ("mean time under the main [s]", "mean_time_under_main_s", "{:.1f}"))
+_ROWS = metric_rows(("road_mean_m", "road_median_m", "road_max_m", "cep50_m", "cep90_m",
+                     "exclusion_hits", "mean_error_north_m", "mean_error_east_m",
+                     "mean_time_under_main_s"))
 
 
 def demo_scenario() -> tuple[Scenario, Path]:

@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from .io import write_text
-from .montecarlo import impacts_to_csv, impacts_to_geojson
+from .montecarlo import impacts_to_csv, impacts_to_geojson, metric_rows
 from .onboard import OnboardOptimizer
 from .plotting import plot_altitude_downrange, plot_campaign, plot_phi_d
 from .policy_registry import REGISTRY, label as policy_label
@@ -134,17 +134,9 @@ def summary_markdown(study: MonteCarloStudy) -> str:
     """The study's metrics as a Markdown report."""
     sc, m = study.scenario, study.campaign.metrics
     names = list(m)
-    rows = [("runs", "runs", "{:d}"), ("50 % CEP about the target [m]", "cep50_m", "{:.1f}"),
-            ("90 % CEP [m]", "cep90_m", "{:.1f}"),
-            ("mean error north [m]", "mean_error_north_m", "{:+.1f}"),
-            ("mean error east [m]", "mean_error_east_m", "{:+.1f}"),
-            ("exclusion-zone hits", "exclusion_hits", "{:d}"),
-            ("mean time under the main [s]", "mean_time_under_main_s", "{:.1f}"),
-            ("road distance mean [m]", "road_mean_m", "{:.1f}"),
-            ("road distance median [m]", "road_median_m", "{:.1f}"),
-            ("road distance max [m]", "road_max_m", "{:.1f}")]
-    keys = sorted({k for v in m.values() for k in v if k.startswith("fraction_")})
-    rows += [(f"fraction {k[len('fraction_'):]}", k, "{:.1%}") for k in keys]
+    rows = metric_rows(("runs", "cep50_m", "cep90_m", "mean_error_north_m",
+                        "mean_error_east_m", "exclusion_hits", "mean_time_under_main_s",
+                        "road_mean_m", "road_median_m", "road_max_m"), m)
     lines = [f"# {sc.name}: closed-loop Monte Carlo", "",
              f"{sc.montecarlo.runs} runs, seed {sc.montecarlo.seed}; release at "
              f"{sc.release.altitude_m:g} m, uniform over {sc.montecarlo.release_area_m[0]:g} m x "

@@ -54,3 +54,23 @@ def test_bad_input():
         cep(np.zeros((3, 3)), (0, 0))
     with pytest.raises(InputError, match="roads"):
         distance_to_polylines(np.zeros((2, 2)), [])
+
+
+def test_every_metric_has_one_label():
+    """One label table (METRIC_LABELS) for the CLI, the demo and the study's outputs: every
+    scalar metric impact_metrics writes has a label and a format that formats its value."""
+    from airdrop.montecarlo import METRIC_LABELS, metric_rows
+
+    a = np.array([[0.0, 10.0], [5.0, -5.0], [20.0, 3.0]])
+    m = impact_metrics(a, (0.0, 0.0), exclusions=[Region.rectangle(-1, 1, 9, 11)],
+                       regions={"A": Region.rectangle(-10, 10, -10, 10)},
+                       roads=[[(0.0, -50.0), (0.0, 50.0)]], ci=False)
+    m["mean_time_under_main_s"] = 81.5                 # added by the campaign
+    scalars = [k for k in m if not k.startswith("fraction_")]
+    assert set(scalars) <= set(METRIC_LABELS)
+    rows = metric_rows(scalars, {"fixed": m})
+    assert [key for _, key, _ in rows] == scalars + ["fraction_A", "fraction_outside"]
+    for label, key, fmt in rows:
+        assert label and fmt.format(m[key])
+    assert dict((k, (lab, f)) for lab, k, f in rows)["cep50_m"] == METRIC_LABELS["cep50_m"]
+    assert rows[-2][0] == "fraction A" and rows[-2][2].format(m["fraction_A"]) == "66.7%"

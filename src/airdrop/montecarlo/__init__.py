@@ -2,10 +2,11 @@
 
 from .campaign import CampaignResult, CampaignSpec, run_campaign
 from .export import impacts_to_csv, impacts_to_geojson, local_to_lonlat
-from .metrics import (bootstrap_ci, cep, distance_to_polylines, fraction_in, hits_in,
-                      impact_metrics)
+from .metrics import (METRIC_LABELS, bootstrap_ci, cep, distance_to_polylines, fraction_in,
+                      hits_in, impact_metrics, metric_rows)
 from .reference import ExpectedValuePolicy, score_candidates
 
 __all__ = ["CampaignResult", "CampaignSpec", "run_campaign", "bootstrap_ci", "cep", "distance_to_polylines", "fraction_in", "hits_in",
-           "impact_metrics", "ExpectedValuePolicy", "score_candidates",
+           "impact_metrics", "METRIC_LABELS", "metric_rows",
+           "ExpectedValuePolicy", "score_candidates",
            "impacts_to_csv", "impacts_to_geojson", "local_to_lonlat"]

@@ -13,6 +13,33 @@ import numpy as np
 
 from ..errors import InputError, finite_array
 
+#: Metric key (of :func:`impact_metrics`) -> (its label in tables and reports, the format of its
+#: value): the one table the command line, the demo and the study's outputs read.  A region's
+#: ``fraction_<name>`` is labelled by :func:`metric_rows`.
+METRIC_LABELS = {
+    "runs": ("runs", "{:d}"),
+    "cep50_m": ("50 % CEP about the target [m]", "{:.1f}"),
+    "cep90_m": ("90 % CEP about the target [m]", "{:.1f}"),
+    "mean_error_north_m": ("mean error north [m]", "{:+.1f}"),
+    "mean_error_east_m": ("mean error east [m]", "{:+.1f}"),
+    "exclusion_hits": ("exclusion-zone hits", "{:d}"),
+    "mean_time_under_main_s": ("mean time under the main [s]", "{:.1f}"),
+    "road_mean_m": ("mean distance to road [m]", "{:.1f}"),
+    "road_median_m": ("median distance to road [m]", "{:.1f}"),
+    "road_max_m": ("max distance to road [m]", "{:.1f}"),
+}
+
+
+def metric_rows(keys, metrics=None) -> tuple:
+    """Table rows ``(label, key, format)`` for ``keys`` (in that order, from
+    :data:`METRIC_LABELS`), then, if ``metrics`` (policy -> metrics dict) is given, one row per
+    ``fraction_<region>`` key any policy has, sorted."""
+    rows = [(METRIC_LABELS[k][0], k, METRIC_LABELS[k][1]) for k in keys]
+    if metrics is not None:
+        found = sorted({k for v in metrics.values() for k in v if k.startswith("fraction_")})
+        rows += [(f"fraction {k[len('fraction_'):]}", k, "{:.1%}") for k in found]
+    return tuple(rows)
+
 
 def _xy(impacts_xy) -> np.ndarray:
     a = finite_array("impacts_xy", impacts_xy, ndim=2)
