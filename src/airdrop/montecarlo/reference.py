@@ -21,7 +21,9 @@ import time
 import numpy as np
 
 from ..atmosphere import Atmosphere, ThesisAtmosphere
+from ..defaults import Z_T_MAX_M, Z_T_MIN_M
 from ..distributions import ImpactDistribution, Region
+from ..onboard.plateau import plateau_middle
 from ..errors import InputError, in_range, positive
 from ..policy import FixedAltitude
 from ..simulate import Release, inflation_distance, simulate
@@ -291,7 +293,7 @@ class ExpectedValuePolicy:
     def __init__(self, distribution: ImpactDistribution | None = None,
                  wind: WindField | None = None, *, regions=None, vehicle: Vehicle | None = None,
                  atmosphere: Atmosphere | None = None, uncertainty: Uncertainty | None = None,
-                 draws: int = 64, z_min_m: float = 240.0, z_max_m: float = 1000.0,
+                 draws: int = 64, z_min_m: float = Z_T_MIN_M, z_max_m: float = Z_T_MAX_M,
                  z_inf_m: float | None = None, candidate_step_m: float = 20.0,
                  decide_every_s: float = 1.0, seed: int = 0, time_step_s: float = 0.1,
                  sensor_rate_hz: float = 10.0):
@@ -376,11 +378,7 @@ class ExpectedValuePolicy:
     def _best(cand, scores):
         """Index of the best score per row; a plateau of equal maxima gives its middle."""
         s = np.where(np.isfinite(scores), scores, -np.inf)
-        best = np.max(s, axis=1)
-        tie = np.isfinite(s) & (s >= best[:, None] - 1e-12 * np.abs(best[:, None]))
-        count = np.cumsum(tie, axis=1)
-        want = (count[:, -1] + 1) // 2
-        return np.argmax(count >= want[:, None], axis=1), np.isfinite(best)
+        return plateau_middle(s), np.isfinite(np.max(s, axis=1))
 
     # -- the policy ------------------------------------------------------------------------------
     def transition_altitude(self, time_s, state, index=None):

@@ -50,19 +50,10 @@ import numpy as np
 
 from .config import OnboardConfig
 from .numerical import predict_numerical
+from .plateau import middle_of, plateau_mask, plateau_middle
 from .quasi_steady import DriftTable
+from .status import Status
 
-OK = 0
-STATUS_TEXT = {
-    0: "ok",
-    1: "fallback: invalid sensor data; keeping the last decision",
-    2: "fallback: invalid sensor data; default altitude",
-    3: "fallback: the predicted path meets no density; keeping the last decision",
-    4: "fallback: the predicted path meets no density; default altitude",
-    5: "fallback: below z_min + z_inf; deploy now",
-    6: "fallback: internal error; keeping the last decision",
-    7: "fallback: internal error; default altitude",
-}
 _TOL_M = 1e-9
 #: Grid candidates per column block of the smoothing kernel's banded matrix.
 _BLOCK = 32
@@ -243,7 +234,8 @@ class Engine:
                     held = np.full(n, np.nan)
                 keep = np.isfinite(held)
                 z = np.where(keep, held, c.default_altitude_m)
-                code = np.where(keep, 6, 7).astype(np.int64)
+                code = np.where(keep, Status.INTERNAL_ERROR_HELD,
+                                Status.INTERNAL_ERROR_DEFAULT).astype(np.int64)
                 info = None
                 if h is None:
                     h = np.full(n, np.nan)
@@ -255,7 +247,7 @@ class Engine:
             try:
                 latched = self.deployed[ids]
                 now = latched | (alt_ok & (h <= dep + self._half_step(ids, time_s, vel)))
-                ok = code == OK
+                ok = code == Status.OK
                 if ok.all():
                     self.held[ids] = z
                 else:
@@ -310,15 +302,16 @@ class Engine:
         if run.all():
             return self._optimize(ids, t, pos, vel, top, held, detail)
         z = np.full(n, c.default_altitude_m)
-        code = np.full(n, 2, dtype=np.int64)
+        code = np.full(n, Status.INVALID_SENSORS_DEFAULT, dtype=np.int64)
 
         keep = np.isfinite(held)
         bad = ~sane & ~latched
         z[bad] = np.where(keep, held, c.default_altitude_m)[bad]
-        code[bad] = np.where(keep, 1, 2)[bad]
+        code[bad] = np.where(keep, Status.INVALID_SENSORS_HELD,
+                             Status.INVALID_SENSORS_DEFAULT)[bad]
         low = sane & ~latched & (top < c.z_min_m)
         z[low] = c.z_min_m
-        code[low] = 5
+        code[low] = Status.BELOW_WINDOW
         z[latched] = self.last_z[ids][latched]
         code[latched] = self.last_code[ids][latched]
         info = None
@@ -398,11 +391,12 @@ class Engine:
                 z = z.copy()
                 z[i] = self._refine(xy[:, i], z[i], top[i], held[i], pos[i], vel[i])
         if found.all():
-            code = np.zeros(n, dtype=np.int64)         # OK
+            code = np.full(n, Status.OK, dtype=np.int64)
         else:
             keep = np.isfinite(held)
             z = np.where(found, z, np.where(keep, held, c.default_altitude_m))
-            code = np.where(found, OK, np.where(keep, 3, 4)).astype(np.int64)
+            code = np.where(found, Status.OK, np.where(
+                keep, Status.NO_DENSITY_HELD, Status.NO_DENSITY_DEFAULT)).astype(np.int64)
         info = None
         if detail:
             m = self._valid_count(top[0])               # the valid grid candidates, then "now"
@@ -485,9 +479,7 @@ class Engine:
         score = np.concatenate([np.where(valid, sm, -1.0),
                                 np.where(now_in & oke[:, 0], pe[:, 0], -1.0)[:, None]], axis=1)
         best_phi = score.max(axis=1)
-        tie = score >= best_phi[:, None] * (1.0 - 1e-12)
-        cum = np.cumsum(tie, axis=1)
-        best = np.argmax(cum >= ((cum[:, -1] + 1) // 2)[:, None], axis=1)   # plateau middle
+        best = plateau_middle(score)
         m = cj.shape[1]
         best_z = np.where(best == m, top, g[cjc[np.arange(n), np.minimum(best, m - 1)]])
         held_phi = np.where(has_held & oke[:, 1], pe[:, 1], -1.0)
@@ -610,14 +602,12 @@ class Engine:
         score[:, k] = phi_e[:, 0]                   # "now" is always a candidate
         best_phi = np.max(score, axis=1)
         # ties (a plateau of maxima): take the middle one
-        tie = score >= best_phi[:, None] * (1.0 - 1e-12)
+        tie = plateau_mask(score)
         best = np.argmax(tie, axis=1)
-        count = np.count_nonzero(tie, axis=1)
-        several = count > 1
+        several = np.count_nonzero(tie, axis=1) > 1
         if several.any():
             r = np.flatnonzero(several)
-            cum = np.cumsum(tie[r], axis=1)
-            best[r] = np.argmax(cum >= ((count[r] + 1) // 2)[:, None], axis=1)
+            best[r] = middle_of(tie[r])
             best_phi = score[np.arange(n), best]
         best_z = np.where(best == k, top, self.grid[np.minimum(best, k - 1)])
         held_phi = np.where(has_held, phi_e[:, 1], -1.0)
@@ -630,9 +620,7 @@ class Engine:
         """:meth:`_argmax` for one drop: ``phi_g`` (k,), ``phi_e`` (2,), ``held`` (1,)."""
         m = self._valid_count(top)
         score = np.append(phi_g[:m], phi_e[0])      # the window's grid candidates, then "now"
-        best_phi = score.max()
-        tie = np.flatnonzero(score >= best_phi * (1.0 - 1e-12))
-        best = int(tie[(tie.size - 1) // 2])        # the middle of a plateau
+        best = plateau_middle(score)                # scores finite >= 0: there is a tie
         best_phi = float(score[best])
         held_phi = float(phi_e[1]) if has_held else -1.0
         if not has_held or best_phi > held_phi * (1.0 + self.cfg.hysteresis):
