@@ -112,6 +112,15 @@ def test_csv_has_one_row_per_run(tmp_path):
     assert "component" in ds.dims  # the caller's dataset is left alone
 
 
+def _running(pid: int) -> bool:
+    """Whether process ``pid`` still runs (a zombie, ended but not yet reaped, does not)."""
+    try:
+        with open(f"/proc/{pid}/stat") as fh:
+            return fh.read().rsplit(")", 1)[1].split()[0] != "Z"
+    except (FileNotFoundError, ProcessLookupError):  # gone (reading a vanishing entry: ESRCH)
+        return False
+
+
 def test_stop_pool_does_not_wait_for_the_queued_tasks():
     """On Ctrl-C, `with ProcessPoolExecutor` used to wait for every queued chunk of the
     campaign (here 6 x 60 s on 2 workers: 3 minutes) before the interrupt got through."""
@@ -135,6 +144,10 @@ def test_stop_pool_does_not_wait_for_the_queued_tasks():
                 stop_pool(pool)
                 raise
     assert time.perf_counter() - t0 < 50  # start-up of two spawned workers, not 180 s
-    for p in procs:
-        p.join(10)  # terminated: a moment to exit, not the 60 s of its sleep
-    assert not any(p.is_alive() for p in procs)
+    # terminated: a moment to exit, not the 60 s of its sleep.  Asked of the OS, not of
+    # Process.is_alive(): the pool's own thread reaps the workers too, and a Process object
+    # whose child was reaped by the other thread reads "alive" for ever (waitpid: ECHILD).
+    deadline = time.monotonic() + 10
+    while any(_running(p.pid) for p in procs) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert not any(_running(p.pid) for p in procs)
