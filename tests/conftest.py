@@ -184,3 +184,21 @@ def shared_data() -> Path:
     if not SHARED_DATA.is_dir():
         pytest.skip(f"the shared real data folder ../shared/data is absent ({SHARED_DATA})")
     return SHARED_DATA
+
+
+@pytest.fixture(scope="session")
+def wrf(shared_data) -> Path:
+    """The WRF Katrina sample wrfout (xwrf-data; from no package distribution, so read here)."""
+    return shared_data / "wind3d" / "mercator_sample_wrfout.nc"
+
+
+@pytest.fixture(scope="session")
+def met_em(shared_data) -> Path:
+    """The WPS met_em sample, Colorado (xwrf-data; read from ../shared/data, not shipped)."""
+    return shared_data / "wind3d" / "met_em.d01.2005-08-28_12-00-00.nc"
+
+
+@pytest.fixture(scope="session")
+def wyoming(shared_data) -> Path:
+    """MetPy's Wyoming sounding, Norman 2011-05-22 12Z (read from ../shared/data)."""
+    return shared_data / "sounding" / "metpy_20110522_OUN_12Z.txt"

@@ -23,11 +23,6 @@ SHARED = {"wyoming": "sounding/metpy_20110522_OUN_12Z.txt",     # ../shared/data
           "wrf": "wind3d/mercator_sample_wrfout.nc"}
 
 
-@pytest.fixture(scope="module")
-def wrf(shared_data):
-    return shared_data / SHARED["wrf"]
-
-
 def _katrina(shared_data):
     """examples/wrf_katrina.toml pointed at the shared Katrina wrfout (the example takes the
     user's file, which airdrop does not ship)."""

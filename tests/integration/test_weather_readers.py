@@ -29,22 +29,7 @@ def _at(field, h):
     return field.velocity(np.zeros_like(h), np.zeros_like(h), h)
 
 
-@pytest.fixture(scope="module")
-def wyoming(shared_data):
-    """MetPy's Wyoming sounding (read from ../shared/data: from no package distribution)."""
-    return shared_data / "sounding" / "metpy_20110522_OUN_12Z.txt"
 
-
-@pytest.fixture(scope="module")
-def wrf(shared_data):
-    """The WRF Katrina sample (xwrf-data; read from ../shared/data, not shipped)."""
-    return shared_data / "wind3d" / "mercator_sample_wrfout.nc"
-
-
-@pytest.fixture(scope="module")
-def met_em(shared_data):
-    """The WPS met_em sample (xwrf-data; read from ../shared/data, not shipped)."""
-    return shared_data / "wind3d" / "met_em.d01.2005-08-28_12-00-00.nc"
 
 
 @pytest.mark.parametrize("path, kind", [(ASPEN, "dropsonde"), (DFILE, "dfile"),

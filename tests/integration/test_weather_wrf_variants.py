@@ -22,14 +22,6 @@ KATRINA = dict(origin=(22.8, -90.5), box_m=(-30000.0, 30000.0, -30000.0, 30000.0
                resolution_m=2000.0, top_m=5000.0)
 
 
-@pytest.fixture(scope="module")
-def wrf(shared_data):
-    return shared_data / "wind3d" / "mercator_sample_wrfout.nc"
-
-
-@pytest.fixture(scope="module")
-def met_em(shared_data):
-    return shared_data / "wind3d" / "met_em.d01.2005-08-28_12-00-00.nc"
 
 
 @pytest.fixture(scope="module")
