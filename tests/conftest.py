@@ -202,3 +202,16 @@ def met_em(shared_data) -> Path:
 def wyoming(shared_data) -> Path:
     """MetPy's Wyoming sounding, Norman 2011-05-22 12Z (read from ../shared/data)."""
     return shared_data / "sounding" / "metpy_20110522_OUN_12Z.txt"
+
+
+@pytest.fixture(scope="session")
+def one_line():
+    """``one_line(exc_info, *parts)``: the raised error's text is one line holding every part
+    (the brief's one-line message naming the field, the value and what is allowed)."""
+    def check(exc_info, *parts):
+        text = str(exc_info.value)
+        assert "\n" not in text
+        for p in parts:
+            assert p in text, text
+        return text
+    return check

@@ -11,20 +11,12 @@ REGION = [[26.936, 60.5245], [26.956, 60.5245], [26.956, 60.5345], [26.936, 60.5
 IMPACT = [26.9397482, 60.529977]  # on Hurukselantie
 
 
-def _one_line(exc_info, *parts):
-    text = str(exc_info.value)
-    assert "\n" not in text
-    for p in parts:
-        assert p in text, text
-    return text
-
-
-def test_empty_map_file(tmp_path):
+def test_empty_map_file(one_line, tmp_path):
     p = tmp_path / "empty.geojson"
     p.write_text("")
     with pytest.raises(InputError) as e:
         load_map(p)
-    _one_line(e, "costmap.map", "empty")
+    one_line(e, "costmap.map", "empty")
 
 
 @pytest.mark.parametrize("name,content", [("bad.osm.pbf", b"\x00\x01 not a pbf" * 50),
@@ -32,64 +24,64 @@ def test_empty_map_file(tmp_path):
                                           ("bad.osm", b"<osm><way id='1'><nd ref="),
                                           ("none.geojson",
                                            b'{"type": "FeatureCollection", "features": []}')])
-def test_unreadable_map_files(tmp_path, name, content):
+def test_unreadable_map_files(one_line, tmp_path, name, content):
     p = tmp_path / name
     p.write_bytes(content)
     with pytest.raises(InputError) as e:
         load_map(p)
-    _one_line(e, "costmap.map")
+    one_line(e, "costmap.map")
 
 
-def test_missing_map_file(tmp_path):
+def test_missing_map_file(one_line, tmp_path):
     with pytest.raises(InputError) as e:
         compute_costmap({"map": str(tmp_path / "nope.osm.pbf"), "roads": {
             "all_roads_equal": True}})
-    _one_line(e, "costmap.map", "existing")
+    one_line(e, "costmap.map", "existing")
 
 
-def test_self_intersecting_polygon_names_the_zone():
+def test_self_intersecting_polygon_names_the_zone(one_line):
     bowtie = [[26.94, 60.52], [26.95, 60.53], [26.95, 60.52], [26.94, 60.53]]
     square = [[26.94, 60.52], [26.95, 60.52], [26.95, 60.53], [26.94, 60.53]]
     zones = [{"level": "low", "polygon": square}, {"level": "high", "polygon": square},
              {"level": "medium", "polygon": bowtie}]
     with pytest.raises(InputError) as e:
         parse_costmap({"mode": "zones", "zones": zones})
-    _one_line(e, "costmap.zones[2].polygon", "self-intersecting")
+    one_line(e, "costmap.zones[2].polygon", "self-intersecting")
     with pytest.raises(InputError) as e:
         parse_costmap({"roads": {"region": bowtie, "all_roads_equal": True}})
-    _one_line(e, "costmap.roads.region", "self-intersecting")
+    one_line(e, "costmap.roads.region", "self-intersecting")
 
 
-def test_grid_over_4000_cells():
+def test_grid_over_4000_cells(one_line):
     with pytest.raises(InputError) as e:
         parse_costmap({"shape": [4001, 10], "roads": {"all_roads_equal": True}})
-    _one_line(e, "costmap.shape", "4001", "4000")
+    one_line(e, "costmap.shape", "4001", "4000")
 
 
-def test_impact_point_off_the_road_network():
+def test_impact_point_off_the_road_network(one_line):
     spec = {"roads": {"region": REGION, "impact_point": [26.9455, 60.5320]}}  # in a field
     with pytest.raises(InputError) as e:
         compute_costmap(spec)
-    _one_line(e, "costmap.roads.impact_point", "road network")
+    one_line(e, "costmap.roads.impact_point", "road network")
 
 
-def test_impact_point_outside_the_grid():
+def test_impact_point_outside_the_grid(one_line):
     spec = {"roads": {"region": REGION, "impact_point": [26.966, 60.5380]}}
     with pytest.raises(InputError) as e:
         compute_costmap(spec)
-    _one_line(e, "costmap.roads.impact_point", "inside the grid")
+    one_line(e, "costmap.roads.impact_point", "inside the grid")
 
 
-def test_region_with_no_roads():
+def test_region_with_no_roads(one_line):
     # a small square in the field west of Hurukselantie: no road runs through it
     field = [[26.9330, 60.5255], [26.9345, 60.5255], [26.9345, 60.5262], [26.9330, 60.5262]]
     with pytest.raises(InputError) as e:
         compute_costmap({"roads": {"region": field, "all_roads_equal": True,
                                    "highways": ["motorway"]}})
-    _one_line(e, "costmap.roads.region", "no roads")
+    one_line(e, "costmap.roads.region", "no roads")
 
 
-def test_other_spec_errors_are_one_line():
+def test_other_spec_errors_are_one_line(one_line):
     cases = [({"mode": "roads"}, "roads.impact_point is required"),
              ({"crs": "EPSG:99999999", "roads": {"all_roads_equal": True}}, "costmap.crs"),
              ({"origin": [95.0, 0.0], "roads": {"all_roads_equal": True}}, "costmap.origin"),
@@ -100,7 +92,7 @@ def test_other_spec_errors_are_one_line():
     for data, part in cases:
         with pytest.raises(InputError) as e:
             parse_costmap(data)
-        _one_line(e, part)
+        one_line(e, part)
 
 
 def test_cli_exit_2_and_nothing_written(tmp_path, capsys):

@@ -34,14 +34,6 @@ def sheared_grid_wind(top=1200.0):
     return ad.GridWind(x, y, h, north, east, up)
 
 
-def _one_line(exc_info, *parts):
-    text = str(exc_info.value)
-    assert "\n" not in text
-    for p in parts:
-        assert p in text, text
-    return text
-
-
 # -- chunked kernels: Python runs between the parts, the numbers do not change -----------------
 def _counting(monkeypatch, module, name):
     calls = []
@@ -194,7 +186,7 @@ def test_step_limit_is_the_largest_eigenvalue_of_the_altitude_relaxation():
     assert limit == pytest.approx(16.2, abs=0.05)
 
 
-def test_planner_step_above_the_stability_limit_is_refused():
+def test_planner_step_above_the_stability_limit_is_refused(one_line):
     """Before: ``planner.step_m = 20`` diverged silently (the top slice's mean moved from 337 m
     to -847 m)."""
     with pytest.raises(InputError) as e:
@@ -202,7 +194,7 @@ def test_planner_step_above_the_stability_limit_is_refused():
              settings=PlannerSettings(samples=500, step_m=20.0, z_max_m=600.0, z_min_m=500.0,
                                       resolution_m=20.0))
     # the limit with the largest sampled C_d (about 1.2): 16.2 m x 1.0487 / 1.2
-    _one_line(e, "planner.step_m = 20.0", "must be <= 1", "stability limit")
+    one_line(e, "planner.step_m = 20.0", "must be <= 1", "stability limit")
     with pytest.raises(InputError):
         ad.descend_main([0.0], [0.0], 1000.0, ad.ConstantWind(), step_m=17.0)
     # just below the limit it integrates (and stays finite)
@@ -232,7 +224,7 @@ def test_bvp_starts_re_descended_in_a_3d_wind_hit_their_targets_in_both_axes():
         - tgt[i]).T), r.miss_m[i], atol=1e-9)
 
 
-def test_plan_refuses_starts_that_a_finer_integration_says_miss(monkeypatch):
+def test_plan_refuses_starts_that_a_finer_integration_says_miss(one_line, monkeypatch):
     import airdrop.planner.pipeline as pipe
 
     settings = PlannerSettings(samples=800, z_max_m=600.0, z_min_m=500.0, bins=(10, 10))
@@ -249,7 +241,7 @@ def test_plan_refuses_starts_that_a_finer_integration_says_miss(monkeypatch):
     monkeypatch.setattr(pipe, "solve_fast", off_by_3_m)
     with pytest.raises(InputError) as e:
         plan(GAUSS, wind, settings=settings)
-    _one_line(e, "planner.step_m", "re-flown", "finer step")
+    one_line(e, "planner.step_m", "re-flown", "finer step")
 
 
 # -- physical bounds in the scenario schema: no scenario can hang --------------------------------
@@ -266,22 +258,21 @@ def test_plan_refuses_starts_that_a_finer_integration_says_miss(monkeypatch):
     ({"simulation": {"time_step_s": 1e-7}}, ("simulation.time_step_s",)),
     ({"simulation": {"max_time_s": 1e9}}, ("simulation.max_time_s",)),
 ])
-def test_scenario_physical_bounds(data, parts):
+def test_scenario_physical_bounds(one_line, data, parts):
     with pytest.raises(InputError) as e:
         parse_scenario(data)
-    _one_line(e, *parts)
+    one_line(e, *parts)
 
 
-def test_simulate_refuses_a_time_limit_of_too_many_steps():
+def test_simulate_refuses_a_time_limit_of_too_many_steps(one_line):
     with pytest.raises(InputError) as e:
         ad.simulate(ad.Release(0.0, 0.0, 1000.0), ad.FixedAltitude(500.0), ad.ConstantWind(),
                     time_step_s=1e-4, max_time_s=5000.0)
-    _one_line(e, "simulation.max_time_s", "steps")
+    one_line(e, "simulation.max_time_s", "steps")
     # a package that hardly descends: the default limit would need ~1e10 steps
     with pytest.raises(InputError):
         ad.simulate(ad.Release(0.0, 0.0, 1000.0), ad.FixedAltitude(500.0), ad.ConstantWind(),
                     ad.Vehicle(mass_kg=1e-9))
-
 
 
 def test_step_limit_of_no_sample_is_unbounded():

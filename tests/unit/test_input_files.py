@@ -16,14 +16,6 @@ from airdrop.planner import Slices, open_slices
 from airdrop.planner.slices import SLICES_FORMAT_VERSION
 
 
-def _one_line(exc_info, *parts):
-    text = str(exc_info.value)
-    assert "\n" not in text
-    for p in parts:
-        assert p in text, text
-    return text
-
-
 def good_slices(p=4, q=3):
     alt = np.array([600.0, 560.0, 520.0])
     xe = np.repeat(np.linspace(-100.0, 100.0, p + 1)[None], 3, 0)
@@ -96,16 +88,16 @@ def test_good_slices_round_trip_with_the_format_version(tmp_path):
     np.testing.assert_array_equal(back.x_edges_m, s.x_edges_m)
 
 
-def test_every_kind_of_bad_slices_file_is_one_line(tmp_path):
+def test_every_kind_of_bad_slices_file_is_one_line(one_line, tmp_path):
     cases = _bad_files(tmp_path)
     assert len(cases) == 15
     for name, path, expect in cases:
         with pytest.raises(InputError) as e:
             open_slices(path)
-        _one_line(e, expect)
+        one_line(e, expect)
 
 
-def test_the_study_reads_slices_through_the_validation(tmp_path):
+def test_the_study_reads_slices_through_the_validation(one_line, tmp_path):
     """``montecarlo --slices`` reads its file through open_slices (study.py): an all-zero file
     is refused rather than flown as an "optimized" fallback."""
     from airdrop import study
@@ -116,12 +108,12 @@ def test_the_study_reads_slices_through_the_validation(tmp_path):
     zero.save(tmp_path / "zero.nc")
     with pytest.raises(InputError) as e:
         open_slices(tmp_path / "zero.nc")
-    _one_line(e, "zero everywhere")
+    one_line(e, "zero everywhere")
 
 
 @pytest.mark.parametrize("kind", ["missing", "garbage", "no_density", "version", "zero",
                                   "nan"])
-def test_bad_onboard_tables_are_one_line(tmp_path, kind):
+def test_bad_onboard_tables_are_one_line(one_line, tmp_path, kind):
     s = good_slices()
     good = SliceTable.from_slices(s)
     path = tmp_path / "t.npz"
@@ -158,18 +150,18 @@ def _geojson(tmp_path, coords):
 
 
 @pytest.mark.parametrize("bad", [[926.0, 60.5], [26.9, 95.0]])
-def test_map_coordinates_out_of_range_are_refused(tmp_path, bad):
+def test_map_coordinates_out_of_range_are_refused(one_line, tmp_path, bad):
     from airdrop.costmap import load_map
 
     f = _geojson(tmp_path, [[26.94, 60.52], bad, [26.95, 60.53]])
     with pytest.raises(InputError) as e:
         load_map(f)
-    _one_line(e, "costmap.map", "out of range", "longitude in [-180, 180]")
+    one_line(e, "costmap.map", "out of range", "longitude in [-180, 180]")
     ok = load_map(_geojson(tmp_path, [[26.94, 60.52], [26.95, 60.53]]))
     assert len(ok.roads) == 1
 
 
-def test_a_zone_outside_the_grid_is_refused_not_an_all_zero_map(tmp_path):
+def test_a_zone_outside_the_grid_is_refused_not_an_all_zero_map(one_line, tmp_path):
     from airdrop.costmap import compute_costmap, parse_costmap
 
     f = _geojson(tmp_path, [[26.94, 60.52], [26.95, 60.53]])
@@ -183,13 +175,13 @@ def test_a_zone_outside_the_grid_is_refused_not_an_all_zero_map(tmp_path):
     with pytest.raises(InputError) as e:
         compute_costmap(parse_costmap({**spec, "zones": [
             {"level": "high", "polygon": inside}, {"level": "low", "polygon": far}]}))
-    _one_line(e, "costmap.zones[1].polygon", "must overlap the grid")
+    one_line(e, "costmap.zones[1].polygon", "must overlap the grid")
 
 
-def test_a_self_crossing_planner_polygon_is_refused_with_shapely_reason():
+def test_a_self_crossing_planner_polygon_is_refused_with_shapely_reason(one_line):
     """Non-zero shoelace area, but the outline crosses itself: shapely's explain_validity."""
     crossing = [[0.0, 0.0], [100.0, 0.0], [100.0, 100.0], [60.0, -50.0], [0.0, 100.0]]
     with pytest.raises(InputError) as e:
         Region(crossing)
-    _one_line(e, "region.vertices_xy", "valid polygon", "Self-intersection")
+    one_line(e, "region.vertices_xy", "valid polygon", "Self-intersection")
     assert Region([[0.0, 0.0], [100.0, 0.0], [100.0, 100.0], [0.0, 100.0]]).area_m2 == 1e4
