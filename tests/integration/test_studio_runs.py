@@ -247,6 +247,11 @@ def test_failed_run_says_why_without_leaking(tmp_path):
         assert s["state"] == "failed" and s["field"] == "wind.file", s
         assert s["error"].startswith("Wind file") and "\n" not in s["error"]
         assert secret not in text and str(work) not in text and "/tmp" not in text
+    # the worker removes its .partial folder as it exits, just after reporting the failure
+    deadline = time.monotonic() + 10
+    while [p for p in (work / "studio-runs").iterdir() if p.name.startswith(".")] \
+            and time.monotonic() < deadline:
+        time.sleep(0.1)
     assert not [p for p in (work / "studio-runs").iterdir() if p.name.startswith(".")]
 
 
