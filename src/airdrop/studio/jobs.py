@@ -99,8 +99,9 @@ class Job:
                 out["layers"] = f"/api/run/{self.id}/layers"
         return out
 
-    def record(self) -> dict:
-        return {"id": self.id, "state": self.state, "name": self.name,
+    def record(self, state: str | None = None) -> dict:
+        """What ``studio-runs/<id>/run.json`` keeps (``state`` overrides the job's own)."""
+        return {"id": self.id, "state": state or self.state, "name": self.name,
                 "started": self.started, "seconds": self.seconds, "error": self.error,
                 "metrics": self.metrics, "files": self.files}
 
@@ -197,10 +198,9 @@ class JobManager:
                 stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=log,
                 cwd=str(self.workdir), env=_worker_env(), start_new_session=True)
         except OSError as exc:
-            job.state, job.stage = "failed", "failed"
             job.error = {"detail": f"The run could not be started ({exc.strerror})",
                          "field": "run"}
-            self._settle(job, staging)
+            self._settle(job, staging, "failed")
             job.finished.set()
             return job
         finally:
@@ -213,9 +213,8 @@ class JobManager:
         try:
             self._follow_events(job, staging, files)
         except Exception as exc:  # the page must never see a run stuck "running"
-            job.state, job.stage = "failed", "failed"
             job.error = page_error(exc)
-            self._settle(job, staging)
+            self._settle(job, staging, "failed")
             job.finished.set()
 
     def _follow_events(self, job: Job, staging: Path, files) -> None:
@@ -240,13 +239,13 @@ class JobManager:
         job.proc.stdout.close()
         job.seconds = time.perf_counter() - t0
         if job.cancel_requested:
-            job.state, job.stage = "cancelled", "cancelled"
+            state = "cancelled"
             job.error = None
         elif result is not None and rc == 0:
+            state = "done"
             job.metrics, job.files = result["metrics"], result["files"]
-            job.fraction, job.stage, job.state = 1.0, "done", "done"
         else:
-            job.state, job.stage = "failed", "failed"
+            state = "failed"
             if failure is not None and failure.get("message"):
                 exc = InputError(failure["field"], failure.get("value"), failure["allowed"],
                                  message=failure["message"])
@@ -257,7 +256,7 @@ class JobManager:
                                 f"(exit code {rc}); the server's log has the details")
             job.error = page_error(exc, roots=self.roots, files=files)
             self._log_tail(staging)
-        self._settle(job, staging)
+        self._settle(job, staging, state)
         job.finished.set()
 
     def _log_tail(self, staging: Path) -> None:
@@ -269,23 +268,29 @@ class JobManager:
             print(f"airdrop studio: run {staging.name} failed; its log:\n{tail}",
                   file=sys.stderr)
 
-    def _settle(self, job: Job, staging: Path) -> None:
-        """Make the run's folder say what happened, whole: outputs only for a finished run."""
+    def _settle(self, job: Job, staging: Path, state: str) -> None:
+        """Make the run's folder say what happened, whole, then let the page see ``state``.
+
+        Outputs are kept only for a finished run; the job reads ``done``, ``failed`` or
+        ``cancelled`` only once its folder is in its final form (no ``.partial`` left).
+        """
         try:
-            if job.state == "done":
+            if state == "done":
                 (staging / "job.json").unlink(missing_ok=True)
-                write_text(staging / RECORD, json.dumps(job.record(), allow_nan=False,
+                write_text(staging / RECORD, json.dumps(job.record(state), allow_nan=False,
                                                         default=str))
                 os.replace(staging, job.folder)
+                job.fraction = 1.0
             else:
                 shutil.rmtree(staging, ignore_errors=True)
                 job.files = {}
-                write_text(job.folder / RECORD, json.dumps(job.record(), allow_nan=False,
+                write_text(job.folder / RECORD, json.dumps(job.record(state), allow_nan=False,
                                                            default=str))
         except OSError as exc:
-            job.state = "failed"
+            state = "failed"
             job.error = {"detail": f"The run's folder could not be written ({exc.strerror})",
                          "field": "run"}
+        job.state = job.stage = state
 
     def cancel(self, jid: str, wait_s: float = 10.0) -> Job:
         """Stop a queued or running job (its whole process group) and wait for it to end."""
