@@ -27,6 +27,7 @@ _NAMES = {
     "simulate": "simulate",
     "Distribution": "uncertainty", "Parameters": "uncertainty", "Uncertainty": "uncertainty",
     "normal": "uncertainty",
+    "Terrain": "terrain",
     "Canopy": "vehicle", "InflationModel": "vehicle", "Vehicle": "vehicle",
     "steady_descent_rate": "vehicle",
     "ConstantWind": "wind", "GridWind": "wind", "WindField": "wind", "WindProfile": "wind",

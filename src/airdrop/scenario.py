@@ -26,6 +26,7 @@ from .io import resolve_path
 from .policy import FixedAltitude
 from .policy_registry import NAMES as POLICY_NAMES, REGISTRY as POLICY_REGISTRY
 from .simulate import Release
+from .terrain.spec import TerrainSpec, parse_terrain
 from .vehicle import Canopy, InflationModel, Vehicle, steady_descent_rate
 from .wind import ConstantWind, GridWind, WindField, WindProfile
 
@@ -481,6 +482,9 @@ class Scenario(_Model):
     costmap: CostmapSpec | None = Field(None, description="cost map (thesis Ch. 4; "
                                         "docs/costmap.md), used by components of kind "
                                         "'costmap'; its frame origin is [site]'s")
+    terrain: TerrainSpec | None = Field(None, description="the ground (docs/terrain.md); "
+                                        "default flat at the datum, [atmosphere] "
+                                        "ground_elevation_m")
 
     @model_validator(mode="after")
     def _transition_below_release(self):
@@ -585,6 +589,8 @@ def parse_scenario(data: dict, source: str = "scenario") -> Scenario:
     :class:`~airdrop.errors.InputError` naming the first offending field."""
     if isinstance(data, dict) and isinstance(data.get("costmap"), dict):
         parse_costmap(data["costmap"], source)  # its own one-line messages ([i] indices)
+    if isinstance(data, dict) and isinstance(data.get("terrain"), dict):
+        parse_terrain(data["terrain"], source)
     try:
         return Scenario.model_validate(data)
     except ValidationError as exc:
