@@ -98,9 +98,15 @@ def read_raster(path, *, origin=None, nodata=None, band: int = 1) -> Terrain:
     import rasterio
     from rasterio.errors import RasterioIOError
 
+    import warnings
+
+    from rasterio.errors import NotGeoreferencedWarning
+
     p = _existing(path)
     try:
-        ds = rasterio.open(p)
+        with warnings.catch_warnings():  # a raster without georeferencing: refused below
+            warnings.simplefilter("ignore", NotGeoreferencedWarning)
+            ds = rasterio.open(p)
     except RasterioIOError as exc:
         raise InputError("terrain.file", str(p), "must be a raster GDAL reads (GeoTIFF, DTED, "
                          f"...): {' '.join(str(exc).split())[:120]}") from None
