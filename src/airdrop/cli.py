@@ -476,6 +476,10 @@ from .weather.cli import app as _wind_app  # noqa: E402  (airdrop wind inspect)
 
 app.add_typer(_wind_app, name="wind")
 
+from .terrain.cli import app as _terrain_app  # noqa: E402  (airdrop terrain inspect)
+
+app.add_typer(_terrain_app, name="terrain")
+
 
 def _click_exceptions() -> tuple:
     """click's exception classes as typer raises them: typer >= 0.16 ships its own copy of

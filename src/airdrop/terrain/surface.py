@@ -184,15 +184,20 @@ class Terrain:
         return (float(np.max(by_x[0][0])), float(np.min(by_x[-1][0])),
                 float(np.max(by_y[0][1])), float(np.min(by_y[-1][1])))
 
-    def resolution_m(self) -> float:
-        """Median distance between neighbouring pixel centres in the local frame [m] (the
-        finer of the two axes); 0 for flat ground."""
+    def spacing_m(self) -> tuple[float, float]:
+        """Median local distance [m] between neighbouring pixel centres along the grid's
+        columns (row to row) and along its rows (column to column); ``(0, 0)`` for flat
+        ground."""
         if self.is_flat:
-            return 0.0
+            return (0.0, 0.0)
         x, y = self.pixel_centres_local()
         d_row = np.hypot(np.diff(x, axis=0), np.diff(y, axis=0))
         d_col = np.hypot(np.diff(x, axis=1), np.diff(y, axis=1))
-        return float(min(np.median(d_row), np.median(d_col)))
+        return float(np.median(d_row)), float(np.median(d_col))
+
+    def resolution_m(self) -> float:
+        """The finer of :meth:`spacing_m` [m]: the default node spacing of :meth:`table`."""
+        return min(self.spacing_m())
 
     # -- evaluation ----------------------------------------------------------------------------
     def _check_points(self, x, y, field: str):
