@@ -390,7 +390,9 @@ def costmap_cmd(
         if path is not None:
             check_output_file(name, path, (".png",))
     _distinct(("--out", out), ("--plot", plot), ("--panels", panels))
-    cm, written = run_costmap(spec, out, plot, panels)
+    from .terrain.spec import toml_terrain
+
+    cm, written = run_costmap(spec, out, plot, panels, terrain=toml_terrain(spec))
     console.print(f"cost map {cm.values.shape[0]} x {cm.values.shape[1]} ({cm.spec.mode} mode), "
                   f"origin {cm.origin[0]:.6f}, {cm.origin[1]:.6f}: "
                   + ", ".join(str(p) for p in written.values()))

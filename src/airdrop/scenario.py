@@ -279,8 +279,9 @@ class CostmapComponentSpec(_Model):
                              "to compute the scenario's [costmap] section")
     weight: float = Field(1.0, gt=0, description="multiplies the density")
 
-    def build(self, base: Path, costmap: CostmapSpec | None = None, site=None):
-        """The cost map as a :class:`~airdrop.distributions.Raster` (values as density)."""
+    def build(self, base: Path, costmap: CostmapSpec | None = None, site=None, terrain=None):
+        """The cost map as a :class:`~airdrop.distributions.Raster` (values as density);
+        ``terrain`` serves ``costmap.slope_max_deg``."""
         from .costmap import compute_costmap, read_costmap
         from .distributions import Raster
 
@@ -291,7 +292,8 @@ class CostmapComponentSpec(_Model):
                              "kind = 'costmap' without file needs a [costmap] section")
         else:
             cm = compute_costmap(costmap, base,
-                                 origin=site if costmap.origin is None else None)
+                                 origin=site if costmap.origin is None else None,
+                                 terrain=terrain)
         if site is not None and max(abs(cm.origin[0] - site[0]),
                                     abs(cm.origin[1] - site[1])) > 1e-9:
             raise InputError("costmap.origin", list(cm.origin), f"must equal [site] "
@@ -309,15 +311,15 @@ class ImpactDistributionSpec(_Model):
     exclusions: list[RegionSpec] = Field(default_factory=list,
                                          description="regions forced to zero density")
 
-    def build(self, base: Path, costmap: CostmapSpec | None = None, site=None):
-        """The distribution; ``costmap`` and ``site`` (``(lat, lon)``) serve components of
-        kind 'costmap', whose exclusion polygons join ``exclusions``."""
+    def build(self, base: Path, costmap: CostmapSpec | None = None, site=None, terrain=None):
+        """The distribution; ``costmap``, ``site`` (``(lat, lon)``) and ``terrain`` serve
+        components of kind 'costmap', whose exclusion polygons join ``exclusions``."""
         from .distributions import ImpactDistribution, Region
 
         comps, excl = [], [r.build() for r in self.exclusions]
         for c in self.components:
             if isinstance(c, CostmapComponentSpec):
-                raster, cm = c.build(base, costmap, site)
+                raster, cm = c.build(base, costmap, site, terrain)
                 comps.append(raster)
                 excl += [Region(r) for r in cm.exclusion_rings()]
             else:
@@ -510,7 +512,12 @@ class Scenario(_Model):
         s = self.site
         site = ((s.latitude_deg, s.longitude_deg)
                 if s.latitude_deg is not None and s.longitude_deg is not None else None)
-        return self.planner.distribution.build(base, self.costmap, site)
+        terrain = None
+        if self.terrain is not None and self.costmap is not None and (
+                self.costmap.slope_max_deg is not None):
+            spec = self.terrain
+            terrain = lambda origin: spec.build(base, origin=origin)  # noqa: E731
+        return self.planner.distribution.build(base, self.costmap, site, terrain)
 
     def build_release(self) -> Release:
         r, n = self.release, self.simulation.runs

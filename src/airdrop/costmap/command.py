@@ -13,7 +13,7 @@ from .compute import compute_costmap, spec_map
 from .spec import load_costmap_spec
 
 
-def run_costmap(spec_path, out, plot=None, panels=None, site_origin=None):
+def run_costmap(spec_path, out, plot=None, panels=None, site_origin=None, terrain=None):
     """Compute the cost map of a TOML file's ``[costmap]`` table and write it.
 
     Parameters
@@ -26,6 +26,9 @@ def run_costmap(spec_path, out, plot=None, panels=None, site_origin=None):
     plot, panels : path, optional
         PNGs: the final cost map (Fig. 4.20) and the components M, R, G, J with an oblique
         view (Figs. 4.12-4.21).
+    terrain : Terrain or callable, optional
+        The ground for ``costmap.slope_max_deg`` (see :func:`~airdrop.costmap.compute.
+        steep_mask`).
 
     Returns
     -------
@@ -45,7 +48,7 @@ def run_costmap(spec_path, out, plot=None, panels=None, site_origin=None):
         if isinstance(site, dict) and {"latitude_deg", "longitude_deg"} <= site.keys():
             site_origin = (float(site["latitude_deg"]), float(site["longitude_deg"]))
     base = spec_path.resolve().parent
-    cm = compute_costmap(spec, base, origin=site_origin)
+    cm = compute_costmap(spec, base, origin=site_origin, terrain=terrain)
     md = spec_map(spec, base, cm.origin)
     written = {"costmap": cm.to_netcdf(out)}
     if plot is not None:

@@ -11,6 +11,9 @@ Road-network mode: ``J = alpha R^gamma + beta G^delta`` (:mod:`airdrop.costmap.r
 the road-network region (0 outside), ``J = alpha R^gamma`` with ``all_roads_equal``, scaled to
 [0, 1] by its maximum, then the masks: exclusion -> 0 (overrides all), constant -> 1.
 
+Both modes, with ``slope_max_deg``: the cells whose ground (the terrain's bilinear slope at the
+cell centre, :mod:`airdrop.terrain`) is steeper than it -> 0, last (a drop-zone criterion).
+
 The pieces that do not depend on alpha..delta (distance matrix, road network image, geodesic
 distance) are cached, so re-tuning the weights (the studio's live preview) only recombines
 arrays.
@@ -236,8 +239,36 @@ def combine(R, G, alpha, beta, gamma, delta, inside=None) -> np.ndarray:
     return J / top if top > 0 else J
 
 
-def compute_costmap(spec, base_dir=None, *, origin=None, map_data: MapData | None = None
-                    ) -> CostMap:
+def steep_mask(spec: CostmapSpec, grid: Grid, origin, terrain):
+    """``(slope_deg, steep)`` at the cell centres: the terrain's slope [deg] and the cells
+    steeper than ``spec.slope_max_deg``.
+
+    ``terrain`` is anything with ``slope_deg(x_m, y_m)`` and ``origin`` (an
+    :class:`airdrop.Terrain`; this layer does not import it), or a callable ``origin ->`` such
+    an object (built in the cost map's frame).
+    """
+    if terrain is None:
+        raise InputError("costmap.slope_max_deg", spec.slope_max_deg, "needs a terrain: a "
+                         "[terrain] table in the scenario (kind = 'raster' or 'wrf'; "
+                         "docs/terrain.md)")
+    if callable(terrain) and not hasattr(terrain, "slope_deg"):
+        terrain = terrain(origin)
+    if getattr(terrain, "is_flat", False):
+        raise InputError("costmap.slope_max_deg", spec.slope_max_deg, "needs a terrain read "
+                         "from a file ([terrain] kind = 'raster' or 'wrf'): flat ground has no "
+                         "slope to exclude")
+    t_origin = getattr(terrain, "origin", None)
+    if t_origin is not None and max(abs(t_origin[0] - origin[0]),
+                                    abs(t_origin[1] - origin[1])) > 1e-9:
+        raise InputError("terrain origin", list(t_origin), f"must equal the cost map's frame "
+                         f"origin {list(origin)}: one frame for terrain and map")
+    X, Y = grid.centres()
+    slope = np.asarray(terrain.slope_deg(X, Y, field="costmap grid cell centre"), float)
+    return slope, slope > spec.slope_max_deg
+
+
+def compute_costmap(spec, base_dir=None, *, origin=None, map_data: MapData | None = None,
+                    terrain=None) -> CostMap:
     """Compute the cost map of a spec.
 
     Parameters
@@ -250,6 +281,9 @@ def compute_costmap(spec, base_dir=None, *, origin=None, map_data: MapData | Non
         Frame origin overriding ``spec.origin`` (a scenario's ``[site]``).
     map_data : MapData, optional
         An already loaded map (its frame is used as is).
+    terrain : Terrain or callable, optional
+        The ground whose slope ``spec.slope_max_deg`` excludes (:func:`steep_mask`); needed
+        only then.
 
     Returns
     -------
@@ -291,4 +325,8 @@ def compute_costmap(spec, base_dir=None, *, origin=None, map_data: MapData | Non
         impact = parts.get("impact_xy")
         values[excl] = 0.0
     values[const & ~excl] = 1.0
+    if spec.slope_max_deg is not None:
+        slope, steep = steep_mask(spec, grid, md.origin, terrain)
+        values[steep] = 0.0  # steep ground is no drop zone: overrides constant regions too
+        layers.update(slope_deg=slope, steep=steep)
     return CostMap(grid.x, grid.y, values, md.origin, spec, layers, impact)

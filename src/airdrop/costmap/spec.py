@@ -157,6 +157,10 @@ class CostmapSpec(_Model):
     exclusions: list[PolygonSpec] = Field(default_factory=list,
                                           description="exclusion regions: value 0, override all")
     roads: RoadsSpec = RoadsSpec()
+    slope_max_deg: float | None = Field(
+        None, gt=0, lt=90, description="exclude ground steeper than this [deg] (value 0, "
+        "overrides all), the slope computed from the terrain: a scenario's [terrain] "
+        "(docs/terrain.md); default no slope criterion")
 
     @field_validator("shape")
     @classmethod

@@ -141,3 +141,21 @@ def scenario_terrain_table(scenario, base=None, wind=None):
     datum = scenario.atmosphere.ground_for(wind)[0]
     terrain = spec.build(base, origin=_origin(scenario, wind), datum_m=datum)
     return terrain.table(datum, spec.box_m, spec.resolution_m), terrain, datum
+
+
+def toml_terrain(path):
+    """The ``[terrain]`` table of a TOML file (a scenario) as a callable ``origin -> Terrain``
+    (what :func:`airdrop.costmap.compute_costmap` takes for ``slope_max_deg``), or None when
+    the file has no ``[terrain]`` table."""
+    import tomllib
+
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError):
+        return None  # the cost-map reader reports an unreadable file in its own words
+    if not isinstance(data.get("terrain"), dict):
+        return None
+    spec = parse_terrain(data["terrain"], path.name)
+    base = path.resolve().parent
+    return lambda origin: spec.build(base, origin=origin)
