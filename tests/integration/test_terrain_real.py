@@ -172,3 +172,24 @@ def test_katrina_wrfout_hgt_not_developed_on(wrf):
     tb = t.table(0.0)
     assert np.isfinite(tb.height_m).all() and tb.height_m.max() < 0.2
     assert t.slope_deg(x, y).max() < 1e-3
+
+
+def test_docs_met_em_scenario_gives_its_table(met_em, tmp_path):
+    """The ``[terrain]`` example of docs/terrain.md, with the file from ../shared/data."""
+    import tomllib
+
+    from airdrop.scenario import parse_scenario
+    from airdrop.terrain import scenario_terrain_table
+
+    text = (__import__("pathlib").Path(__file__).parents[2] / "docs" / "terrain.md").read_text()
+    block = text.split("```toml fragment\n", 1)[1].split("```", 1)[0]
+    data = tomllib.loads(block)
+    data["terrain"]["file"] = str(met_em)
+    tb, t, datum = scenario_terrain_table(parse_scenario(data), tmp_path)
+    assert datum == 3100.0 and t.origin == (39.7056, -107.2904)
+    assert (tb.x0_m, tb.y0_m, tb.dx_m) == (-1200.0, -1200.0, 30.0)
+    assert tb.height_m.shape == (79, 79)
+    X, Y = np.meshgrid(-1200 + 30.0 * np.arange(79), -1200 + 30.0 * np.arange(79),
+                       indexing="ij")
+    np.testing.assert_allclose(tb.height_m, t.elevation_m(X, Y) - 3100.0, atol=1e-9)
+    assert -110.0 < tb.height_m.min() and tb.height_m.max() < 170.0
