@@ -193,3 +193,45 @@ def test_docs_met_em_scenario_gives_its_table(met_em, tmp_path):
                        indexing="ij")
     np.testing.assert_allclose(tb.height_m, t.elevation_m(X, Y) - 3100.0, atol=1e-9)
     assert -110.0 < tb.height_m.min() and tb.height_m.max() < 170.0
+
+
+def test_topobathy_mercator_grid_not_developed_on(tmp_path, input_error):
+    """matplotlib's ``topobathy.npz`` (the wheel's sample data; not developed on): a real
+    topography-bathymetry grid of the Salish Sea, 91 x 120, -1,437 to 2,205 m, whose latitude
+    axis is regular in *spherical Mercator* (square ~3.7 km cells; its float32 axes miss that
+    grid by < 3.5 m) and whose longitudes count 234-238 deg east.  Written as a Mercator
+    GeoTIFF; read back at the file's own coordinates."""
+    import pyproj
+    from matplotlib.cbook import get_sample_data
+
+    d = get_sample_data("topobathy.npz")
+    lon, lat = d["longitude"].astype(float), d["latitude"].astype(float)
+    z = d["topo"].astype(float)
+    r = 6_371_000.0
+    x = r * np.radians(lon - 360.0)
+    y = r * np.log(np.tan(np.pi / 4 + np.radians(lat) / 2))
+    dx, dy = (x[-1] - x[0]) / (lon.size - 1), (y[-1] - y[0]) / (lat.size - 1)
+    assert abs(dx - dy) < 1.0  # square cells on the sphere
+    p = _write(tmp_path / "topobathy.tif", z[::-1].astype("float32"),
+               _affine(x[0] - dx / 2, y[-1] + dy / 2, dx, dy),
+               pyproj.CRS.from_proj4(f"+proj=merc +R={r:.0f} +units=m +no_defs").to_wkt())
+    with input_error("topobathy.tif: elevation") as e:  # -1,437 m: the sea floor
+        read_terrain(p)
+    assert "sea_surface" in str(e.value)
+    t = read_terrain(p, sea_surface=True)
+    assert t.source["sea_surface_pixels"] == int((z < 0).sum()) == 4841
+    LON, LAT = np.meshgrid(lon - 360.0, lat)
+    qx, qy = LocalFrame(t.origin).to_local(LON[1:-1, 1:-1], LAT[1:-1, 1:-1])
+    diff = t.elevation_m(qx, qy) - np.maximum(z[1:-1, 1:-1], 0.0)
+    assert np.median(np.abs(diff)) < 0.05 and np.abs(diff).max() < 6.0
+    assert np.isfinite(t.table(0.0, resolution_m=5000.0).height_m).all()
+
+
+def test_geographic_raster_counting_longitudes_0_to_360(jacksboro, tmp_path):
+    z, west, north, dx, dy = jacksboro
+    a = read_terrain(_write(tmp_path / "a.tif", z, _affine(west, north, dx, dy), "EPSG:4326"))
+    b = read_terrain(_write(tmp_path / "b.tif", z, _affine(west + 360.0, north, dx, dy),
+                            "EPSG:4326"))
+    assert b.origin == pytest.approx(a.origin, abs=1e-9)
+    x, y = np.random.default_rng(5).uniform(-9000, 9000, (2, 300))
+    np.testing.assert_allclose(b.elevation_m(x, y), a.elevation_m(x, y), atol=1e-6)

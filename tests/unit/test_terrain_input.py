@@ -149,6 +149,7 @@ def test_spec_keys_and_messages(one_line):
            ({"kind": "wrf", "file": "w.nc", "elevation_m": 3}, "terrain.elevation_m is only"),
            ({"kind": "flat", "slope": 3}, "terrain.slope"),
            ({"kind": "flat", "elevation_m": 1e5}, "terrain.elevation_m"),
+           ({"kind": "flat", "sea_surface": True}, "terrain.sea_surface"),
            ({"kind": "raster", "file": "d.tif", "box_m": [1, 0, 0, 1]}, "terrain.box_m")]
     for data, part in bad:
         with pytest.raises(ad.InputError) as e:

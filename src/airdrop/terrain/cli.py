@@ -35,6 +35,8 @@ def inspect_cmd(
                                          "grid's centre"),
     nodata: Optional[float] = typer.Option(None, help="raster value meaning no data, where "
                                            "the file declares none"),
+    sea_surface: bool = typer.Option(False, "--sea-surface", help="elevations below sea "
+                                     "level are water: the surface there is the sea at 0 m"),
     plot: Optional[Path] = typer.Option(None, help="write elevation and slope maps (.png)"),
 ):
     """Print a terrain file's extent, resolution, elevation range and slope statistics."""
@@ -49,7 +51,8 @@ def inspect_cmd(
         from ..io import check_output_file
 
         check_output_file("--plot", plot, (".png",))
-    terrain = read_terrain(file, kind, origin=_origin(origin), nodata=nodata)
+    terrain = read_terrain(file, kind, origin=_origin(origin), nodata=nodata,
+                           sea_surface=sea_surface)
     table = Table(title=file.name)
     table.add_column("quantity")
     table.add_column("value")

@@ -59,7 +59,8 @@ def detect_kind(path) -> str:
     return "raster"
 
 
-def read_terrain(path, kind: str = "auto", *, origin=None, nodata=None) -> Terrain:
+def read_terrain(path, kind: str = "auto", *, origin=None, nodata=None,
+                 sea_surface: bool = False) -> Terrain:
     """Read a terrain file.
 
     Parameters
@@ -72,6 +73,9 @@ def read_terrain(path, kind: str = "auto", *, origin=None, nodata=None) -> Terra
         Frame origin [deg]; default the grid's centre pixel.
     nodata : float, optional
         Raster value meaning "no data" when the file does not declare one (e.g. -32767).
+    sea_surface : bool
+        Treat elevations below sea level as water: the surface there is the sea at 0 m (a
+        topography-bathymetry grid).  Default False: below -500 m is refused.
 
     Returns
     -------
@@ -88,11 +92,12 @@ def read_terrain(path, kind: str = "auto", *, origin=None, nodata=None) -> Terra
     if kind == "auto":
         kind = detect_kind(path)
     if kind == "wrf":
-        return read_wrf_terrain(path, origin=origin)
-    return read_raster(path, origin=origin, nodata=nodata)
+        return read_wrf_terrain(path, origin=origin, sea_surface=sea_surface)
+    return read_raster(path, origin=origin, nodata=nodata, sea_surface=sea_surface)
 
 
-def read_raster(path, *, origin=None, nodata=None, band: int = 1) -> Terrain:
+def read_raster(path, *, origin=None, nodata=None, band: int = 1,
+                sea_surface: bool = False) -> Terrain:
     """Read band ``band`` of a georeferenced raster (metres above sea level) with rasterio."""
     import pyproj
     import rasterio
@@ -129,13 +134,39 @@ def read_raster(path, *, origin=None, nodata=None, band: int = 1) -> Terrain:
     back = pyproj.Transformer.from_crs(crs, "EPSG:4326", always_xy=True)
     # rasterio's transform maps pixel *corners*; pixel [row, col] is centred at (col + 0.5,
     # row + 0.5) in its index space
-    geo = GridGeo(fwd.transform, back.transform,
-                  (inv.c - 0.5, inv.a, inv.b, inv.f - 0.5, inv.d, inv.e))
+    affine = (inv.c - 0.5, inv.a, inv.b, inv.f - 0.5, inv.d, inv.e)
+    to_grid = fwd.transform
+    if crs.is_geographic:
+        # longitudes as the raster counts them (0..360 grids): within 180 deg of its centre
+        # (always_xy: the first coordinate is the longitude whatever the CRS's axis order)
+        t = ~inv
+        centre = t.c + t.a * z.shape[1] / 2 + t.b * z.shape[0] / 2
+
+        def to_grid(lon_deg, lat_deg, _t=fwd.transform, _c=centre):
+            a, b = _t(lon_deg, lat_deg)
+            return _c + (np.asarray(a, float) - _c + 180.0) % 360.0 - 180.0, b
+    geo = GridGeo(to_grid, back.transform, affine)
     if origin is None:
         origin = _centre_origin(geo, z.shape)
     src = {"kind": "raster", "file": p.name, "path": str(p), "driver": driver,
-           "crs": crs.to_string(), "nodata_value": nodata if nodata is not None else declared}
-    return Terrain.from_array(z, geo, origin, src, name=p.name)
+           "crs": _crs_text(crs), "nodata_value": nodata if nodata is not None else declared}
+    return Terrain.from_array(z, geo, origin, src, name=p.name, sea_surface=sea_surface)
+
+
+def _crs_text(crs) -> str:
+    """``EPSG:4326`` where the CRS has an authority code, else its PROJ string (shorter than
+    the WKT), else its name."""
+    import warnings
+
+    auth = crs.to_authority()
+    if auth is not None:
+        return ":".join(auth)
+    with warnings.catch_warnings():  # "may lose information": this is for a summary line
+        warnings.simplefilter("ignore")
+        try:
+            return crs.to_proj4()
+        except Exception:  # noqa: BLE001 - a CRS PROJ cannot write as a string: its name
+            return crs.name
 
 
 def _centre_origin(geo: GridGeo, shape) -> tuple[float, float]:
@@ -143,7 +174,7 @@ def _centre_origin(geo: GridGeo, shape) -> tuple[float, float]:
     same grid (airdrop.weather.wrf), so a wrfout's wind and terrain share one frame."""
     a, b = geo.coords(shape[1] // 2, shape[0] // 2)
     lon, lat = geo.to_lonlat(a, b)
-    return float(lat), float(lon)
+    return float(lat), (float(lon) + 180.0) % 360.0 - 180.0
 
 
 def wrf_proj4(map_proj: int, truelat1: float, truelat2: float, stand_lon: float) -> str:
@@ -161,7 +192,8 @@ def wrf_proj4(map_proj: int, truelat1: float, truelat2: float, stand_lon: float)
                      "stereographic) or 3 (Mercator) for a WRF terrain")
 
 
-def read_wrf_terrain(path, *, origin=None, time: int = 0) -> Terrain:
+def read_wrf_terrain(path, *, origin=None, time: int = 0, sea_surface: bool = False
+                     ) -> Terrain:
     """Read the terrain height of a ``wrfout`` (``HGT``) or WPS ``met_em`` (``HGT_M``) file."""
     import netCDF4
     import pyproj
@@ -221,4 +253,4 @@ def read_wrf_terrain(path, *, origin=None, time: int = 0) -> Terrain:
     src = {"kind": "wrf", "file": p.name, "path": str(p), "variable": hname,
            "map_proj": map_proj, "proj4": proj.srs, "dx_m": dx, "dy_m": dy,
            "grid_fit_max_m": worst}
-    return Terrain.from_array(z, geo, origin, src, name=p.name)
+    return Terrain.from_array(z, geo, origin, src, name=p.name, sea_surface=sea_surface)

@@ -36,6 +36,9 @@ class TerrainSpec(BaseModel):
         "elevation [m above sea level]; default the datum ([atmosphere] ground_elevation_m)")
     nodata: float | None = Field(None, description="kind = 'raster': the value meaning 'no "
                                  "data' where the file does not declare one (e.g. -32767)")
+    sea_surface: bool = Field(False, description="kind = 'raster' or 'wrf': elevations below "
+                              "sea level are water, the surface there is the sea at 0 m (a "
+                              "topography-bathymetry grid)")
     box_m: tuple[float, float, float, float] | None = Field(
         None, description="[x_min, x_max, y_min, y_max] [m] of the table the simulation "
         "takes; default the whole terrain")
@@ -45,6 +48,9 @@ class TerrainSpec(BaseModel):
     @model_validator(mode="after")
     def _keys_for_kind(self):
         if self.kind == "flat":
+            if self.sea_surface:
+                raise ValueError("terrain.sea_surface is not allowed for terrain.kind = 'flat' "
+                                 "(only elevation_m)")
             for k in ("file", "nodata", "box_m", "resolution_m"):
                 if getattr(self, k) is not None:
                     raise ValueError(f"terrain.{k} is not allowed for terrain.kind = 'flat' "
@@ -73,7 +79,8 @@ class TerrainSpec(BaseModel):
         if self.kind == "flat":
             return Terrain.flat(datum_m if self.elevation_m is None else self.elevation_m)
         path = resolve_path(self.file, Path(".") if base is None else Path(base))
-        return read_terrain(path, self.kind, origin=origin, nodata=self.nodata)
+        return read_terrain(path, self.kind, origin=origin, nodata=self.nodata,
+                            sea_surface=self.sea_surface)
 
 
 def parse_terrain(data, source: str = "terrain") -> TerrainSpec:

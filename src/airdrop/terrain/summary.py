@@ -59,6 +59,8 @@ def describe(terrain) -> list[tuple[str, str]]:
         ("elevation", f"{finite.min():.1f} to {finite.max():.1f} m above sea level (mean "
                       f"{finite.mean():.1f}, relief {finite.max() - finite.min():.1f} m)"),
         ("no-data pixels", f"{src['nodata_pixels']} of {z.size}"),
+        *([("sea surface", f"{src['sea_surface_pixels']} pixels below sea level set to 0 m")]
+          if "sea_surface_pixels" in src else []),
         ("slope", f"median {np.median(s):.2f}, 90 % {np.percentile(s, 90):.2f}, max "
                   f"{s.max():.2f} deg over {s.size} cells"),
         ("steeper than", ", ".join(f"{t:g} deg: {100 * np.mean(s > t):.1f} %"

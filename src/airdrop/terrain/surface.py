@@ -114,9 +114,13 @@ class Terrain:
 
     @classmethod
     def from_array(cls, elevation_m, geo: GridGeo, origin, source: dict | None = None,
-                   name: str = "terrain") -> "Terrain":
+                   name: str = "terrain", sea_surface: bool = False) -> "Terrain":
         """A terrain from a 2-D elevation array [m above sea level] (NaN = no data) placed by
         ``geo``, in the local frame at ``origin = (latitude, longitude)`` [deg].
+
+        ``sea_surface``: elevations below sea level are water (a topography-bathymetry grid),
+        so the surface a package meets there is the sea at 0 m (counted in
+        ``source["sea_surface_pixels"]``).
 
         Raises
         ------
@@ -131,20 +135,27 @@ class Terrain:
             raise InputError(f"{name}: elevation", list(z.shape), "must be a 2-D grid of at "
                              "least 2 x 2 pixels")
         finite = np.isfinite(z)
+        below = finite & (z < 0.0)
+        if sea_surface:
+            z[below] = 0.0
         if not finite.any():
             raise InputError(f"{name}: elevation", "all no-data", "must hold finite elevations "
                              "(every pixel is the no-data value or NaN)")
         lo, hi = float(z[finite].min()), float(z[finite].max())
         if lo < MIN_ELEVATION_M or hi > MAX_ELEVATION_M:
             bad = lo if lo < MIN_ELEVATION_M else hi
+            hint = ("a fill value the file does not declare as no-data? set [terrain] nodata; "
+                    "bathymetry? sea_surface = true lands on the sea there" if bad < 0 else
+                    "a fill value the file does not declare as no-data? set [terrain] nodata")
             raise InputError(f"{name}: elevation", bad, f"must be in [{MIN_ELEVATION_M:g}, "
-                             f"{MAX_ELEVATION_M:g}] m above sea level (a fill value the file "
-                             "does not declare as no-data? set [terrain] nodata)")
+                             f"{MAX_ELEVATION_M:g}] m above sea level ({hint})")
         z[~finite] = np.nan
         LocalFrame(origin)  # validates the origin
         src = dict(source or {})
         src.update(shape=list(z.shape), nodata_pixels=int((~finite).sum()),
                    elevation_range_m=[lo, hi])
+        if sea_surface:
+            src["sea_surface_pixels"] = int(below.sum())
         return cls(np.ascontiguousarray(z), 0.0, (float(origin[0]), float(origin[1])), geo, src)
 
     # -- geometry ------------------------------------------------------------------------------
