@@ -84,6 +84,16 @@ def test_table_is_heights_above_the_datum_on_the_nodes(plane_tif):
     e = t.extent_m()  # pixel-centre footprint: +-(3000 - 12.5) m, to the frame's 1e-6
     np.testing.assert_allclose(e, [-2987.5, 2987.5, -2987.5, 2987.5], atol=0.05)
     assert np.isfinite(t.table(A).height_m).all()
+    import airdrop.terrain.surface as surface
+
+    chunked = surface._TABLE_CHUNK_NODES
+    try:  # the table is filled in row chunks: the same numbers with one-row chunks
+        surface._TABLE_CHUNK_NODES = 1
+        np.testing.assert_array_equal(
+            t.table(1000.0, box_m=(-1000, 1000, -500, 1500), resolution_m=50.0).height_m,
+            tb.height_m)
+    finally:
+        surface._TABLE_CHUNK_NODES = chunked
 
 
 def test_outside_and_nodata_are_one_line_errors(tmp_path, plane_tif, input_error):
@@ -174,6 +184,8 @@ def test_scenario_terrain_table(plane_tif, tmp_path):
     tb, t, datum = scenario_terrain_table(sc, tmp_path)
     assert datum == 1100.0 and t.origin == ORIGIN and tb.height_m.shape == (3, 5)
     np.testing.assert_allclose(tb.height_m[1, 2], A - 1100.0, atol=1e-3)
+    np.testing.assert_allclose(scenario_terrain_table(sc, tmp_path, datum_m=A)[0].height_m,
+                               tb.height_m + 1100.0 - A, atol=1e-9)
     with pytest.raises(ad.InputError, match="terrain.kind"):
         parse_scenario({"terrain": {"kind": "lidar"}})
     assert parse_scenario(__import__("tomllib").loads(sc.to_toml())) == sc

@@ -134,9 +134,13 @@ def scenario_terrain(scenario, base=None, wind=None) -> Terrain:
     return spec.build(base, origin=_origin(scenario, wind), datum_m=datum)
 
 
-def scenario_terrain_table(scenario, base=None, wind=None):
-    """A scenario's terrain as the kernels take it: heights above the datum
-    (``scenario.atmosphere.ground_for(wind)``) on ``[terrain] box_m`` at ``resolution_m``.
+def scenario_terrain_table(scenario, base=None, wind=None, datum_m: float | None = None):
+    """A scenario's terrain as the kernels take it: heights above the datum on ``[terrain]
+    box_m`` at ``resolution_m``.
+
+    ``datum_m`` [m above sea level] defaults to the scenario's reference elevation,
+    ``scenario.atmosphere.ground_for(wind)`` (``[atmosphere] ground_elevation_m``, else the
+    wind file's ground, else 0).
 
     Returns
     -------
@@ -145,7 +149,7 @@ def scenario_terrain_table(scenario, base=None, wind=None):
         scenario without ``[terrain]`` gives ``flat_table(0.0)``: today's model.
     """
     spec = getattr(scenario, "terrain", None) or TerrainSpec()
-    datum = scenario.atmosphere.ground_for(wind)[0]
+    datum = scenario.atmosphere.ground_for(wind)[0] if datum_m is None else float(datum_m)
     terrain = spec.build(base, origin=_origin(scenario, wind), datum_m=datum)
     return terrain.table(datum, spec.box_m, spec.resolution_m), terrain, datum
 

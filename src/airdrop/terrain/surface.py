@@ -31,6 +31,7 @@ MIN_ELEVATION_M, MAX_ELEVATION_M = -500.0, 9000.0
 #: Most nodes per side of a kernel table (the cost map's limit, airdrop.costmap.spec).
 MAX_TABLE_NODES_PER_SIDE = 4000
 _JACOBIAN_STEP_M = 1.0
+_TABLE_CHUNK_NODES = 250_000
 
 
 @dataclass(frozen=True)
@@ -344,6 +345,10 @@ class Terrain:
         if min(nx, ny) < 2:
             raise InputError("terrain.resolution_m", res, f"must be smaller than the box "
                              f"({x1 - x0:.0f} m x {y1 - y0:.0f} m)")
-        X, Y = np.meshgrid(x0 + res * np.arange(nx), y0 + res * np.arange(ny), indexing="ij")
-        z = self.elevation_m(X, Y, field="terrain.box_m node")
+        xs, ys = x0 + res * np.arange(nx), y0 + res * np.arange(ny)
+        z = np.empty((nx, ny))
+        rows = max(1, _TABLE_CHUNK_NODES // ny)  # bounded memory for 4000 x 4000 tables
+        for i in range(0, nx, rows):
+            X, Y = np.meshgrid(xs[i:i + rows], ys, indexing="ij")
+            z[i:i + rows] = self.elevation_m(X, Y, field="terrain.box_m node")
         return TerrainTable(x0, y0, res, res, np.ascontiguousarray(z - datum, dtype=float))
