@@ -125,6 +125,7 @@ COMMANDS = {
     "reproduce": ["--out", "--quick", "--overwrite"],
     "demo": ["--out", "--runs", "--workers", "--overwrite"],
     "wind inspect": ["{s}", "--kind", "--plot", "--time", "--origin", "--altitude"],
+    "terrain inspect": ["{s}", "--kind", "--plot", "--origin", "--nodata", "--sea-surface"],
     "studio": ["--port", "--workdir", "--host"],
     "schema": [],
     "frobnicate": [],
