@@ -190,3 +190,35 @@ def test_scenario_terrain_table(plane_tif, tmp_path):
         parse_scenario({"terrain": {"kind": "lidar"}})
     assert parse_scenario(__import__("tomllib").loads(sc.to_toml())) == sc
     assert isinstance(TerrainSpec.model_json_schema(), dict)
+
+
+def test_rotated_raster_and_feet(tmp_path, input_error):
+    """A plane on a raster whose pixel axes are rotated 30 deg from east/north (a general
+    affine transform), its band in feet: the same closed form, in metres."""
+    import rasterio
+    from affine import Affine
+
+    n, th = 200, np.radians(30.0)
+    c, s = np.cos(th), np.sin(th)
+    # pixel (col, row) -> E = -2500 + RES (c col + s row), N = 2500 + RES (s col - c row)
+    tr = Affine(RES * c, RES * s, -2500.0, RES * s, -RES * c, 2500.0)
+    col, row = np.meshgrid(np.arange(n) + 0.5, np.arange(n) + 0.5)
+    E, N = -2500.0 + RES * (c * col + s * row), 2500.0 + RES * (s * col - c * row)
+    z_m = A + B * E + C * N
+    crs = f"+proj=aeqd +lat_0={ORIGIN[0]} +lon_0={ORIGIN[1]} +datum=WGS84 +units=m"
+    p = tmp_path / "rot.tif"
+    with rasterio.open(p, "w", driver="GTiff", height=n, width=n, count=1, dtype="float64",
+                       crs=crs, transform=tr) as ds:
+        ds.write(z_m / 0.3048, 1)
+        ds.units = ("ft",)
+    t = read_terrain(p, origin=ORIGIN)
+    assert t.source["vertical_unit"] == "ft"
+    x, y = N[60:140:7, 60:140:7].ravel(), E[60:140:7, 60:140:7].ravel()
+    np.testing.assert_allclose(t.elevation_m(x, y), A + B * y + C * x, atol=1e-3)
+    gx, gy = t.gradient(x + 3.0, y - 4.0)
+    np.testing.assert_allclose(gx, C, atol=1e-5)
+    np.testing.assert_allclose(gy, B, atol=1e-5)
+    with rasterio.open(p, "r+") as ds:
+        ds.units = ("furlong",)
+    with input_error("rot.tif: band 1 unit"):
+        read_terrain(p, origin=ORIGIN)

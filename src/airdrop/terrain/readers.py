@@ -4,8 +4,9 @@ Each returns a :class:`~airdrop.terrain.surface.Terrain` in the local frame arou
 (default: the grid's centre pixel) and says in ``terrain.source`` what it read and did
 (CRS or projection, no-data pixels, the projection fit of a WRF grid).
 
-* **Rasters** (GeoTIFF, DTED, ERDAS, netCDF with CF georeferencing, ...): band 1 in metres
-  above sea level; the file's no-data value (or ``nodata``) becomes NaN; pixel centres are
+* **Rasters** (GeoTIFF, DTED, ERDAS, netCDF with CF georeferencing, ...): band 1 above sea
+  level, in metres unless the band declares feet (converted); the file's no-data value (or
+  ``nodata``) becomes NaN; pixel centres are
   placed by the raster's affine transform in its CRS, which pyproj maps to longitude/latitude.
 * **WRF** (``wrfout``: ``HGT``) and **WPS met_em** (``HGT_M``): the model grid is regular in
   its own projection (``MAP_PROJ`` 1 Lambert conformal, 2 polar stereographic, 3 Mercator, on
@@ -24,6 +25,12 @@ from ..errors import InputError
 from .surface import GridGeo, Terrain
 
 KINDS = ("auto", "raster", "wrf")
+#: Vertical units a raster band may declare (GDAL's unit type, lower case) -> metres per unit;
+#: an undeclared unit is taken as metres.
+VERTICAL_UNITS_M = {"": 1.0, "m": 1.0, "metre": 1.0, "meter": 1.0, "metres": 1.0,
+                    "meters": 1.0, "ft": 0.3048, "foot": 0.3048, "feet": 0.3048,
+                    "international foot": 0.3048, "us survey foot": 1200.0 / 3937.0,
+                    "us_survey_foot": 1200.0 / 3937.0, "ftus": 1200.0 / 3937.0}
 WRF_SPHERE_RADIUS_M = 6_370_000.0
 _WRF_HEIGHT = ("HGT_M", "HGT")  # met_em, wrfout
 _WRF_FIT_CELLS = 0.25
@@ -123,11 +130,16 @@ def read_raster(path, *, origin=None, nodata=None, band: int = 1,
             raise InputError("terrain band", band, f"must be in [1, {ds.count}]")
         z = ds.read(band, masked=True).astype(float).filled(np.nan)
         declared = ds.nodatavals[band - 1]
+        unit = (ds.units[band - 1] or "").strip()
         crs = pyproj.CRS.from_wkt(ds.crs.to_wkt())
         inv = ~ds.transform
         driver = ds.driver
     if nodata is not None:
         z[z == float(nodata)] = np.nan
+    if unit.lower() not in VERTICAL_UNITS_M:
+        raise InputError(f"{p.name}: band {band} unit", unit, "must be metres or feet "
+                         f"({', '.join(sorted(k for k in VERTICAL_UNITS_M if k))})")
+    z *= VERTICAL_UNITS_M[unit.lower()]
     if crs.is_compound or len(crs.axis_info) > 2:
         crs = crs.to_2d()
     fwd = pyproj.Transformer.from_crs("EPSG:4326", crs, always_xy=True)
@@ -149,7 +161,8 @@ def read_raster(path, *, origin=None, nodata=None, band: int = 1,
     if origin is None:
         origin = _centre_origin(geo, z.shape)
     src = {"kind": "raster", "file": p.name, "path": str(p), "driver": driver,
-           "crs": _crs_text(crs), "nodata_value": nodata if nodata is not None else declared}
+           "crs": _crs_text(crs), "nodata_value": nodata if nodata is not None else declared,
+           "vertical_unit": unit or "m (undeclared)"}
     return Terrain.from_array(z, geo, origin, src, name=p.name, sea_surface=sea_surface)
 
 

@@ -225,7 +225,7 @@ class Terrain:
     def _bilinear(self, col, row, x, y, field):
         z = self.elevation_grid_m
         nr, nc = z.shape
-        tol = 1e-9
+        tol = 1e-6  # pixels: a node on the extent's edge after the frame's round trip
         out = (col < -tol) | (col > nc - 1 + tol) | (row < -tol) | (row > nr - 1 + tol)
         out |= ~(np.isfinite(col) & np.isfinite(row))
         if out.any():
