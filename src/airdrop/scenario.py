@@ -504,6 +504,15 @@ class Scenario(_Model):
                                  "without file needs a [costmap] section")
         return self
 
+    @model_validator(mode="after")
+    def _terrain_for_slope(self):
+        if self.costmap is not None and self.costmap.slope_max_deg is not None and (
+                self.terrain is None or self.terrain.kind == "flat"):
+            raise ValueError(f"costmap.slope_max_deg = {self.costmap.slope_max_deg:g} needs a "
+                             "[terrain] read from a file (kind = 'raster' or 'wrf'): flat "
+                             "ground has no slope to exclude")
+        return self
+
     # -- building ------------------------------------------------------------------------------
     def build_distribution(self, base: Path | None = None):
         """The desired impact distribution of ``[planner.distribution]`` (cost-map components

@@ -111,3 +111,9 @@ def test_scenario_and_cli_take_the_terrain(dem, tmp_path, capsys):
     path.write_text(tomli_w.dumps(sc))
     assert run_command(["costmap", str(path), "-o", str(tmp_path / "d.nc")]) == 2
     assert "costmap.slope_max_deg" in capsys.readouterr().err
+    with pytest.raises(ad.InputError, match="costmap.slope_max_deg = 15 needs a .terrain."):
+        load_scenario(path)  # refused as the file is read, before any work
+    sc["terrain"] = {"kind": "flat", "elevation_m": 300.0}
+    path.write_text(tomli_w.dumps(sc))
+    with pytest.raises(ad.InputError, match="flat ground has no slope"):
+        load_scenario(path)
