@@ -26,6 +26,7 @@ from .io import resolve_path
 from .policy import FixedAltitude
 from .policy_registry import NAMES as POLICY_NAMES, REGISTRY as POLICY_REGISTRY
 from .simulate import Release
+from .terrain.spec import TerrainSpec, parse_terrain
 from .vehicle import Canopy, InflationModel, Vehicle, steady_descent_rate
 from .wind import ConstantWind, GridWind, WindField, WindProfile
 
@@ -278,8 +279,9 @@ class CostmapComponentSpec(_Model):
                              "to compute the scenario's [costmap] section")
     weight: float = Field(1.0, gt=0, description="multiplies the density")
 
-    def build(self, base: Path, costmap: CostmapSpec | None = None, site=None):
-        """The cost map as a :class:`~airdrop.distributions.Raster` (values as density)."""
+    def build(self, base: Path, costmap: CostmapSpec | None = None, site=None, terrain=None):
+        """The cost map as a :class:`~airdrop.distributions.Raster` (values as density);
+        ``terrain`` serves ``costmap.slope_max_deg``."""
         from .costmap import compute_costmap, read_costmap
         from .distributions import Raster
 
@@ -290,7 +292,8 @@ class CostmapComponentSpec(_Model):
                              "kind = 'costmap' without file needs a [costmap] section")
         else:
             cm = compute_costmap(costmap, base,
-                                 origin=site if costmap.origin is None else None)
+                                 origin=site if costmap.origin is None else None,
+                                 terrain=terrain)
         if site is not None and max(abs(cm.origin[0] - site[0]),
                                     abs(cm.origin[1] - site[1])) > 1e-9:
             raise InputError("costmap.origin", list(cm.origin), f"must equal [site] "
@@ -308,15 +311,15 @@ class ImpactDistributionSpec(_Model):
     exclusions: list[RegionSpec] = Field(default_factory=list,
                                          description="regions forced to zero density")
 
-    def build(self, base: Path, costmap: CostmapSpec | None = None, site=None):
-        """The distribution; ``costmap`` and ``site`` (``(lat, lon)``) serve components of
-        kind 'costmap', whose exclusion polygons join ``exclusions``."""
+    def build(self, base: Path, costmap: CostmapSpec | None = None, site=None, terrain=None):
+        """The distribution; ``costmap``, ``site`` (``(lat, lon)``) and ``terrain`` serve
+        components of kind 'costmap', whose exclusion polygons join ``exclusions``."""
         from .distributions import ImpactDistribution, Region
 
         comps, excl = [], [r.build() for r in self.exclusions]
         for c in self.components:
             if isinstance(c, CostmapComponentSpec):
-                raster, cm = c.build(base, costmap, site)
+                raster, cm = c.build(base, costmap, site, terrain)
                 comps.append(raster)
                 excl += [Region(r) for r in cm.exclusion_rings()]
             else:
@@ -481,6 +484,9 @@ class Scenario(_Model):
     costmap: CostmapSpec | None = Field(None, description="cost map (thesis Ch. 4; "
                                         "docs/costmap.md), used by components of kind "
                                         "'costmap'; its frame origin is [site]'s")
+    terrain: TerrainSpec | None = Field(None, description="the ground (docs/terrain.md); "
+                                        "default flat at the datum, [atmosphere] "
+                                        "ground_elevation_m")
 
     @model_validator(mode="after")
     def _transition_below_release(self):
@@ -498,6 +504,15 @@ class Scenario(_Model):
                                  "without file needs a [costmap] section")
         return self
 
+    @model_validator(mode="after")
+    def _terrain_for_slope(self):
+        if self.costmap is not None and self.costmap.slope_max_deg is not None and (
+                self.terrain is None or self.terrain.kind == "flat"):
+            raise ValueError(f"costmap.slope_max_deg = {self.costmap.slope_max_deg:g} needs a "
+                             "[terrain] read from a file (kind = 'raster' or 'wrf'): flat "
+                             "ground has no slope to exclude")
+        return self
+
     # -- building ------------------------------------------------------------------------------
     def build_distribution(self, base: Path | None = None):
         """The desired impact distribution of ``[planner.distribution]`` (cost-map components
@@ -506,7 +521,12 @@ class Scenario(_Model):
         s = self.site
         site = ((s.latitude_deg, s.longitude_deg)
                 if s.latitude_deg is not None and s.longitude_deg is not None else None)
-        return self.planner.distribution.build(base, self.costmap, site)
+        terrain = None
+        if self.terrain is not None and self.costmap is not None and (
+                self.costmap.slope_max_deg is not None):
+            spec = self.terrain
+            terrain = lambda origin: spec.build(base, origin=origin)  # noqa: E731
+        return self.planner.distribution.build(base, self.costmap, site, terrain)
 
     def build_release(self) -> Release:
         r, n = self.release, self.simulation.runs
@@ -585,6 +605,8 @@ def parse_scenario(data: dict, source: str = "scenario") -> Scenario:
     :class:`~airdrop.errors.InputError` naming the first offending field."""
     if isinstance(data, dict) and isinstance(data.get("costmap"), dict):
         parse_costmap(data["costmap"], source)  # its own one-line messages ([i] indices)
+    if isinstance(data, dict) and isinstance(data.get("terrain"), dict):
+        parse_terrain(data["terrain"], source)
     try:
         return Scenario.model_validate(data)
     except ValidationError as exc:
