@@ -25,16 +25,18 @@ class Atmosphere(ABC):
     def density(self, altitude_m):
         """Air density [kg m-3] at ``altitude_m`` [m above ground], vectorized."""
 
-    def table(self, top_m: float, step_m: float = 1.0):
-        """Density sampled on a uniform grid from ``-step_m`` to ``top_m + step_m``.
+    def table(self, top_m: float, step_m: float = 1.0, bottom_m: float = 0.0):
+        """Density sampled on a uniform grid from ``bottom_m - step_m`` to ``top_m + step_m``
+        (``bottom_m`` below 0: ground below the datum, e.g. terrain in a valley).
 
         Returns
         -------
         tuple
             ``(rho, h0, inv_dh)`` as :func:`airdrop.core.tables.lerp_uniform` expects.
         """
-        n = int(np.ceil((top_m + 2 * step_m) / step_m)) + 1
-        h = -step_m + step_m * np.arange(n)
+        bottom = min(0.0, float(bottom_m))
+        n = int(np.ceil((top_m - bottom + 2 * step_m) / step_m)) + 1
+        h = bottom - step_m + step_m * np.arange(n)
         return np.ascontiguousarray(self.density(h), dtype=float), float(h[0]), 1.0 / step_m
 
 

@@ -14,6 +14,7 @@ import xarray as xr
 
 from .atmosphere import Atmosphere, ThesisAtmosphere
 from .core import drop as kernel
+from .core import terrain as ground
 from .errors import InputError, finite_array, in_range, positive
 from .policy import TransitionPolicy
 from .uncertainty import Parameters
@@ -22,7 +23,13 @@ from .wind import WindField
 
 STATUS_NAMES = {kernel.RUNNING: "running", kernel.LANDED: "landed",
                 kernel.LEFT_WIND_DOMAIN: "left wind domain", kernel.TIME_LIMIT: "time limit",
-                kernel.DIVERGED: "diverged"}
+                kernel.OFF_TERRAIN: "off terrain", kernel.DIVERGED: "diverged"}
+
+#: The ``altitude_reference`` attribute of every altitude in the outputs.
+DATUM = "datum"
+MSL = "mean sea level"
+GROUND_BELOW = "ground below the package"
+
 
 #: Drop-steps the kernel integrates per call: between calls Python runs, so Ctrl-C
 #: (KeyboardInterrupt) is seen within a fraction of a second however long the drops take.  The
@@ -45,7 +52,8 @@ class Release:
     x_m, y_m : array_like
         Release position, north and east [m].
     altitude_m : array_like
-        Release altitude above ground [m].
+        Release altitude above the datum [m] (the ground, on flat ground at the datum); with
+        terrain it must be above the ground under the release point.
     velocity_ms : array_like of shape (3,) or (N, 3), optional
         Initial velocity ``(north, east, up)`` [m s-1], e.g. the aircraft's; ``None`` starts the
         package at rest relative to the air (velocity equal to the local wind).
@@ -109,7 +117,8 @@ def simulate(release: Release, policy: TransitionPolicy, wind: WindField,
              vehicle: Vehicle | None = None, parameters: Parameters | None = None, *,
              atmosphere: Atmosphere | None = None, time_step_s: float = 0.1,
              sensor_rate_hz: float = 10.0, max_time_s: float | None = None,
-             record_history: bool = False) -> DropResult:
+             record_history: bool = False, terrain: ground.TerrainTable | None = None,
+             min_deploy_height_m: float | None = None) -> DropResult:
     """Simulate a batch of complete HALO drops.
 
     Parameters
@@ -134,10 +143,23 @@ def simulate(release: Release, policy: TransitionPolicy, wind: WindField,
         Time limit [s]; by default three times the fall time at the main's sea-level rate.
     record_history : bool
         Keep the full state history.
+    terrain : TerrainTable, optional
+        Ground heights above the datum (:mod:`airdrop.core.terrain`); drops land where their
+        trajectory meets its surface.  ``None``: flat ground at the datum, exactly the
+        flat-ground model.  The datum is ``atmosphere.ground_elevation_m`` above mean sea level
+        (0 for an atmosphere without one); density is taken at altitude plus that elevation.
+    min_deploy_height_m : float, optional
+        Deployment floor [m above the ground under the package]: the main is deployed at the
+        first sensor update at which the package is this low above the ground, whatever the
+        policy asked (the thesis's z_min + z_inf, now above the local ground).  ``None``: none.
 
     Returns
     -------
     DropResult
+        Altitudes in it say their reference in an ``altitude_reference`` attribute: the datum
+        (state, release, transition, impact ground height), mean sea level
+        (``impact_ground_elevation_m``) or the ground below the package
+        (``transition_height_agl_m``).
     """
     vehicle = vehicle or Vehicle()
     atmosphere = atmosphere or ThesisAtmosphere()
@@ -160,9 +182,20 @@ def simulate(release: Release, policy: TransitionPolicy, wind: WindField,
     y = np.broadcast_to(release.y_m, (n,)).astype(float)
     h = np.broadcast_to(release.altitude_m, (n,)).astype(float)
     top = float(h.max())
+    table = _checked_terrain(terrain)
+    tt = ground.kernel_tuple(table)
+    floor = -math.inf if min_deploy_height_m is None else \
+        in_range("simulation.min_deploy_height_m", min_deploy_height_m, 0.0, 1e5)
+    g_release = ground.heights(tt, x, y)[0]
+    if np.any(h <= g_release):
+        i = int(np.argmax(g_release - h))
+        raise InputError("release.altitude_m", float(h[i]),
+                         f"must be above the ground under the release point ({x[i]:.0f}, "
+                         f"{y[i]:.0f}) m: {g_release[i]:.1f} m above the datum")
+    bottom = min(0.0, float(table.height_m.min()))
     if max_time_s is None:
         v_main = float(steady_descent_rate(vehicle.main, vehicle.mass_kg, 0.0, atmosphere))
-        max_time_s = 3.0 * top / v_main + 60.0
+        max_time_s = 3.0 * (top - bottom) / v_main + 60.0
     positive("simulation.max_time_s", max_time_s)
     kmax = int(math.ceil(max_time_s / dt))
     if kmax > MAX_STEPS:
@@ -190,7 +223,9 @@ def simulate(release: Release, policy: TransitionPolicy, wind: WindField,
     t_dep = np.full(n, np.nan)
     t_open = np.full(n, np.nan)
     dep_alt = np.full(n, np.nan)
-    impact = np.full((n, 6), np.nan)
+    dep_agl = np.full(n, np.nan)
+    floor_hit = np.zeros(n, dtype=np.int64)
+    impact = np.full((n, 7), np.nan)
     if record_history:
         hist = np.full((n, kmax + 1, 9), np.nan)
         hist[:, 0, 0] = 0.0
@@ -199,8 +234,8 @@ def simulate(release: Release, policy: TransitionPolicy, wind: WindField,
         hist[:, 0, 8] = vehicle.drogue.radius_m
     else:
         hist = kernel.empty_history()
-    atmos = atmosphere.table(top + 200.0)
-    args = (vehicle.kernel_tuple(), atmos, wgrid, dt)
+    atmos = atmosphere.table(top + 200.0, bottom_m=bottom)
+    args = (vehicle.kernel_tuple(), atmos, wgrid, tt, floor, dt)
     cd = parameters.main_drag_coefficient.astype(float)
     warnings: list[str] = []
 
@@ -209,9 +244,9 @@ def simulate(release: Release, policy: TransitionPolicy, wind: WindField,
         for a in range(k0, k1, step):
             if not np.any(status == kernel.RUNNING):
                 break
-            kernel.run_drops(state, phase, status, t_dep, t_open, dep_alt, impact, z_dep, cd,
-                             cosd, sind, scale, *args, a, min(a + step, k1), sps, hist,
-                             record_history)
+            kernel.run_drops(state, phase, status, t_dep, t_open, dep_alt, dep_agl, floor_hit,
+                             impact, z_dep, cd, cosd, sind, scale, *args, a, min(a + step, k1),
+                             sps, hist, record_history)
 
     z_dep = np.full(n, -np.inf)
     if policy.static:
@@ -254,33 +289,64 @@ def simulate(release: Release, policy: TransitionPolicy, wind: WindField,
         warnings.append(f"{int(diverged.sum())} drop(s) diverged (a non-finite or runaway state "
                         f"at altitude {np.nanmax(state[diverged, 2]):.0f} m or below): no impact "
                         "is reported for them (NaN, status 'diverged')")
+    off = status == kernel.OFF_TERRAIN
+    if off.any():
+        i = int(np.flatnonzero(off)[0])
+        warnings.append(f"{int(off.sum())} drop(s) reached the ground outside the terrain table "
+                        f"(first at x = {state[i, 0]:.0f} m, y = {state[i, 1]:.0f} m; the table "
+                        f"covers {_extent_text(table)}): no impact is reported for them (NaN, "
+                        "status 'off terrain')")
+    by_floor = floor_hit.astype(bool)
+    if by_floor.any():
+        warnings.append(f"{int(by_floor.sum())} drop(s) deployed the main at the deployment floor "
+                        f"({floor:g} m above the ground under the package), higher than "
+                        "the policy asked")
     if np.any(status == kernel.TIME_LIMIT):
         warnings.append(f"{int(np.sum(status == kernel.TIME_LIMIT))} drop(s) had not landed "
                         f"after {max_time_s:g} s")
 
+    datum_m = float(getattr(atmosphere, "ground_elevation_m", 0.0))
+    ref = {"altitude_reference": DATUM}
     impacts = xr.Dataset(
         {
             "impact_x_m": ("run", impact[:, 0], {"units": "m", "long_name": "impact north"}),
             "impact_y_m": ("run", impact[:, 1], {"units": "m", "long_name": "impact east"}),
             "impact_time_s": ("run", impact[:, 2], {"units": "s"}),
-            "impact_velocity_ms": (("run", "component"), impact[:, 3:], {"units": "m s-1"}),
+            "impact_velocity_ms": (("run", "component"), impact[:, 3:6], {"units": "m s-1"}),
+            "impact_ground_height_m": ("run", impact[:, 6], {
+                "units": "m", "long_name": "ground height at the impact", **ref}),
+            "impact_ground_elevation_m": ("run", impact[:, 6] + datum_m, {
+                "units": "m", "long_name": "ground elevation at the impact",
+                "altitude_reference": MSL}),
             "transition_altitude_m": ("run", dep_alt, {"units": "m",
-                                                        "long_name": "main deployment altitude"}),
+                                                        "long_name": "main deployment altitude",
+                                                        **ref}),
+            "transition_height_agl_m": ("run", dep_agl, {
+                "units": "m", "long_name": "main deployment height above the ground under "
+                "the package", "altitude_reference": GROUND_BELOW}),
+            "transition_by_floor": ("run", floor_hit.astype(bool), {
+                "long_name": "the main was deployed by the deployment floor "
+                "(min_deploy_height_m), not the policy"}),
             "transition_time_s": ("run", t_dep, {"units": "s"}),
             "opening_time_s": ("run", t_open, {"units": "s", "long_name": "t0, Eq. (14)"}),
             "status": ("run", status, {"flag_meanings": str(STATUS_NAMES)}),
             "release_x_m": ("run", x, {"units": "m"}),
             "release_y_m": ("run", y, {"units": "m"}),
-            "release_altitude_m": ("run", h, {"units": "m"}),
+            "release_altitude_m": ("run", h, {"units": "m", **ref}),
             "main_drag_coefficient": ("run", cd),
             "wind_magnitude_scale": ("run", scale),
             "wind_direction_offset_rad": ("run", parameters.wind_direction_offset_rad),
         },
         coords={"run": np.arange(n), "component": ["north", "east", "up"]},
-        attrs={"frame": "x north, y east, altitude above ground positive up (airdrop.frame)",
+        attrs={"frame": "x north, y east, altitude above the datum positive up (airdrop.frame)",
+               "datum_elevation_m": datum_m,
+               "datum": f"altitudes are above the datum, {datum_m:g} m above mean sea level "
+                        "(the atmosphere's ground_elevation_m)",
+               "terrain": "flat at the datum" if terrain is None else _extent_text(table),
+               "min_deploy_height_m": "none" if min_deploy_height_m is None else floor,
                "time_step_s": dt, "sensor_rate_hz": rate},
     )
-    history = _history_dataset(hist, status) if record_history else None
+    history = _history_dataset(hist, status, tt) if record_history else None
     return DropResult(impacts, history, warnings)
 
 
@@ -293,7 +359,7 @@ def _checked_altitudes(z, n, release_alt):
     return z
 
 
-def _history_dataset(hist, status):
+def _history_dataset(hist, status, terrain):
     rows = np.isfinite(hist[:, :, 0])
     last = int(rows.sum(axis=1).max())
     hist = hist[:, :last]
@@ -303,9 +369,47 @@ def _history_dataset(hist, status):
     ds["phase"].attrs["flag_meanings"] = str(PHASE_NAMES)
     for name in ("x_m", "y_m", "altitude_m", "canopy_radius_m"):
         ds[name].attrs["units"] = "m"
+    ds["altitude_m"].attrs["altitude_reference"] = DATUM
+    # the ground profile under the track (Fig. 5.3 with terrain)
+    xs, ys = hist[:, :, 1].ravel(), hist[:, :, 2].ravel()
+    ok = np.isfinite(xs) & np.isfinite(ys)
+    g = np.full(xs.shape, np.nan)
+    g[ok] = ground.heights(terrain, np.ascontiguousarray(xs[ok]), np.ascontiguousarray(ys[ok]))[0]
+    ds["ground_height_m"] = (("run", "step"), g.reshape(hist.shape[:2]), {
+        "units": "m", "long_name": "ground height under the package", "altitude_reference": DATUM})
     ds.attrs["note"] = ("Rows past a drop's landing are NaN; the last finite row of a landed drop "
-                        "is the interpolated ground impact (altitude 0).")
+                        "is the interpolated ground impact (altitude = ground_height_m there).")
     return ds
+
+
+def _checked_terrain(terrain) -> ground.TerrainTable:
+    """``terrain`` as a validated :class:`~airdrop.core.terrain.TerrainTable` (flat at the datum
+    for None)."""
+    if terrain is None:
+        return ground.flat_table()
+    if not isinstance(terrain, ground.TerrainTable):
+        raise InputError("terrain", type(terrain).__name__,
+                         "must be an airdrop.core.terrain.TerrainTable (or None: flat ground)")
+    for k in ("x0_m", "y0_m", "dx_m", "dy_m"):
+        finite_array(f"terrain.{k}", getattr(terrain, k))
+    positive("terrain.dx_m", terrain.dx_m)
+    positive("terrain.dy_m", terrain.dy_m)
+    hgt = finite_array("terrain.height_m", terrain.height_m, ndim=2)
+    if hgt.min() < -12000.0 or hgt.max() > 12000.0:
+        raise InputError("terrain.height_m", f"[{hgt.min():g}, {hgt.max():g}]",
+                         "must lie within 12 km of the datum (heights above the datum [m])")
+    return ground.TerrainTable(float(terrain.x0_m), float(terrain.y0_m), float(terrain.dx_m),
+                               float(terrain.dy_m), np.ascontiguousarray(hgt, dtype=np.float64))
+
+
+def _extent_text(table: ground.TerrainTable) -> str:
+    nx, ny = table.height_m.shape
+    if nx == ny == 1:
+        return f"flat at {table.height_m[0, 0]:g} m above the datum"
+    return (f"x {table.x0_m:.0f} to {table.x0_m + (nx - 1) * table.dx_m:.0f} m, "
+            f"y {table.y0_m:.0f} to {table.y0_m + (ny - 1) * table.dy_m:.0f} m "
+            f"({nx} x {ny} nodes at {table.dx_m:g} x {table.dy_m:g} m, heights "
+            f"{table.height_m.min():.0f} to {table.height_m.max():.0f} m above the datum)")
 
 
 def inflation_distance(vehicle: Vehicle | None = None, deploy_altitude_m: float = 1000.0, *,
