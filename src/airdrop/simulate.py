@@ -143,9 +143,10 @@ def simulate(release: Release, policy: TransitionPolicy, wind: WindField,
         Time limit [s]; by default three times the fall time at the main's sea-level rate.
     record_history : bool
         Keep the full state history.
-    terrain : TerrainTable, optional
-        Ground heights above the datum (:mod:`airdrop.core.terrain`); drops land where their
-        trajectory meets its surface.  ``None``: flat ground at the datum, exactly the
+    terrain : TerrainTable or Terrain, optional
+        Ground heights above the datum (:mod:`airdrop.core.terrain`; an ``airdrop.Terrain`` is
+        sampled at the datum with its ``table`` method); drops land where their trajectory
+        meets its surface.  ``None``: flat ground at the datum, exactly the
         flat-ground model.  The datum is ``atmosphere.ground_elevation_m`` above mean sea level
         (0 for an atmosphere without one); density is taken at altitude plus that elevation.
     min_deploy_height_m : float, optional
@@ -182,7 +183,8 @@ def simulate(release: Release, policy: TransitionPolicy, wind: WindField,
     y = np.broadcast_to(release.y_m, (n,)).astype(float)
     h = np.broadcast_to(release.altitude_m, (n,)).astype(float)
     top = float(h.max())
-    table = _checked_terrain(terrain)
+    datum_m = float(getattr(atmosphere, "ground_elevation_m", 0.0))
+    table = _checked_terrain(terrain, datum_m)
     tt = ground.kernel_tuple(table)
     floor = -math.inf if min_deploy_height_m is None else \
         in_range("simulation.min_deploy_height_m", min_deploy_height_m, 0.0, 1e5)
@@ -305,7 +307,6 @@ def simulate(release: Release, policy: TransitionPolicy, wind: WindField,
         warnings.append(f"{int(np.sum(status == kernel.TIME_LIMIT))} drop(s) had not landed "
                         f"after {max_time_s:g} s")
 
-    datum_m = float(getattr(atmosphere, "ground_elevation_m", 0.0))
     ref = {"altitude_reference": DATUM}
     impacts = xr.Dataset(
         {
@@ -382,11 +383,14 @@ def _history_dataset(hist, status, terrain):
     return ds
 
 
-def _checked_terrain(terrain) -> ground.TerrainTable:
+def _checked_terrain(terrain, datum_m: float) -> ground.TerrainTable:
     """``terrain`` as a validated :class:`~airdrop.core.terrain.TerrainTable` (flat at the datum
-    for None)."""
+    for None; a terrain object with a ``table(datum_m)`` method, :class:`airdrop.Terrain`, is
+    sampled at the datum ``datum_m`` [m above sea level])."""
     if terrain is None:
         return ground.flat_table()
+    if not isinstance(terrain, ground.TerrainTable) and callable(getattr(terrain, "table", None)):
+        terrain = terrain.table(datum_m)
     if not isinstance(terrain, ground.TerrainTable):
         raise InputError("terrain", type(terrain).__name__,
                          "must be an airdrop.core.terrain.TerrainTable (or None: flat ground)")

@@ -265,3 +265,23 @@ class _PerDrop:
 
     def transition_altitude(self, time_s, state, index=None):
         return self.z
+
+
+def test_fixed_height_above_ground_policy(vehicle, colorado):
+    """FixedHeightAboveGround deploys at the first update at or below 600 m above the ground
+    under the package (within one update's fall, 4.5 m), on the Colorado relief; a terrain
+    object with a ``table(datum)`` method (airdrop.Terrain) is sampled at the atmosphere's
+    datum."""
+    datum, table = colorado
+
+    class Sampled:
+        def table(self, datum_m):
+            assert datum_m == datum
+            return table
+
+    res = ad.simulate(ad.Release([300.0, 1200.0], [1200.0, 200.0], 3000.0),
+                      ad.policy.FixedHeightAboveGround(600.0, table), ad.ConstantWind(WIND),
+                      vehicle, atmosphere=ad.ThesisAtmosphere(datum), terrain=Sampled())
+    agl = res.impacts.transition_height_agl_m.values
+    assert np.all((agl > 600.0 - 4.6) & (agl <= 600.0)), agl
+    assert not res.impacts.transition_by_floor.values.any()

@@ -370,8 +370,9 @@ def test_fallbacks_on_bad_sensors():
 
 def test_status_codes_keep_their_values():
     """The codes stored in Engine.last_code and OnboardPolicy.last_status are the Status
-    values, 0-7 as before they had names; each has its text."""
-    assert [int(v) for v in Status] == list(range(8))
+    values, 0-7 as before they had names, 8-9 for the terrain floor; each has its text."""
+    assert [int(v) for v in Status] == list(range(10))
+    assert Status.TERRAIN_FLOOR == 8 and Status.TERRAIN_UNKNOWN == 9
     assert Status.OK == 0 and Status.BELOW_WINDOW == 5 and Status.INTERNAL_ERROR_DEFAULT == 7
     assert set(STATUS_TEXT) == set(Status) and STATUS_TEXT[0] == "ok"
     assert all(STATUS_TEXT[v].startswith("fallback: ") for v in Status if v != Status.OK)

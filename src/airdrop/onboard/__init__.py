@@ -10,7 +10,7 @@ This package imports only numpy and the standard library, and none of the rest o
 imported as a top-level package.
 
 Contents: :class:`SliceTable` (slices as arrays, ``.npz`` storage, ``density_along``),
-:class:`WindColumn`, :class:`DrogueParams`, the predictors :func:`predict_quasi_steady` (onboard)
+:class:`WindColumn`, :class:`GroundTable` (terrain under the package), :class:`DrogueParams`, the predictors :func:`predict_quasi_steady` (onboard)
 and :func:`predict_numerical` (RK4 reference), :class:`OnboardConfig`, :class:`OnboardOptimizer`
 (one package, :class:`Decision` per update, its :class:`Status`) and :class:`OnboardPolicy` (the
 optimizer as a transition policy of :func:`airdrop.simulate`, vectorized over drops).
@@ -25,8 +25,9 @@ from .policy import OnboardPolicy
 from .quasi_steady import DriftTable, Track, predict_quasi_steady
 from .status import STATUS_TEXT, Status
 from .table import SliceTable
+from .terrain import GroundTable
 from .wind import WindColumn
 
 __all__ = ["OnboardConfig", "Decision", "STATUS_TEXT", "Status", "predict_numerical",
            "OnboardOptimizer", "DrogueParams", "air_density", "OnboardPolicy", "DriftTable",
-           "Track", "predict_quasi_steady", "SliceTable", "WindColumn"]
+           "Track", "predict_quasi_steady", "SliceTable", "WindColumn", "GroundTable"]

@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 
 from .physics import DrogueParams
 from .table import SliceTable
+from .terrain import GroundTable
 from .wind import WindColumn
 
 SELECTIONS = ("argmax", "sample")
@@ -93,6 +94,18 @@ class OnboardConfig:
         Plausibility limits of sensor data; values outside them count as invalid.
     drift_step_m : float
         Altitude step of the precomputed drift table [m].
+    terrain : GroundTable, optional
+        Ground heights above the datum (:mod:`airdrop.onboard.terrain`; any object with the
+        fields of :class:`airdrop.core.terrain.TerrainTable` is converted).  Positions and
+        altitudes measured by the package are in the same frame: altitude above the datum,
+        whose elevation is ``ground_elevation_m``.
+    min_height_agl_m : float, optional
+        The thesis's z_min above the **local** ground: z_t* is never below the ground under the
+        package plus this [m] (so the main is deployed at least ``min_height_agl_m + z_inf_m``
+        above it), even above z_max; where the ground is unknown, above the table's highest
+        ground.  Defaults to ``z_min_m`` when ``terrain`` is given (the flat-ground meaning of
+        z_min, now measured from the ground below); without ``terrain`` the ground is flat at
+        the datum.  None without terrain: no floor beyond [z_min, z_max].
     """
 
     table: SliceTable
@@ -118,6 +131,8 @@ class OnboardConfig:
     max_speed_ms: float = 200.0
     max_distance_m: float = 1.0e6
     drift_step_m: float = 1.0
+    terrain: GroundTable | None = None
+    min_height_agl_m: float | None = None
 
     def __post_init__(self):
         if not isinstance(self.table, SliceTable):
@@ -171,3 +186,29 @@ class OnboardConfig:
                                        lo_open=True))
         s(self, "drift_step_m", _num("drift_step_m", self.drift_step_m, 0.0, 100.0,
                                      lo_open=True))
+        terrain = self.terrain
+        if terrain is not None and not isinstance(terrain, GroundTable):
+            try:
+                terrain = GroundTable.from_table(terrain)
+            except AttributeError:
+                raise ValueError("onboard.terrain: must be a GroundTable (or a TerrainTable)") \
+                    from None
+        if terrain is None and self.min_height_agl_m is not None:
+            terrain = GroundTable(0.0, 0.0, 1.0, 1.0, [[0.0]])     # flat at the datum
+        s(self, "terrain", terrain)
+        if terrain is not None:
+            agl = z_min if self.min_height_agl_m is None else self.min_height_agl_m
+            s(self, "min_height_agl_m", _num("min_height_agl_m", agl, 0.0, 5000.0))
+
+    @property
+    def terrain_ceiling_m(self) -> float:
+        """The transition floor where the ground under the package is unknown: the table's
+        highest ground plus ``min_height_agl_m`` [m above the datum]; -inf without terrain."""
+        if self.terrain is None:
+            return -math.inf
+        return self.terrain.max_height_m + self.min_height_agl_m
+
+    def fallback_altitude_m(self) -> float:
+        """The transition altitude of a fallback with no decision to keep: the default, raised
+        to :attr:`terrain_ceiling_m` [m above the datum]."""
+        return max(self.default_altitude_m, self.terrain_ceiling_m)

@@ -15,7 +15,9 @@ class Decision:
     Attributes
     ----------
     transition_altitude_m : float
-        z_t*, always within [z_min, z_max] [m].
+        z_t* [m above the datum], always within [z_min, z_max]; with terrain
+        (:attr:`OnboardConfig.terrain`) never below ``min_height_agl_m`` above the ground under
+        the package, which may raise it above z_max.
     deploy_altitude_m : float
         z_t* + z_inf: the altitude at or below which the main is deployed [m].
     deploy_now : bool

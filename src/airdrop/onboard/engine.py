@@ -241,17 +241,21 @@ class Engine:
                     h = np.full(n, np.nan)
             z = np.where(np.isfinite(z), z, c.default_altitude_m)
             z = np.minimum(np.maximum(z, c.z_min_m), c.z_max_m)
+            ok = code == Status.OK
+            choice = z
+            if c.terrain is not None:
+                z, code = self._terrain_floor(pos, n, z, code)
             dep = z + c.z_inf_m
             # (comparisons are False for NaN, so these also reject non-finite altitudes)
             alt_ok = (h >= c.min_altitude_m) & (h <= c.max_altitude_m)
             try:
                 latched = self.deployed[ids]
                 now = latched | (alt_ok & (h <= dep + self._half_step(ids, time_s, vel)))
-                ok = code == Status.OK
+                # the hold rule keeps the optimizer's own choice, not the floor it was raised to
                 if ok.all():
-                    self.held[ids] = z
+                    self.held[ids] = choice
                 else:
-                    self.held[ids[ok]] = z[ok]
+                    self.held[ids[ok]] = choice[ok]
                 self.last_z[ids] = z
                 self.last_code[ids] = code
                 self.deployed[ids] = now
@@ -262,6 +266,29 @@ class Engine:
                 self.last_error = f"{type(exc).__name__}: {exc}"
                 now = alt_ok & (h <= dep)
         return z, dep, now, code, info
+
+    def _terrain_floor(self, pos, n, z, code):
+        """Raise ``z`` to ``min_height_agl_m`` above the ground under each package's measured
+        position (above the table's highest ground where that is unknown) and say so in the
+        codes of drops the optimizer had decided for (``OK``); never raises."""
+        c = self.cfg
+        try:
+            xy = np.asarray(pos, dtype=float).reshape(n, 3)[:, :2]
+        except Exception:  # noqa: BLE001 - unreadable position: the ground is unknown
+            xy = np.full((n, 2), np.nan)
+        try:
+            g, known = c.terrain.height(xy[:, 0], xy[:, 1])
+            floor = np.where(known, g + c.min_height_agl_m, c.terrain_ceiling_m)
+        except Exception as exc:  # noqa: BLE001
+            self.last_error = f"{type(exc).__name__}: {exc}"
+            known = np.zeros(n, dtype=bool)
+            floor = np.full(n, c.terrain_ceiling_m)
+        raised = ~(z >= floor)
+        out = np.where(raised, floor, z)
+        was_ok = code == Status.OK
+        code = np.where(was_ok & ~known, Status.TERRAIN_UNKNOWN,
+                        np.where(was_ok & raised, Status.TERRAIN_FLOOR, code)).astype(np.int64)
+        return out, code
 
     def _half_step(self, ids, t, vel):
         """Half the altitude a drop falls before its next update [m]: deploying once the

@@ -64,7 +64,7 @@ class OnboardOptimizer:
                          t)
         except Exception as exc:  # noqa: BLE001 - last resort; Engine.step already guards
             self._engine.last_error = f"{type(exc).__name__}: {exc}"
-            zt = c.default_altitude_m
+            zt = c.fallback_altitude_m()
             if self.last_decision is not None:
                 zt = self.last_decision.transition_altitude_m
             d = Decision(zt, zt + c.z_inf_m, False, STATUS_TEXT[

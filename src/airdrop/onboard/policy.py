@@ -80,4 +80,4 @@ class OnboardPolicy:
                 return dep
         except Exception as exc:  # noqa: BLE001 - never stop the flight loop
             self.warnings.append(f"policy error: {type(exc).__name__}: {exc}")
-            return np.full(n, c.default_altitude_m + c.z_inf_m)
+            return np.full(n, c.fallback_altitude_m() + c.z_inf_m)

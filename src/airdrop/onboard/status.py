@@ -29,6 +29,12 @@ class Status(IntEnum):
     INTERNAL_ERROR_HELD = 6
     #: An internal error and no decision yet; the default altitude.
     INTERNAL_ERROR_DEFAULT = 7
+    #: z_t* chosen from the slices was below min_height_agl_m above the ground under the
+    #: package: raised to it (config.terrain).
+    TERRAIN_FLOOR = 8
+    #: z_t* chosen from the slices, but the ground under the package is unknown (outside the
+    #: terrain table): the floor is taken above the table's highest ground.
+    TERRAIN_UNKNOWN = 9
 
 
 #: Status -> the text of :attr:`Decision.status` (keys compare equal to the plain integers).
@@ -42,4 +48,8 @@ STATUS_TEXT = {
     Status.BELOW_WINDOW: "fallback: below z_min + z_inf; deploy now",
     Status.INTERNAL_ERROR_HELD: "fallback: internal error; keeping the last decision",
     Status.INTERNAL_ERROR_DEFAULT: "fallback: internal error; default altitude",
+    Status.TERRAIN_FLOOR: "fallback: the choice was below the terrain floor; raised to "
+                          "min_height_agl_m above the ground under the package",
+    Status.TERRAIN_UNKNOWN: "fallback: the ground under the package is unknown (outside the "
+                            "terrain table); floor above the table's highest ground",
 }
