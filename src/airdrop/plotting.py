@@ -445,13 +445,16 @@ def altitude_downrange_figure(histories, *, runs=(0,), labels=None, title=None) 
     -----
     Downrange is the horizontal distance from the release point [m].  The main deployment
     (the transition, z_t) is marked with a circle and written next to it, the end of the
-    inflation (main fully open) with a square.
+    inflation (main fully open) with a square.  Over terrain (histories whose
+    ``ground_height_m`` is not all 0) the ground under each track is drawn below it and the
+    altitudes are labelled above the datum.
     """
     items = _histories(histories, labels)
     runs = [int(runs)] if np.ndim(runs) == 0 else [int(r) for r in runs]
     fig = Figure(figsize=(7.5, 5.0), layout="constrained")
     ax = fig.subplots()
     many = len(items) * len(runs) > 6
+    ground_drawn, bottom = False, 0.0
     for k, (label, ds) in enumerate(items):
         n = ds.sizes["run"]
         for j, r in enumerate(runs):
@@ -465,6 +468,13 @@ def altitude_downrange_figure(histories, *, runs=(0,), labels=None, title=None) 
             name = f"{label} run {r}".strip() if len(runs) > 1 or not label else label
             ax.plot(down, alt, color=f"C{k % 10}", ls=("-", "--", "-.", ":")[j % 4], lw=1.2,
                     label=name)
+            g = h.ground_height_m.values[ok] if "ground_height_m" in h else None
+            if g is not None and np.any(g != 0.0):
+                # the ground under this track (terrain): the surface the drop lands on
+                ground_drawn = True
+                bottom = min(bottom, float(np.nanmin(g)))
+                ax.fill_between(down, np.nanmin(g) - 50.0, g, color="tan", alpha=0.35, lw=0)
+                ax.plot(down, g, color="saddlebrown", lw=0.8, ls=":")
             dep, full = _events(phase)
             if dep is not None:
                 ax.plot(down[dep], alt[dep], "o", color=f"C{k % 10}", mec="k")
@@ -476,8 +486,15 @@ def altitude_downrange_figure(histories, *, runs=(0,), labels=None, title=None) 
     ax.plot([], [], "o", color="w", mec="k", label="main deployment (transition)")
     ax.plot([], [], "s", color="w", mec="k", ms=5, label="main fully open")
     ax.set_xlabel("downrange distance from release [m]")
-    ax.set_ylabel("altitude above ground [m]")
-    ax.set_ylim(bottom=0.0)
+    if ground_drawn:
+        ax.plot([], [], color="saddlebrown", lw=0.8, ls=":", label="ground below the track")
+        datum = items[0][1].attrs.get("datum_elevation_m")
+        ax.set_ylabel("altitude above the datum [m]" if datum is None else
+                      f"altitude above the datum ({float(datum):.0f} m above sea level) [m]")
+        ax.set_ylim(bottom=bottom - 50.0 if bottom < 0.0 else 0.0)
+    else:
+        ax.set_ylabel("altitude above ground [m]")
+        ax.set_ylim(bottom=0.0)
     ax.legend(fontsize=8)
     ax.set_title(title or "altitude vs downrange")
     return fig
@@ -486,3 +503,62 @@ def altitude_downrange_figure(histories, *, runs=(0,), labels=None, title=None) 
 def plot_altitude_downrange(histories, path, **kwargs):
     """Write :func:`altitude_downrange_figure` to ``path`` (PNG) and return ``path``."""
     return _save(altitude_downrange_figure(histories, **kwargs), path)
+
+
+# -- terrain with the impacts (issue 19) -------------------------------------------------------
+def terrain_impacts_figure(terrain, impacts, *, target_xy=None, datum_m=None,
+                           title=None) -> Figure:
+    """The terrain as a shaded elevation map with the impact points on it.
+
+    Parameters
+    ----------
+    terrain : TerrainTable
+        Ground heights above the datum (:mod:`airdrop.core.terrain`).
+    impacts : Dataset or dict name -> Dataset
+        Impacts of :func:`airdrop.simulate` (or a campaign's ``impacts``, one per policy);
+        runs without an impact are left out.
+    target_xy : (float, float), optional
+        Target (north, east) [m], marked with a cross.
+    datum_m : float, optional
+        Elevation of the datum [m above sea level]; by default the impacts'
+        ``datum_elevation_m``; the map shows elevations above sea level when known.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One map axes (east horizontal, north vertical) and a colour bar.
+    """
+    items = list(impacts.items()) if isinstance(impacts, dict) else [("impacts", impacts)]
+    hgt = np.asarray(terrain.height_m, float)
+    if hgt.ndim != 2 or hgt.size < 4 or min(hgt.shape) < 2:
+        raise InputError("terrain", hgt.shape, "must be a table of at least 2 x 2 nodes to map")
+    if datum_m is None:
+        datum_m = items[0][1].attrs.get("datum_elevation_m") if items else None
+    nx, ny = hgt.shape
+    xs = terrain.x0_m + terrain.dx_m * np.arange(nx)
+    ys = terrain.y0_m + terrain.dy_m * np.arange(ny)
+    shown = hgt + (0.0 if datum_m is None else float(datum_m))
+    fig = Figure(figsize=(7.5, 6.0), layout="constrained")
+    ax = fig.subplots()
+    mesh = ax.pcolormesh(ys, xs, shown, shading="nearest", cmap="terrain")
+    if np.ptp(shown) > 0:
+        cs = ax.contour(ys, xs, shown, levels=8, colors="k", linewidths=0.4, alpha=0.6)
+        ax.clabel(cs, fontsize=6, fmt="%.0f")
+    fig.colorbar(mesh, ax=ax, label="ground elevation [m above sea level]" if datum_m is not None
+                 else "ground height [m above the datum]")
+    for k, (name, ds) in enumerate(items):
+        xy = _finite_impacts(ds)
+        ax.plot(xy[:, 1], xy[:, 0], ".", ms=3, color=f"C{k % 10}", label=f"{name} ({len(xy)})")
+    if target_xy is not None:
+        ax.plot(target_xy[1], target_xy[0], "x", color="k", ms=10, mew=2, label="target")
+    ax.set_xlabel("east [m]")
+    ax.set_ylabel("north [m]")
+    ax.set_aspect("equal")
+    ax.legend(fontsize=8, loc="upper right")
+    ax.set_title(title or "impacts on the terrain")
+    return fig
+
+
+def plot_terrain_impacts(terrain, impacts, path, **kwargs):
+    """Write :func:`terrain_impacts_figure` to ``path`` (PNG) and return ``path``."""
+    return _save(terrain_impacts_figure(terrain, impacts, **kwargs), path)

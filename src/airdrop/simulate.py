@@ -348,6 +348,8 @@ def simulate(release: Release, policy: TransitionPolicy, wind: WindField,
                "time_step_s": dt, "sensor_rate_hz": rate},
     )
     history = _history_dataset(hist, status, tt) if record_history else None
+    if history is not None:
+        history.attrs["datum_elevation_m"] = datum_m
     return DropResult(impacts, history, warnings)
 
 

@@ -214,7 +214,7 @@ def run_campaign(policies: dict, wind, spec: CampaignSpec | None = None, *, targ
                  ci: bool = True, workers: int | None = 1, chunk_runs: int = CHUNK_RUNS,
                  progress=None, time_step_s: float = 0.1,
                  sensor_rate_hz: float = 10.0, wind_error=None,
-                 executor=None) -> CampaignResult:
+                 executor=None, terrain=None) -> CampaignResult:
     """Fly every policy of ``policies`` (name -> TransitionPolicy) on the same draws.
 
     Parameters
@@ -249,6 +249,10 @@ def run_campaign(policies: dict, wind, spec: CampaignSpec | None = None, *, targ
         Where the chunks run instead of ``workers``: any object with ``map(fn, items, shared)``
         returning ``fn(shared, item)`` for every item in order (e.g.
         :class:`airdrop.cluster.DaskExecutor`).  The numbers do not depend on it.
+    terrain : TerrainTable or Terrain, optional
+        Passed to :func:`airdrop.simulate`: every run lands on it (``None``: flat at the datum).
+        Distances (CEPs, hits, roads) are horizontal, between impact points on the surface.
+        Not with an active ``wind_error``, which flies each run shifted north in its own band.
     """
     spec = spec or CampaignSpec()
     vehicle = vehicle or Vehicle()
@@ -261,7 +265,11 @@ def run_campaign(policies: dict, wind, spec: CampaignSpec | None = None, *, targ
     release, params = spec.draw(uncertainty)
     n = int(spec.runs)
     chunks = _chunks(n, int(chunk_runs))
-    sim_kw = {"time_step_s": time_step_s, "sensor_rate_hz": sensor_rate_hz}
+    sim_kw = {"time_step_s": time_step_s, "sensor_rate_hz": sensor_rate_hz, "terrain": terrain}
+    if terrain is not None and wind_error is not None and wind_error.active:
+        raise InputError("montecarlo.terrain", "a terrain", "not with an active wind_error model "
+                         "(it flies each run shifted north in its own wind band, off the "
+                         "terrain): use wind_error None or 'uniform'")
     tasks = [(name, i) for name in policies for i in range(len(chunks))]
     total = n * len(policies)
     out: dict = {}
