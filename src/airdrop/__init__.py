@@ -22,7 +22,7 @@ _NAMES = {
     "TabulatedAtmosphere": "atmosphere", "ThesisAtmosphere": "atmosphere",
     "MainDescent": "descent", "descend_main": "descent",
     "InputError": "errors",
-    "FixedAltitude": "policy", "TransitionPolicy": "policy",
+    "FixedAltitude": "policy", "FixedHeightAboveGround": "policy", "TransitionPolicy": "policy",
     "DropResult": "simulate", "Release": "simulate", "inflation_distance": "simulate",
     "simulate": "simulate",
     "Distribution": "uncertainty", "Parameters": "uncertainty", "Uncertainty": "uncertainty",

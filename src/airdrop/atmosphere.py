@@ -1,7 +1,7 @@
 """Air density models.
 
 Any model implements :class:`Atmosphere`: ``density(altitude_m)`` vectorized over altitudes above
-ground.  The kernels take a density *table* made by :meth:`Atmosphere.table`, so a new model needs
+the datum (the ground, on flat ground at the datum; see :mod:`airdrop.frame`).  The kernels take a density *table* made by :meth:`Atmosphere.table`, so a new model needs
 no numba code.
 """
 

@@ -4,7 +4,12 @@ Local tangent plane, right-handed, SI units:
 
 * ``x`` points **north** [m],
 * ``y`` points **east** [m],
-* ``h`` (``altitude``) is the height **above ground level**, positive **up** [m].
+* ``h`` (``altitude``) is the altitude **above the datum**, positive **up** [m]: the scenario's
+  reference elevation (``[atmosphere] ground_elevation_m`` above mean sea level).  On flat
+  ground at the datum it is the height above ground level; over terrain the ground's own height
+  above the datum is a terrain table (:mod:`airdrop.core.terrain`), and outputs name the
+  reference of every altitude (``altitude_reference``: the datum, mean sea level, or the ground
+  below the package).
 
 Velocities follow the same axes: ``vx`` north, ``vy`` east, ``vh`` up (negative while descending).
 Winds are the velocity of the air, ``(w_north, w_east, w_up)``, and a wind *direction* in the

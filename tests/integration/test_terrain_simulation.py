@@ -280,7 +280,7 @@ def test_fixed_height_above_ground_policy(vehicle, colorado):
             return table
 
     res = ad.simulate(ad.Release([300.0, 1200.0], [1200.0, 200.0], 3000.0),
-                      ad.policy.FixedHeightAboveGround(600.0, table), ad.ConstantWind(WIND),
+                      ad.FixedHeightAboveGround(600.0, table), ad.ConstantWind(WIND),
                       vehicle, atmosphere=ad.ThesisAtmosphere(datum), terrain=Sampled())
     agl = res.impacts.transition_height_agl_m.values
     assert np.all((agl > 600.0 - 4.6) & (agl <= 600.0)), agl
