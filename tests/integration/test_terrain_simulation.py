@@ -285,3 +285,38 @@ def test_fixed_height_above_ground_policy(vehicle, colorado):
     agl = res.impacts.transition_height_agl_m.values
     assert np.all((agl > 600.0 - 4.6) & (agl <= 600.0)), agl
     assert not res.impacts.transition_by_floor.values.any()
+
+
+def test_steep_real_dem_jacksboro(vehicle):
+    """A second real terrain, not the one the solver was developed on: matplotlib's Jacksboro
+    fault DEM (3 arc-seconds, 236-1,076 m, slopes to 36 deg between nodes; rows run from the
+    ``ymin`` corner, the northern edge, southwards).  200 drops all land, each on scipy's
+    bilinear surface (1e-9 m), and two of them (landing 444 m and 77 m above the lowest node)
+    agree with solve_ivp within 0.5 m (measured 2.4e-5 and 3.8e-5 m)."""
+    from matplotlib import cbook
+
+    dem = cbook.get_sample_data("jacksboro_fault_dem.npz")
+    assert float(dem["ymin"]) > float(dem["ymax"])            # the first row is the northern
+    h = dem["elevation"].astype(float)[::-1]                  # row 0 south: x grows north
+    lat = math.radians(0.5 * (float(dem["ymin"]) + float(dem["ymax"])))
+    dx = float(dem["dy"]) * 111_320.0                          # [m] per degree of latitude
+    dy = float(dem["dx"]) * 111_320.0 * math.cos(lat)
+    datum = math.floor(h.min())
+    table = TerrainTable(0.0, 0.0, dx, dy, h - datum)
+    xs, ys = dx * np.arange(h.shape[0]), dy * np.arange(h.shape[1])
+    surface = RegularGridInterpolator((xs, ys), table.height_m)
+    rng = np.random.default_rng(0)
+    rx, ry = rng.uniform(3000.0, xs[-1] - 3000.0, 200), rng.uniform(3000.0, ys[-1] - 3000.0, 200)
+    atm = ad.ThesisAtmosphere(datum)
+    res = ad.simulate(ad.Release(rx, ry, 3000.0), ad.FixedAltitude(1300.0), ad.ConstantWind(WIND),
+                      vehicle, atmosphere=atm, terrain=table)
+    imp = res.impacts
+    assert np.all(imp.status.values == LANDED) and not res.warnings
+    xy = np.column_stack([imp.impact_x_m.values, imp.impact_y_m.values])
+    np.testing.assert_allclose(imp.impact_ground_height_m.values, surface(xy), atol=1e-9)
+    assert np.ptp(imp.impact_ground_height_m.values) > 400.0   # real relief under the drops
+    for i in (1, 108):
+        _, s = reference_drop(vehicle, lambda z: float(atm.density(z)),
+                              lambda x, y: float(surface([[x, y]])[0]),
+                              [rx[i], ry[i], 3000.0, *WIND], float(imp.transition_time_s[i]))
+        assert math.hypot(xy[i, 0] - s[0], xy[i, 1] - s[1]) < IMPACT_TOL_M
