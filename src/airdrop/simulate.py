@@ -95,8 +95,10 @@ class DropResult:
     Attributes
     ----------
     impacts : xarray.Dataset
-        One row per drop (dimension ``run``): impact point and time, transition altitude and
-        time, main opening time, status, and the parameters used.
+        One row per drop (dimension ``run``): impact point and time, the ground's height and
+        elevation there, transition altitude (above the datum and above the ground below) and
+        time, main opening time, status, and the parameters used; every altitude names its
+        reference in ``altitude_reference``.
     history : xarray.Dataset or None
         Full state history (dimensions ``run``, ``step``) when requested.
     warnings : list of str
