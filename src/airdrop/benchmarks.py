@@ -18,11 +18,11 @@ Figures (higher is better):
     and, in the same process just before, on the default single-machine path (numba threads on
     every core); the overhead is ``dask / local - 1`` in percent (``--quick``: N = 200,000, keys
     ``planner_200k_...``).  Both after a warm-up run (numba kernels loaded in every worker).
-``onboard_update_ms``, ``montecarlo_500_s``
+``onboard_update_msec``, ``montecarlo_500_s``
     One onboard update of :class:`airdrop.onboard.OnboardOptimizer` (predict, phi_d, select;
     median over a descent) on Fig. 5.5 slices, and a 500-run closed-loop campaign from 4,000 m
     with 10 Hz updates (fixed 625 m and optimized policies on the same draws; all cores) [s].
-``onboard_update_estimation_ms``, ``onboard_update_estimation_max_ms``
+``onboard_update_estimation_msec``, ``onboard_update_estimation_max_msec``
     One update of the learning policy (:mod:`airdrop.onboard.learning`: wind estimation, the
     thesis fallback and a forward expected-value decision over 64 posterior draws, one drop;
     median and maximum wall time over the updates of a descent at which it decides, and the
@@ -268,10 +268,10 @@ def _onboard_figures(quick: bool) -> dict:
     t = time.perf_counter()
     r = run_campaign(policies, wind, spec, target_xy=(0.0, 1300.0), ci=False, workers=None)
     wall = time.perf_counter() - t
-    return {"onboard_update_ms": 1e3 * float(np.median(times)),
-            "onboard_update_estimation_ms": learning["median_ms"],
-            "onboard_update_estimation_max_ms": learning["max_ms"],
-            "onboard_update_estimation_cpu_ms": learning["cpu_median_ms"],
+    return {"onboard_update_msec": 1e3 * float(np.median(times)),
+            "onboard_update_estimation_msec": learning["median_ms"],
+            "onboard_update_estimation_max_msec": learning["max_ms"],
+            "onboard_update_estimation_cpu_msec": learning["cpu_median_ms"],
             f"montecarlo_{runs}_s": wall,
             "montecarlo_cep50_fixed_m": r.metrics["fixed"]["cep50_m"],
             "montecarlo_cep50_optimized_m": r.metrics["optimized"]["cep50_m"],
