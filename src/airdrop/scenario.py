@@ -48,6 +48,9 @@ class InflationSpec(_Model):
     effective_porosity: float = Field(0.065, ge=0, lt=0.121, description="C_eff of Eq. (14)")
     eta: float = Field(0.1, gt=0, lt=1, description="line-stretch ratio of Eq. (13)/(15)")
     power: Literal[1, 2] = Field(1, description="1: radius law of Eq. (15); 2: Eq. (13)")
+    model: Literal["thesis", "instant"] = Field(
+        "thesis", description="'thesis': the main inflates over t0, Eq. (13)-(15); 'instant': "
+        "fully open at the transition (t0 = 0; the other inflation keys are then unused)")
 
 
 #: Slowest steady main-canopy descent at sea level a scenario may describe [m s-1], Eq. (31):
@@ -79,7 +82,7 @@ class VehicleSpec(_Model):
         i = self.inflation
         return Vehicle(self.mass_kg, Canopy(**self.main.model_dump()),
                        Canopy(**self.drogue.model_dump()),
-                       InflationModel(i.effective_porosity, i.eta, float(i.power)))
+                       InflationModel(i.effective_porosity, i.eta, float(i.power), i.model))
 
 
 class AtmosphereSpec(_Model):

@@ -53,9 +53,14 @@ class Canopy:
             * self.radius_m ** 3
 
 
+#: Inflation models: ``"thesis"`` (Eq. 13-15) or ``"instant"`` (the main is fully open at the
+#: transition: no opening time; for comparisons with tools that lack an inflation model).
+INFLATION_MODELS = ("thesis", "instant")
+
+
 @dataclass(frozen=True)
 class InflationModel:
-    """Main-canopy inflation, Eq. (13)-(15).
+    """Main-canopy inflation, Eq. (13)-(15), or an instant opening.
 
     Parameters
     ----------
@@ -72,11 +77,18 @@ class InflationModel:
     power : float
         1 for the radius law of Eq. (15) (default), 2 for Eq. (13); see
         :mod:`airdrop.core.inflation` for why they differ.
+    model : {"thesis", "instant"}
+        ``"thesis"`` (default): the radius grows over ``t0`` by Eq. (13)-(15).  ``"instant"``:
+        the main is fully open (``R = R0``, its own drag coefficient) at the deployment instant,
+        ``t0 = 0``, so the descent from there is the main-canopy ODE; ``effective_porosity``,
+        ``eta`` and ``power`` are then unused.  RocketPy and most trajectory tools model a
+        parachute this way.
     """
 
     effective_porosity: float = 0.065
     eta: float = 0.1
     power: float = 1.0
+    model: str = "thesis"
 
     def __post_init__(self):
         in_range("inflation.effective_porosity", self.effective_porosity, 0.0, 0.121,
@@ -84,14 +96,25 @@ class InflationModel:
         in_range("inflation.eta", self.eta, 0.0, 1.0, lo_open=True, hi_open=True)
         if self.power not in (1.0, 2.0):
             raise InputError("inflation.power", self.power, "must be 1 (Eq. 15) or 2 (Eq. 13)")
+        if self.model not in INFLATION_MODELS:
+            raise InputError("inflation.model", self.model, f"must be one of {INFLATION_MODELS}")
+
+    @property
+    def instant(self) -> bool:
+        """True for ``model = "instant"`` (no opening transient)."""
+        return self.model == "instant"
 
     def opening_time_s(self, radius_m: float, snatch_speed_ms):
-        """Opening time ``t0`` [s], Eq. (14)."""
-        return 0.339 / (0.121 - self.effective_porosity) * 2.0 * radius_m / np.asarray(
-            snatch_speed_ms, float)
+        """Opening time ``t0`` [s], Eq. (14); 0 for the instant model."""
+        v = np.asarray(snatch_speed_ms, float)
+        if self.instant:
+            return np.zeros_like(v)
+        return 0.339 / (0.121 - self.effective_porosity) * 2.0 * radius_m / v
 
     def radius_m(self, t_s, radius_m: float, opening_time_s: float):
         """Canopy radius [m] ``t_s`` seconds after line stretch (vectorized)."""
+        if self.instant:
+            return np.full_like(np.asarray(t_s, float), radius_m)
         s = np.clip(np.asarray(t_s, float) / opening_time_s, 0.0, 1.0)
         return radius_m * (self.eta + (1.0 - self.eta) * s ** 3) ** self.power
 
@@ -110,12 +133,17 @@ class Vehicle:
         positive("vehicle.mass_kg", self.mass_kg)
 
     def kernel_tuple(self):
-        """Parameters in the order :func:`airdrop.core.drop.run_drops` takes them."""
+        """Parameters in the order :func:`airdrop.core.drop.run_drops` takes them.
+
+        The instant inflation model is passed as ``power = 0``: ``R = R0 base^0 = R0`` from line
+        stretch, which the kernel takes as ``t0 = 0`` (straight to the main phase).
+        """
+        inf = self.inflation
         return (float(self.mass_kg), float(self.drogue.drag_coefficient),
                 float(self.drogue.radius_m), float(self.drogue.apparent_mass_coefficient),
                 float(self.main.radius_m), float(self.main.apparent_mass_coefficient),
-                float(self.inflation.effective_porosity), float(self.inflation.eta),
-                float(self.inflation.power))
+                float(inf.effective_porosity), float(inf.eta),
+                0.0 if inf.instant else float(inf.power))
 
 
 def steady_descent_rate(canopy: Canopy, mass_kg: float, altitude_m=0.0,

@@ -181,7 +181,8 @@ def _run_one(p, state, phase, status, t_dep, t_open, dep_alt, impact, z_deploy, 
             ph = INFLATING
             t_dep[p] = t
             dep_alt[p] = s[2]
-            t_open[p] = opening_time(vehicle[4], vehicle[6], vs)
+            # power 0 is the instant model (Vehicle.kernel_tuple): fully open at once, t0 = 0
+            t_open[p] = opening_time(vehicle[4], vehicle[6], vs) if power > 0.0 else 0.0
         tau = t - t_dep[p]
         if ph == INFLATING and tau + dt > t_open[p]:
             h1 = t_open[p] - tau
