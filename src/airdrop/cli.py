@@ -181,21 +181,29 @@ def demo(
 @app.command()
 def plan(
     scenario: Path = typer.Argument(..., help="scenario TOML file with a [planner] section"),
-    out: Path = typer.Option(..., "-o", "--out", help="slices file to write (.nc)"),
+    out: Optional[Path] = typer.Option(None, "-o", "--out", help="slices file to write (.nc); "
+                                       "may be left out when --onboard is given"),
     onboard: Optional[Path] = typer.Option(
-        None, help="also write the slices as the onboard module's numpy-only table (.npz)"),
+        None, help="write the slices as the onboard module's numpy-only table (.npz), the "
+        "re-plan path: with --onboard alone no netCDF is written"),
     samples: Optional[int] = typer.Option(None, min=1, help="override planner.samples"),
     seed: Optional[int] = typer.Option(None, min=0, help="override simulation.seed"),
     scheduler: Optional[str] = typer.Option(None, help=SCHEDULER_HELP),
     workers: Optional[int] = typer.Option(None, min=1, help=WORKERS_HELP),
 ):
-    """Run the offline planner: desired distribution -> BVPs -> SLE -> x-y slices (netCDF)."""
+    """Run the offline planner: desired distribution -> BVPs -> SLE -> x-y slices (netCDF,
+    and/or the onboard table)."""
     from rich.progress import Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
 
     from .io import check_output_file
     from .scenario import load_scenario
 
-    check_output_file("--out", out, (".nc",))
+    if out is None and onboard is None:
+        raise InputError("--out", None, "-o/--out SLICES.nc, --onboard TABLE.npz or both",
+                         message="--out or --onboard is needed: give -o/--out SLICES.nc, "
+                                 "--onboard TABLE.npz or both")
+    if out is not None:
+        check_output_file("--out", out, (".nc",))
     if onboard is not None:
         check_output_file("--onboard", onboard, (".npz",))
     sc = load_scenario(scenario)
@@ -212,7 +220,8 @@ def plan(
         result = sc.plan(scenario.resolve().parent,
                          progress=lambda stage: bar.update(task, description=stage),
                          executor=executor)
-    result.slices.save(out)
+    if out is not None:
+        result.slices.save(out)
     if onboard is not None:
         from .onboard import SliceTable
 
@@ -233,7 +242,8 @@ def plan(
     console.print(table)
     for w in result.warnings:
         err_console.print(f"warning: {w}")
-    console.print(f"slices written to {out}" + (f" and {onboard}" if onboard else ""))
+    console.print("slices written to " + " and ".join(str(p) for p in (out, onboard)
+                                                      if p is not None))
 
 
 @app.command("plot-slices")
