@@ -21,7 +21,6 @@ from dataclasses import dataclass, field
 import numpy as np
 import shapely
 import shapely.validation
-from matplotlib.path import Path as _MplPath
 
 from .errors import InputError, finite_array, increasing, positive
 
@@ -36,7 +35,9 @@ class Region:
         if v.shape[1] != 2 or v.shape[0] < 3:
             raise InputError("region.vertices_xy", v, "must be at least 3 [x, y] vertices")
         self.vertices = v
-        self._path = _MplPath(np.vstack([v, v[:1]]), closed=True)
+        from matplotlib.path import Path  # here: matplotlib is not imported on the re-plan path
+
+        self._path = Path(np.vstack([v, v[:1]]), closed=True)
         area = 0.5 * abs(np.dot(v[:, 0], np.roll(v[:, 1], 1)) - np.dot(v[:, 1], np.roll(v[:, 0], 1)))
         if area <= 0:
             raise InputError("region.vertices_xy", v.tolist(), "must enclose a non-zero area")

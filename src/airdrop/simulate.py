@@ -8,9 +8,9 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
-import xarray as xr
 
 from .atmosphere import Atmosphere, ThesisAtmosphere
 from .core import drop as kernel
@@ -19,6 +19,9 @@ from .policy import TransitionPolicy
 from .uncertainty import Parameters
 from .vehicle import Vehicle, steady_descent_rate
 from .wind import WindField
+
+if TYPE_CHECKING:  # xarray is imported where results are built: ~0.4 s that the re-plan
+    import xarray as xr  # path (airdrop plan --onboard) does without
 
 STATUS_NAMES = {kernel.RUNNING: "running", kernel.LANDED: "landed",
                 kernel.LEFT_WIND_DOMAIN: "left wind domain", kernel.TIME_LIMIT: "time limit",
@@ -258,6 +261,8 @@ def simulate(release: Release, policy: TransitionPolicy, wind: WindField,
         warnings.append(f"{int(np.sum(status == kernel.TIME_LIMIT))} drop(s) had not landed "
                         f"after {max_time_s:g} s")
 
+    import xarray as xr
+
     impacts = xr.Dataset(
         {
             "impact_x_m": ("run", impact[:, 0], {"units": "m", "long_name": "impact north"}),
@@ -294,6 +299,8 @@ def _checked_altitudes(z, n, release_alt):
 
 
 def _history_dataset(hist, status):
+    import xarray as xr
+
     rows = np.isfinite(hist[:, :, 0])
     last = int(rows.sum(axis=1).max())
     hist = hist[:, :last]

@@ -24,7 +24,6 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 
 import numpy as np
-import xarray as xr
 
 from ..errors import InputError, positive
 from ..simulate import Release, simulate
@@ -303,6 +302,8 @@ def run_campaign(policies: dict, wind, spec: CampaignSpec | None = None, *, targ
                 stop_pool(pool)
                 raise
     seconds = {"flight": time.perf_counter() - t0}
+
+    import xarray as xr  # here: not imported on the re-plan path (airdrop plan)
 
     impacts, metrics, warns = {}, {}, {}
     for name in policies:

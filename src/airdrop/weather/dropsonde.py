@@ -15,6 +15,7 @@ D-file winds are "from" directions [deg] and speeds [m s-1]: ``u = -s sin(d)`` (
 
 from __future__ import annotations
 
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -365,14 +366,21 @@ def _altitude_in_time(t, alt):
 
 
 def _track(t, lat, lon, h):
-    import xarray as xr
-
+    """The drift track's samples in time order, and a function that makes them a Dataset
+    (:class:`~airdrop.weather.profiles.MeasuredProfile` calls it on first access)."""
     ok = np.isfinite(t) & np.isfinite(lat) & np.isfinite(lon)
     order = np.argsort(t[ok], kind="stable")
+    # fancy indexing copies: later edits of the reader's arrays do not reach the track
+    return partial(_track_dataset, t[ok][order], lat[ok][order], lon[ok][order], h[ok][order])
+
+
+def _track_dataset(t, lat, lon, h):
+    import xarray as xr
+
     return xr.Dataset(
-        {"latitude_deg": ("time_s", lat[ok][order]), "longitude_deg": ("time_s", lon[ok][order]),
-         "altitude_m": ("time_s", h[ok][order], {"units": "m", "long_name": "above ground"})},
-        coords={"time_s": t[ok][order]}, attrs={"what": "dropsonde drift track"})
+        {"latitude_deg": ("time_s", lat), "longitude_deg": ("time_s", lon),
+         "altitude_m": ("time_s", h, {"units": "m", "long_name": "above ground"})},
+        coords={"time_s": t}, attrs={"what": "dropsonde drift track"})
 
 
 def _seconds_since(launch, rows):

@@ -33,14 +33,23 @@ class MeasuredProfile(WindProfile):
         What was read: ``kind``, ``path`` and reader-specific entries (launch time, station...).
     track : xarray.Dataset or None
         The sonde's drift track (``time_s`` since launch, ``latitude_deg``, ``longitude_deg``,
-        ``altitude_m``) for dropsondes; ``None`` otherwise.
+        ``altitude_m``) for dropsondes; ``None`` otherwise.  A reader may pass a function that
+        builds it: it is then built on first access (a process's first xarray object imports
+        dask.array, ~0.7 s, which a re-plan from a fresh sonde never needs).
     """
 
     def __init__(self, altitude_m, north_ms, east_ms, up_ms=None, out_of_bounds="error",
                  source=None, track=None):
         super().__init__(altitude_m, north_ms, east_ms, up_ms, out_of_bounds)
         self.source = dict(source or {})
-        self.track = track
+        self._track = track
+
+    @property
+    def track(self):
+        """The drift track (see the class docstring), built on first access."""
+        if callable(self._track):
+            self._track = self._track()
+        return self._track
 
 
 def profile_from_samples(name, altitude_m, north_ms, east_ms, up_ms=None, *, source=None,
