@@ -46,6 +46,17 @@ Figures (higher is better):
 ``bvp_per_s``, ``bvp_scipy_baseline_per_s``
     BVPs solved per second by the batched solver (the planner run's BVP stage) and by a
     per-sample ``solve_ivp`` shooting solver on a few samples of the same problem.
+``replan_200k_s``, ``replan_200k_cold_s``
+    Re-plan latency (issue 18): a real dropsonde file in (HALO, ORCESTRA 2024-08-11, ASPEN
+    netCDF from ``../shared/data``; ``{"skipped": reason}`` where absent), the onboard table
+    out, N = 200,000 samples, z_t 240-1,000 m, 60 x 60 bins: what ``airdrop plan SCENARIO.toml
+    --onboard table.npz`` does, timed in a warm process (the scenario parsed, the sonde read,
+    the planner run, the table written; best of 3 after a warm-up) and as that command in a
+    fresh process (best of 2, the numba kernels loaded from their on-disk cache) [s].  The
+    breakdown of the warm run: ``replan_200k_read_s`` (scenario, sonde, distribution and
+    uncertainty set-up), ``replan_200k_plan_s`` (the planner; ``_bvp_s`` and ``_slices_s`` of
+    it) and ``replan_200k_write_s`` (the .npz); ``replan_import_s``: a fresh interpreter
+    importing what the command imports.
 
 Each figure is the best of a few repetitions after a warm-up call (numba compile excluded).
 """
@@ -125,10 +136,11 @@ def run(quick: bool = False, planner: bool = True) -> dict:
     import numba
 
     planner = {**_planner_figures(quick), **_dask_figures(quick)} if planner else {}
+    replan = _replan_figures(200_000, repeat)
     onboard = _onboard_figures(quick)
     studio = _studio_figures()
     costmap = _costmap_figures(repeat)
-    return {**planner, **onboard, **studio, **costmap,
+    return {**planner, **replan, **onboard, **studio, **costmap,
         "drops_per_s": n_drops / t_drops,
         "main_descents_per_s": n_desc / t_grid,
         "main_descents_profile_per_s": n_desc / t_prof,
@@ -370,3 +382,80 @@ def _wrf_read_s(repeat: int):
     return _best(lambda: read_wrfout(path, time="2005-08-28T13:30", origin=(22.8, -90.5),
                                      box_m=(-30000.0, 30000.0, -30000.0, 30000.0),
                                      resolution_m=2000.0), repeat)
+
+
+#: The dropsonde of the re-plan figures, under ``../shared/data`` (not shipped): HALO, ORCESTRA
+#: campaign, 2024-08-11 17:33 UTC, ASPEN-processed netCDF (pydropsonde 0.4.1 example data).
+REPLAN_SONDE = ("sounding", "halo_20240811", "D20240811_173334QC.nc")
+
+
+def _replan_scenario(folder: Path, sonde: Path, n: int) -> Path:
+    """A scenario file that plans ``n`` samples in the wind of ``sonde`` (module docstring)."""
+    import tomli_w
+
+    from .io import write_text
+
+    doc = {"name": "replan-benchmark",
+           "description": "re-plan from a fresh dropsonde: the onboard table for z_t 240-1,000 m",
+           "wind": {"kind": "file", "file": str(sonde), "format": "dropsonde"},
+           "release": {"altitude_m": 4000.0},
+           "planner": {"samples": n, "z_min_m": 240.0, "z_max_m": 1000.0,
+                       "distribution": {"components": [{
+                           "kind": "gaussian", "mean_m": [0.0, 0.0],
+                           "covariance_m2": [[1e5, 0.0], [0.0, 1e5]]}]}}}
+    path = folder / "replan.toml"
+    write_text(path, tomli_w.dumps(doc))
+    return path
+
+
+def _fresh_process_s(argv, repeat: int) -> float:
+    """Best wall time [s] of ``python argv...`` in a fresh interpreter (it must succeed)."""
+    import subprocess
+    import sys
+
+    best = np.inf
+    for _ in range(repeat):
+        t = time.perf_counter()
+        subprocess.run([sys.executable, *argv], capture_output=True, text=True, check=True)
+        best = min(best, time.perf_counter() - t)
+    return best
+
+
+def _replan_figures(n: int = 200_000, repeat: int = 3) -> dict:
+    """Re-plan latency from a dropsonde file to the onboard table (module docstring)."""
+    import tempfile
+
+    from .onboard import SliceTable
+    from .scenario import load_scenario
+
+    tag = f"{n // 1000}k" if n % 1000 == 0 else str(n)
+    sonde = SHARED_DATA.joinpath(*REPLAN_SONDE)
+    if not sonde.is_file():
+        return {f"replan_{tag}_s": {"skipped": f"the HALO dropsonde is read from ../shared/data, "
+                                               f"absent here ({sonde.resolve()})"}}
+    with tempfile.TemporaryDirectory() as work:
+        scenario = _replan_scenario(Path(work), sonde, n)
+        table = Path(work) / "table.npz"
+
+        def replan():
+            # what `airdrop plan SCENARIO --onboard TABLE` does once its options are checked
+            t0 = time.perf_counter()
+            sc = load_scenario(scenario)
+            result = sc.plan(scenario.parent)
+            t1 = time.perf_counter()
+            SliceTable.from_slices(result.slices).to_npz(table)
+            t2 = time.perf_counter()
+            return t2 - t0, t2 - t1, result.seconds
+
+        replan()  # warm-up: numba kernels compiled or loaded, first-call set-up done
+        best = min((replan() for _ in range(repeat)), key=lambda r: r[0])
+        total, write, sec = best
+        cold = _fresh_process_s(["-c", "from airdrop._entry import main; main()", "plan",
+                                 str(scenario), "--onboard", str(table)], max(1, repeat - 1))
+    imports = _fresh_process_s(["-c", "import airdrop.cli, airdrop.scenario, airdrop.planner, "
+                                      "airdrop.weather, airdrop.onboard"], repeat)
+    return {f"replan_{tag}_s": total, f"replan_{tag}_cold_s": cold,
+            f"replan_{tag}_read_s": total - sec["total"] - write,
+            f"replan_{tag}_plan_s": sec["total"], f"replan_{tag}_bvp_s": sec["bvp"],
+            f"replan_{tag}_slices_s": sec["slices"], f"replan_{tag}_write_s": write,
+            "replan_import_s": imports}
