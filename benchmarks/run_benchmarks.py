@@ -1,6 +1,6 @@
 """Run airdrop's throughput benchmarks and write benchmarks/results.json.
 
-Usage: python benchmarks/run_benchmarks.py [--quick] [--out FILE.json]
+Usage: python benchmarks/run_benchmarks.py [--quick] [--peers] [--skip-planner] [--out FILE.json]
 
 The figures come from :func:`airdrop.benchmarks.run` (the same code as ``airdrop bench``); see
 its docstring for what each figure measures.  Speed is measured here, never in timed tests.
@@ -20,8 +20,10 @@ def main():
     ap.add_argument("--out", type=Path, default=Path(__file__).with_name("results.json"))
     ap.add_argument("--skip-planner", action="store_true",
                     help="keep the planner figures already in --out, rerun the rest")
+    ap.add_argument("--peers", action="store_true",
+                    help="also RocketPy and solve_ivp side by side (pip install 'airdrop[peers]')")
     args = ap.parse_args()
-    figures = run(quick=args.quick, planner=not args.skip_planner)
+    figures = run(quick=args.quick, planner=not args.skip_planner, peers=args.peers)
     if args.skip_planner and args.out.is_file():
         old = json.loads(args.out.read_text())
         figures = {**{k: v for k, v in old.items() if k.startswith(("planner", "bvp"))},

@@ -58,6 +58,23 @@ Figures (higher is better):
     it) and ``replan_200k_write_s`` (the .npz); ``replan_import_s``: a fresh interpreter
     importing what the command imports.
 
+``--peers`` (the optional extra ``peers``: RocketPy), in the same run:
+
+``peer_rocketpy_s_per_drop``, ``peer_airdrop_s_per_drop``, ``peer_rocketpy_ratio``
+    The same drop flown by RocketPy (:func:`rocketpy_drop`: Appendix B package, instant
+    inflation, drogue from release, main at 625 m on a 10 Hz trigger, 4,000 m release in a
+    constant 7 m/s wind from the west, RocketPy's standard atmosphere with constant gravity and
+    no Earth rotation) and by airdrop in batches (the same drop N times, ``"instant"``
+    inflation, the density of that atmosphere, 10 Hz policy queries); seconds per drop and
+    their ratio (RocketPy / airdrop).  ``peer_airdrop_single_drop_s``: airdrop with a batch of
+    one.  ``peer_rocketpy_impact_m``: distance between the two impact points [m].
+``peer_scipy_bvp_s``, ``peer_airdrop_bvp_s``, ``peer_scipy_bvp_ratio``, ``peer_scipy_bvp_start_m``
+    The planner's BVP (main descent from 1,000 m to a desired impact point, Appendix B
+    uncertainty, the same wind) solved per sample with ``scipy.integrate.solve_ivp``
+    (:func:`airdrop.planner.baseline.solve_scipy`) and by the batched solver: seconds per BVP,
+    their ratio, and the largest distance between the two solvers' release points over the
+    samples both solved [m].
+
 Each figure is the best of a few repetitions after a warm-up call (numba compile excluded).
 """
 
@@ -71,6 +88,7 @@ from pathlib import Path
 import numpy as np
 
 from .descent import descend_main
+from .errors import InputError
 from .policy import FixedAltitude
 from .scenario import resolve_path
 from .simulate import Release, simulate
@@ -111,9 +129,12 @@ def _grid_wind(rng):
     return GridWind(x, y, h, north, east, up)
 
 
-def run(quick: bool = False, planner: bool = True) -> dict:
+def run(quick: bool = False, planner: bool = True, peers: bool = False) -> dict:
     """Run the benchmarks and return a dict of named figures and context (``planner=False``
-    skips the planner figures, which take minutes at full size)."""
+    skips the planner figures, which take minutes at full size; ``peers=True`` adds the
+    RocketPy and solve_ivp comparisons, which need the extra ``peers``)."""
+    if peers:
+        check_peers()
     rng = np.random.default_rng(0)
     repeat = 2 if quick else 3
     profile = WindProfile.read_csv(resolve_path("bundled:p3_dropsonde_20200117.csv", None))
@@ -140,7 +161,9 @@ def run(quick: bool = False, planner: bool = True) -> dict:
     onboard = _onboard_figures(quick)
     studio = _studio_figures()
     costmap = _costmap_figures(repeat)
-    return {**planner, **replan, **onboard, **studio, **costmap,
+    others = _peer_figures(quick, repeat) if peers else {}
+    rocketpy_version = others.pop("peer_rocketpy_version", None)
+    return {**planner, **replan, **onboard, **studio, **costmap, **others,
         "drops_per_s": n_drops / t_drops,
         "main_descents_per_s": n_desc / t_grid,
         "main_descents_profile_per_s": n_desc / t_prof,
@@ -150,6 +173,7 @@ def run(quick: bool = False, planner: bool = True) -> dict:
             "numba_threads": numba.get_num_threads(), "cpu_count": os.cpu_count(),
             "machine": platform.machine(), "processor": platform.processor(),
             "python": platform.python_version(), "numba": numba.__version__,
+            **({"rocketpy": rocketpy_version} if peers else {}),
         },
     }
 
@@ -459,3 +483,125 @@ def _replan_figures(n: int = 200_000, repeat: int = 3) -> dict:
             f"replan_{tag}_plan_s": sec["total"], f"replan_{tag}_bvp_s": sec["bvp"],
             f"replan_{tag}_slices_s": sec["slices"], f"replan_{tag}_write_s": write,
             "replan_import_s": imports}
+
+
+#: What the optional extra ``peers`` installs (pyproject.toml).
+PEER_PACKAGES = ("rocketpy",)
+
+#: The peer drop: release altitude, transition altitude [m] and the constant wind
+#: (north, east) [m s-1].
+PEER_RELEASE_M, PEER_TRANSITION_M, PEER_WIND_MS = 4000.0, 625.0, (0.0, 7.0)
+
+
+def check_peers() -> None:
+    """Raise :class:`~airdrop.errors.InputError` (one line) unless the extra ``peers`` is
+    installed."""
+    import importlib.util
+
+    missing = [p for p in PEER_PACKAGES if importlib.util.find_spec(p) is None]
+    if missing:
+        raise InputError("--peers", None, "", message=f"--peers needs the optional package "
+                         f"{', '.join(missing)} (pip install 'airdrop[peers]')")
+
+
+def rocketpy_drop(vehicle=None, release_m: float = PEER_RELEASE_M,
+                  transition_m: float = PEER_TRANSITION_M, wind_ms=PEER_WIND_MS):
+    """A function that flies one drop in RocketPy, and the airdrop atmosphere it flies in.
+
+    The RocketPy model is built to be airdrop's ``"instant"`` inflation model: a point mass
+    (3-DOF under its canopies) under the drogue from release, the drogue replaced by the main
+    at the first 10 Hz trigger sample at or below ``transition_m`` above the ground, each canopy
+    with airdrop's ``C_d S`` and its apparent mass ``k_a rho 4/3 pi R^3`` (Eq. 4: RocketPy's
+    hemispheroid ``k rho 2/3 pi R^2 H`` with ``H = 2 R``, ``k = k_a``); the package released at
+    rest relative to the air.  Both fly RocketPy's standard atmosphere (airdrop through a 1 m
+    :class:`~airdrop.atmosphere.TabulatedAtmosphere` of it), constant gravity ``G0`` and no
+    Earth rotation (RocketPy's Coriolis term off).  RocketPy's frame is x east, y north.
+
+    Returns
+    -------
+    fly : callable
+        ``fly() -> (north_m, east_m, time_s, deploy_time_s)`` of the impact.
+    atmosphere : TabulatedAtmosphere
+    """
+    import logging
+
+    from rocketpy import Environment, Flight, Rocket
+    from rocketpy.motors import EmptyMotor
+
+    from .atmosphere import TabulatedAtmosphere
+    from .core.dynamics import G0
+    from .vehicle import InflationModel, Vehicle
+
+    vehicle = vehicle or Vehicle(inflation=InflationModel(model="instant"))
+    # RocketPy logs a warning when the drogue's phase starts with the flight (release)
+    logging.getLogger("rocketpy").setLevel(logging.ERROR)
+    env = Environment(gravity=G0, latitude=0.0, longitude=0.0, elevation=0.0)
+    env.set_atmospheric_model(type="custom_atmosphere", wind_u=wind_ms[1], wind_v=wind_ms[0])
+    env.earth_rotation_vector = [0.0, 0.0, 0.0]
+    h = np.arange(0.0, release_m + 201.0, 1.0)
+    atmosphere = TabulatedAtmosphere(h, np.array([float(env.density(z)) for z in h]))
+    state0 = [0.0, 0.0, 0.0, release_m, wind_ms[1], wind_ms[0], 0.0,
+              1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+
+    def fly():
+        rocket = Rocket(radius=0.5, mass=vehicle.mass_kg, inertia=(100.0, 100.0, 100.0),
+                        power_off_drag=0.0, power_on_drag=0.0, center_of_mass_without_motor=0.0)
+        rocket.add_motor(EmptyMotor(), position=0.0)
+        for name, canopy, trigger in (("drogue", vehicle.drogue, lambda p, hh, y: True),
+                                      ("main", vehicle.main, float(transition_m))):
+            chute = rocket.add_parachute(name, cd_s=canopy.drag_coefficient * canopy.area_m2,
+                                         trigger=trigger, sampling_rate=10.0, lag=0.0,
+                                         radius=canopy.radius_m, height=2.0 * canopy.radius_m)
+            chute.added_mass_coefficient = canopy.apparent_mass_coefficient
+        f = Flight(rocket, env, rail_length=1.0, inclination=90.0, heading=0.0,
+                   initial_solution=state0, max_time=3600.0)
+        return float(f.y_impact), float(f.x_impact), float(f.t_final), \
+            float(f.parachute_events[-1][0])
+
+    return fly, atmosphere
+
+
+def _peer_figures(quick: bool, repeat: int) -> dict:
+    """RocketPy and solve_ivp beside airdrop on the same problems (module docstring)."""
+    from importlib.metadata import version
+
+    from .distributions import Gaussian, ImpactDistribution
+    from .planner import discretize, solve_fast
+    from .planner.baseline import solve_scipy
+    from .vehicle import InflationModel, Vehicle
+    from .wind import ConstantWind
+
+    vehicle = Vehicle(inflation=InflationModel(model="instant"))
+    fly, atmosphere = rocketpy_drop(vehicle)
+    wind = ConstantWind([PEER_WIND_MS[0], PEER_WIND_MS[1], 0.0])
+    t_rocketpy = _best(fly, repeat)
+    north, east, _, _ = fly()
+    policy = _Every10Hz(PEER_TRANSITION_M)
+
+    def drops(n):
+        return simulate(Release(np.zeros(n), np.zeros(n), PEER_RELEASE_M), policy, wind,
+                        vehicle, atmosphere=atmosphere)
+
+    n = 2_000 if quick else 20_000
+    t_batch = _best(lambda: drops(n), repeat) / n
+    t_single = _best(lambda: drops(1), repeat)
+    imp = drops(1).impacts
+    miss = float(np.hypot(imp.impact_x_m.values[0] - north, imp.impact_y_m.values[0] - east))
+
+    dist = ImpactDistribution([Gaussian((0.0, 0.0), ((1e5, 0.0), (0.0, 1e5)))])
+    n_fast, k = (2_000, 2) if quick else (20_000, 5)
+    s = discretize(dist, Uncertainty(), n_fast, method="random", seed=4)
+    fast = solve_fast(s.impact_xy, s.parameters, wind, 1000.0)  # warm-up
+    t_fast = _best(lambda: solve_fast(s.impact_xy, s.parameters, wind, 1000.0), repeat) / n_fast
+    t = time.perf_counter()
+    start, conv, _ = solve_scipy(s.impact_xy[:k], s.parameters.take(np.arange(k)), wind, 1000.0)
+    t_scipy = (time.perf_counter() - t) / k
+    both = conv & fast.converged[:k]
+    gap = float(np.max(np.hypot(*(start[both] - fast.start_xy[:k][both]).T))) if both.any() \
+        else float("nan")
+    return {"peer_rocketpy_s_per_drop": t_rocketpy, "peer_airdrop_s_per_drop": t_batch,
+            "peer_airdrop_single_drop_s": t_single, "peer_rocketpy_ratio": t_rocketpy / t_batch,
+            "peer_rocketpy_impact_m": miss, "peer_scipy_bvp_s": t_scipy,
+            "peer_airdrop_bvp_s": t_fast, "peer_scipy_bvp_ratio": t_scipy / t_fast,
+            "peer_scipy_bvp_start_m": gap, "peer_scipy_bvp_samples": int(both.sum()),
+            "peer_rocketpy_version": version("rocketpy")}

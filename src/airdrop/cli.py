@@ -418,18 +418,23 @@ def schema():
 def bench(
     out: Path = typer.Option(..., help="JSON file for the figures"),
     quick: bool = typer.Option(False, help="smaller batches (for CI)"),
+    peers: bool = typer.Option(False, help="also fly the same drop in RocketPy and the BVP on "
+                               "scipy's solve_ivp, and write the speed ratios and the agreement "
+                               "(needs the extra: pip install 'airdrop[peers]')"),
 ):
     """Run the throughput benchmarks and write one JSON object of named figures."""
     from . import io
-    from .benchmarks import run
+    from .benchmarks import check_peers, run
 
     io.check_output_file("--out", out, (".json",))
+    if peers:
+        check_peers()  # before the minutes of the other figures
     with console.status("benchmarking ..."):
-        figures = run(quick=quick)
+        figures = run(quick=quick, peers=peers)
     io.write_text(out, json.dumps(figures, indent=2) + "\n")
     for k, v in figures.items():
         if not isinstance(v, dict):
-            console.print(f"{k}: {v:,.0f}")
+            console.print(f"{k}: {v:,.0f}" if abs(v) >= 100 else f"{k}: {v:.3g}")
     console.print(f"written to {out}")
 
 
