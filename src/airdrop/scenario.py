@@ -26,7 +26,7 @@ from .io import resolve_path
 from .policy import FixedAltitude
 from .policy_registry import NAMES as POLICY_NAMES, REGISTRY as POLICY_REGISTRY
 from .simulate import Release
-from .vehicle import Canopy, InflationModel, Vehicle, steady_descent_rate
+from .vehicle import INFLATION_MODELS, Canopy, InflationModel, Vehicle, steady_descent_rate
 from .wind import ConstantWind, GridWind, WindField, WindProfile
 
 
@@ -48,7 +48,7 @@ class InflationSpec(_Model):
     effective_porosity: float = Field(0.065, ge=0, lt=0.121, description="C_eff of Eq. (14)")
     eta: float = Field(0.1, gt=0, lt=1, description="line-stretch ratio of Eq. (13)/(15)")
     power: Literal[1, 2] = Field(1, description="1: radius law of Eq. (15); 2: Eq. (13)")
-    model: Literal["thesis", "instant"] = Field(
+    model: Literal[INFLATION_MODELS] = Field(
         "thesis", description="'thesis': the main inflates over t0, Eq. (13)-(15); 'instant': "
         "fully open at the transition (t0 = 0; the other inflation keys are then unused)")
 
