@@ -33,6 +33,12 @@ Slice modes (every ``stride`` steps, ``n_slices`` levels from the start altitude
 
 * ``MODE_NONE``: integrate only;
 * ``MODE_BOUNDS``: per chunk and level, the bounding box of samples with ``mass > 0``;
+* ``MODE_BOUNDS_ACCEPTED``: the same, but only of the samples whose descent ends within a
+  distance of their target (a BVP shot that converges: its trajectory is the final one, so no
+  separate bounds pass is needed).  The ``x_lo`` and ``y_lo`` slots then hold the targets
+  (N,) and ``inv_dx[0]`` the squared distance [m2]; a sample counts when it ends sound (not
+  diverged, inside the wind data) with ``dx * dx + dy * dy < inv_dx[0]``.  Its positions on the
+  levels are kept per block until its end is known;
 * ``MODE_BIN``: per chunk and level, histograms of probability mass and, when ``h_phi`` and
   ``h_count`` have the histograms' shape, of ``exp(log phi - phi_ref[level])`` and of the count of
   samples with positive mass on the level's bins.
@@ -52,6 +58,7 @@ NOT_DESCENDING = 4
 MODE_NONE = 0
 MODE_BOUNDS = 1
 MODE_BIN = 2
+MODE_BOUNDS_ACCEPTED = 3
 
 #: Samples integrated together by one thread.
 BLOCK = 64
@@ -124,6 +131,8 @@ def _block(p0, p1, chunk, x0, y0, vx0, vy0, vh0, cd, wind_cos, wind_sin, wind_sc
     ny = ay.shape[0]
     nh = w.shape[2]
     nsteps = (drag_coef.shape[0] - 1) // 2
+    # MODE_BOUNDS_ACCEPTED: every lane's level positions until its end is known
+    held = np.empty((n_slices if mode == MODE_BOUNDS_ACCEPTED else 0, 2, p1 - p0))
 
     def cell(axis, n, uni, o, inv, v):
         if n == 1:
@@ -191,7 +200,11 @@ def _block(p0, p1, chunk, x0, y0, vx0, vy0, vh0, cd, wind_cos, wind_sin, wind_sc
         return wn, we, wu, okx and oky
 
     def visit(level, st, m, dead):
-        if mode == MODE_BOUNDS:
+        if mode == MODE_BOUNDS_ACCEPTED:
+            for b in range(m):
+                held[level, 0, b] = st[0, b]
+                held[level, 1, b] = st[1, b]
+        elif mode == MODE_BOUNDS:
             for b in range(m):
                 if mass[p0 + b] > 0.0 and not dead[b]:
                     x = st[0, b]
@@ -349,6 +362,23 @@ def _block(p0, p1, chunk, x0, y0, vx0, vy0, vh0, cd, wind_cos, wind_sin, wind_sc
         if dead[b]:
             out[p, 6] = DIVERGED
         out[p, 7] = st[6, b]
+    if mode == MODE_BOUNDS_ACCEPTED:
+        for b in range(m):
+            p = p0 + b
+            ex = st[0, b] - x_lo[p]
+            ey = st[1, b] - y_lo[p]
+            if mass[p] > 0.0 and ok[b] and not dead[b] and ex * ex + ey * ey < inv_dx[0]:
+                for level in range(n_slices):
+                    x = held[level, 0, b]
+                    y = held[level, 1, b]
+                    if x < bounds[chunk, level, 0]:
+                        bounds[chunk, level, 0] = x
+                    if x > bounds[chunk, level, 1]:
+                        bounds[chunk, level, 1] = x
+                    if y < bounds[chunk, level, 2]:
+                        bounds[chunk, level, 2] = y
+                    if y > bounds[chunk, level, 3]:
+                        bounds[chunk, level, 3] = y
 
 
 def no_slices():
