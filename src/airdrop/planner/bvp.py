@@ -8,13 +8,20 @@ sample's desired impact point.
 first shot starts at the target and
 is corrected with the identity Jacobian, which is exact for winds that do not vary horizontally
 (the trajectory only translates: 2 shots).  Elsewhere the first shot starts from
-:func:`quasi_steady_guess`, the first correction is a Newton step with a forward-difference
-Jacobian (two extra descents), and later ones are quasi-Newton steps with that Jacobian updated
-by Broyden's rule (no extra descents).  Safeguards: a step is capped at a few times the miss; a
-quasi-Newton step that makes the miss worse is replaced by a fresh forward-difference Newton step
-from the last accepted point, and a fresh Newton step that does is halved.  All descents run
-batched through the numba kernel of :mod:`airdrop.core.descent`.  ``iterations`` counts shots, as the thesis's tables do; the
+:func:`drift_guess` (the quasi-steady drift with the vertical wind and the canopy's lag behind
+the wind, :mod:`airdrop.core.drift`), and the first correction is a quasi-Newton step with that
+march's own Jacobian (no extra descent; on smooth fields it is within about 1e-3 of the
+descent's, so the second shot usually converges); later ones are quasi-Newton steps with the
+Jacobian updated by Broyden's rule.  Safeguards: a step is capped at a few times the miss; a
+quasi-Newton step that makes the miss worse is replaced by a Newton step with a fresh
+forward-difference Jacobian (two extra descents) from the last accepted point, and a fresh Newton
+step that does is halved.  All descents run batched through the numba kernel of
+:mod:`airdrop.core.descent`.  ``iterations`` counts shots, as the thesis's tables do; the
 Jacobian's descents are counted in ``evaluations``.
+
+A sample converges on the shot that lands within ``tol_m`` of its target; that shot's trajectory
+is the one the slices bin, so :func:`solve_fast` can also take the slices' bounding boxes from
+the converging shots (``bounds_levels``) instead of a separate descent.
 """
 
 from __future__ import annotations
@@ -25,6 +32,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..atmosphere import ThesisAtmosphere
+from ..core import descent as kernel
+from ..core.drift import drift_up
+from ..core.dynamics import G0
 from ..core.wind_interp import wind_at_points
 from ..descent import descend_main
 from ..errors import InputError, positive
@@ -53,6 +63,10 @@ class BVPResult:
         Trajectory integrations in total (shots plus Jacobian).
     seconds : float
     solver : str
+    slice_bounds : ndarray (L, 4) or None
+        With ``bounds_levels`` (:func:`solve_fast`): per slice level the bounding box
+        ``(x min, x max, y min, y max)`` of the converged trajectories with positive mass [m]
+        (``+-inf`` where there are none).
     """
 
     start_xy: np.ndarray
@@ -64,6 +78,7 @@ class BVPResult:
     evaluations: int
     seconds: float
     solver: str
+    slice_bounds: np.ndarray | None = None
 
     def summary(self) -> dict:
         n = self.converged.size
@@ -108,6 +123,61 @@ def quasi_steady_guess(targets_xy, parameters: Parameters, wind, top_altitude_m:
     return np.column_stack([x, y])
 
 
+#: Altitude step of :func:`drift_guess` [m] and the offset of its derivative marches [m].
+DRIFT_STEP_M = 50.0
+DRIFT_FD_M = 1.0
+
+
+def drift_guess(targets_xy, parameters: Parameters, wind, top_altitude_m: float, vehicle=None, *,
+                atmosphere=None, step_m: float = DRIFT_STEP_M) -> tuple:
+    """Start points from the lagged quasi-steady drift, (N, 2), and their derivatives with
+    respect to the targets, (N, 2, 2) (``[n, i, j] = d start_i / d target_j``).
+
+    See :mod:`airdrop.core.drift`: the target rises in ``step_m`` steps through the sample's
+    perturbed wind at the Eq. (31) rate less the vertical wind, and the canopy's lag behind the
+    wind, ``tau = v_d (m + m_a) / (m g)`` (Eq. 12 linearized about the steady descent), shifts
+    it by ``tau`` times each wind change met; the fall speed's lag behind the steady rate
+    shortens the fall.  On the benchmark's 3D field the first shot from
+    here lands within 0.2 m (the plain drift of :func:`quasi_steady_guess`: 31 m).
+    """
+    vehicle = vehicle or Vehicle()
+    atmosphere = atmosphere or ThesisAtmosphere()
+    tgt = np.asarray(targets_xy, float)
+    h0 = positive("top_altitude_m", top_altitude_m)
+    n_up = max(1, int(np.ceil(h0 / positive("guess_step_m", step_m) - 1e-9)))
+    dh = h0 / n_up
+    h_mid = (np.arange(n_up) + 0.5) * dh
+    def unit_rate(h):
+        return np.asarray(steady_descent_rate(vehicle.main, vehicle.mass_kg, h, atmosphere, 1.0),
+                          dtype=float)
+
+    rate = np.ascontiguousarray(unit_rate(h_mid))
+    m_a = vehicle.main.apparent_mass_kg(atmosphere.density(h_mid))
+    tau = np.ascontiguousarray((vehicle.mass_kg + m_a) / (vehicle.mass_kg * G0), dtype=float)
+    lag = np.ascontiguousarray(0.5 * tau * rate * (unit_rate(h_mid + 1.0) - unit_rate(h_mid - 1.0))
+                               / 2.0)
+    grid = wind.kernel_grid()[:7] + (True,)  # clamp: a guess only needs a plausible wind
+    lane = lambda a: np.array(a, dtype=float, order="C")  # noqa: E731 - one numba signature
+    out = np.empty((tgt.shape[0], 6))
+    drift_up(lane(tgt[:, 0]), lane(tgt[:, 1]), lane(parameters.main_drag_coefficient),
+             lane(np.cos(parameters.wind_direction_offset_rad)),
+             lane(np.sin(parameters.wind_direction_offset_rad)),
+             lane(parameters.wind_magnitude_scale), float(dh), rate, tau, lag, grid,
+             float(DRIFT_FD_M), out)
+    return out[:, :2].copy(), out[:, 2:].reshape(-1, 2, 2).transpose(0, 2, 1).copy()
+
+
+def _inverse2(g):
+    """Inverses of the 2x2 matrices ``g`` (the identity where ``g`` is singular)."""
+    det = g[:, 0, 0] * g[:, 1, 1] - g[:, 0, 1] * g[:, 1, 0]
+    bad = ~(np.abs(det) > 1e-6)
+    det = np.where(bad, 1.0, det)
+    inv = np.stack([np.stack([g[:, 1, 1], -g[:, 0, 1]], axis=1),
+                    np.stack([-g[:, 1, 0], g[:, 0, 0]], axis=1)], axis=1) / det[:, None, None]
+    inv[bad] = np.eye(2)
+    return inv
+
+
 def _solve2(j, f):
     """Solve the 2x2 systems ``j x = f`` (falls back to ``x = f`` where ``j`` is singular)."""
     det = j[:, 0, 0] * j[:, 1, 1] - j[:, 0, 1] * j[:, 1, 0]
@@ -134,7 +204,8 @@ def _fd_jacobian(s, idx, base, parameters, wind, top, h, kw):
 
 def solve_fast(targets_xy, parameters: Parameters, wind, top_altitude_m: float, vehicle=None, *,
                step_m: float = 4.0, atmosphere=None, tol_m: float = 1e-3,
-               max_iterations: int = 20, fd_step_m: float = 1.0) -> BVPResult:
+               max_iterations: int = 20, fd_step_m: float = 1.0,
+               bounds_levels: tuple | None = None) -> BVPResult:
     """Solve the BVPs of all samples at once (see the module docstring).
 
     Parameters
@@ -148,6 +219,11 @@ def solve_fast(targets_xy, parameters: Parameters, wind, top_altitude_m: float, 
         z_t,max [m].
     tol_m : float
         Converged when the impact is within this distance of the target [m].
+    bounds_levels : (int, int, array_like (N,)), optional
+        ``(stride, n_slices, mass)``: also collect, on every ``stride``-th altitude step from the
+        top, ``n_slices`` levels, the bounding box of the converging shots of the samples with
+        ``mass > 0`` (``BVPResult.slice_bounds``; exact, as a separate descent of the converged
+        starts at the same ``step_m`` would give).
     """
     t0 = time.perf_counter()
     tgt = np.asarray(targets_xy, float)
@@ -155,10 +231,35 @@ def solve_fast(targets_xy, parameters: Parameters, wind, top_altitude_m: float, 
     if len(parameters) != n:
         raise InputError("parameters", len(parameters), f"must match the {n} targets")
     positive("tol_m", tol_m)
+    tol2 = float(tol_m) * float(tol_m)
     translation_invariant = wind.x_m.size == 1 and wind.y_m.size == 1
     kw = dict(vehicle=vehicle, step_m=step_m, atmosphere=atmosphere, on_outside="flag")
-    s = tgt.copy() if translation_invariant else quasi_steady_guess(
-        tgt, parameters, wind, top_altitude_m, vehicle, atmosphere=atmosphere)
+    jac = np.broadcast_to(np.eye(2), (n, 2, 2)).copy()
+    if translation_invariant:
+        s = tgt.copy()
+    else:
+        s, g = drift_guess(tgt, parameters, wind, top_altitude_m, vehicle, atmosphere=atmosphere)
+        jac = _inverse2(g)
+    bounds = None
+    if bounds_levels is not None:
+        stride, n_slices, mass = bounds_levels
+        mass = np.asarray(mass, float)
+        bounds = np.empty((kernel.NCHUNK, int(n_slices), 4))
+        bounds[..., 0::2] = np.inf
+        bounds[..., 1::2] = -np.inf
+        z1 = np.zeros(1)
+        dummy = np.zeros((1, 1, 1, 1))
+        limit = np.array([tol2])
+
+        def slices_of(idx):
+            # the converged-lanes bounds mode: targets in the x_lo / y_lo slots, tol^2 in inv_dx
+            return (kernel.MODE_BOUNDS_ACCEPTED, int(stride), int(n_slices),
+                    np.ascontiguousarray(mass[idx]), z1, z1,
+                    np.ascontiguousarray(tgt[idx, 0]), limit,
+                    np.ascontiguousarray(tgt[idx, 1]), z1, bounds, dummy, dummy, dummy)
+    else:
+        def slices_of(idx):
+            return None
     iters = np.zeros(n, dtype=np.int64)
     conv = np.zeros(n, dtype=bool)
     miss = np.full(n, np.inf)
@@ -171,7 +272,6 @@ def solve_fast(targets_xy, parameters: Parameters, wind, top_altitude_m: float, 
     err_ok = np.zeros((n, 2))
     imp_ok = np.zeros((n, 2))
     step_ok = np.zeros((n, 2))
-    jac = np.broadcast_to(np.eye(2), (n, 2, 2)).copy()
     fresh = np.zeros(n, dtype=bool)
     active = np.arange(n)
     evals = 0
@@ -189,7 +289,7 @@ def solve_fast(targets_xy, parameters: Parameters, wind, top_altitude_m: float, 
         if active.size == 0:
             break
         d = descend_main(s[active, 0], s[active, 1], top_altitude_m, wind,
-                         parameters=parameters.take(active), **kw)
+                         parameters=parameters.take(active), slices=slices_of(active), **kw)
         evals += active.size
         iters[active] += 1
         out = d.status == 2
@@ -197,7 +297,9 @@ def solve_fast(targets_xy, parameters: Parameters, wind, top_altitude_m: float, 
             left[active[out]] = True  # the start itself leaves the wind data: a real error
         err = d.impact_xy - tgt[active]
         m_new = np.where(out, np.inf, np.hypot(err[:, 0], err[:, 1]))
-        better = m_new < miss_ok[active]
+        # converged: the kernel's test of MODE_BOUNDS_ACCEPTED, term by term (NaN fails it)
+        done = (err[:, 0] * err[:, 0] + err[:, 1] * err[:, 1] < tol2) & ~out
+        better = (m_new < miss_ok[active]) | done
         if it == 1:
             better &= ~out
         acc = active[better]
@@ -214,15 +316,13 @@ def solve_fast(targets_xy, parameters: Parameters, wind, top_altitude_m: float, 
         err_ok[acc] = err[better]
         imp_ok[acc] = d.impact_xy[better]
         trace[acc] = d.liouville_integral[better]
-        conv[acc[m_new[better] < tol_m]] = True
+        conv[active[done]] = True
         if it == max_iterations:
             break
         go = acc[~conv[acc]]                      # accepted, not yet converged: next step
         worse = active[~better & (it > 1)]        # rejected: retreat towards s_ok
         if translation_invariant:
             step = err_ok[go]
-        elif it == 1:
-            step = fd_newton(go)
         else:
             step = _solve2(jac[go], err_ok[go])
         # a quasi-Newton step that made things worse is replaced by a fresh Newton step; a
@@ -245,5 +345,8 @@ def solve_fast(targets_xy, parameters: Parameters, wind, top_altitude_m: float, 
         s[halve] = s_ok[halve] - step_ok[halve]
         active = np.sort(np.concatenate([idx, halve]))
     s = np.where(np.isfinite(miss_ok)[:, None], s_ok, s)
+    if bounds is not None:
+        bounds = np.stack([bounds[..., 0].min(axis=0), bounds[..., 1].max(axis=0),
+                           bounds[..., 2].min(axis=0), bounds[..., 3].max(axis=0)], axis=1)
     return BVPResult(s, conv, iters, miss, trace, left, int(evals),
-                     time.perf_counter() - t0, "fast")
+                     time.perf_counter() - t0, "fast", bounds)
