@@ -113,7 +113,11 @@ def test_fast_bvp_3d_wind_converges():
     b = solve_fast(s.impact_xy, s.parameters, smooth_grid_wind(), 1000.0)
     assert (~b.converged).mean() < 0.001
     assert b.miss_m[b.converged].mean() < 0.01
-    assert b.iterations.mean() < 5  # measured 2.9 shots (4.9 descents with the Jacobian's)
+    # measured 2.0 shots and no Jacobian descent: the drift guess lands within centimetres and
+    # its own Jacobian makes the second shot converge (issue 18); the finite-difference one took
+    # 2.9 shots and 4.9 descents
+    assert b.iterations.mean() < 2.1
+    assert b.evaluations / len(s) < 2.2
 
 
 def _rhs_main(vehicle, wind_fn, cd):
@@ -236,9 +240,9 @@ def test_wind_grid_not_covering_names_the_sample():
 
 
 def test_nonconverged_samples_are_counted_and_excluded():
-    # two shots (the guess, one Newton step) leave most samples of a horizontally varying wind
-    # more than 1 mm off
-    r = _small_plan(wind=smooth_grid_wind(), max_iterations=2, tol_m=0.001)
+    # two shots (the drift guess, one quasi-Newton step) leave about half the samples of a
+    # horizontally varying wind more than 0.03 mm off (measured: 3 to 180 um)
+    r = _small_plan(wind=smooth_grid_wind(), max_iterations=2, tol_m=3e-5)
     bad = int((~r.bvp.converged).sum())
     assert 0 < bad < len(r.samples)
     assert r.warnings and f"{bad} of {len(r.samples)} BVPs did not converge" in r.warnings[0]
@@ -251,7 +255,7 @@ def test_nonconverged_samples_are_counted_and_excluded():
 
 
 def test_no_converged_sample_is_an_error():
-    # one shot from the quasi-steady guess misses by metres: nothing converges at 1 nm
+    # one shot from the drift guess misses by centimetres: nothing converges at 1 nm
     with pytest.raises(InputError, match="every BVP failed"):
         _small_plan(wind=smooth_grid_wind(), max_iterations=1, tol_m=1e-9)
 

@@ -5,11 +5,15 @@ N and the chunk size only, never on where or how many workers run them).  Two pa
 tasks, each mapping a chunk to its result:
 
 1. draw the chunk's samples (:meth:`~airdrop.planner.joint.SampleDesign.draw`: the numbers
-   depend on the seed and the sample indices only), solve their BVPs, and descend once more to
-   find the chunk's bounding box of every slice and its largest ``log phi`` per level;
+   depend on the seed and the sample indices only), solve their BVPs at the slices' altitude
+   step, taking the chunk's bounding box of every slice from the converging shots (no descent
+   of its own), and its largest ``log phi`` per level;
 2. with the bins laid over the combined boxes (min/max: exact in any order) and the masses
    normalized by the sum of the chunks' masses (added in chunk order), descend again and bin the
    chunk's probability into the slices.
+
+With the drift guess and its Jacobian (:func:`~airdrop.planner.bvp.solve_fast`) a sample takes
+about two shots and the binning descent: ``PlanResult.descents_per_sample`` counts them.
 
 The histograms of the chunks are added in chunk order.  Every floating-point operation is thus
 fixed by the seed, N and the chunk size: serial, multi-threaded and distributed runs give the
@@ -32,8 +36,8 @@ from ..descent import descend_main
 from .bvp import BVPResult, solve_fast
 from .joint import Draw as _Draw
 from .joint import GroundSamples, SampleDesign, sample_design
-from .slices import (SliceLevels, Slices, bin_edges, chunk_bounds, chunk_histograms,
-                     chunk_phi_reference, finish_slices, slice_levels)
+from .slices import (SliceLevels, Slices, bin_edges, chunk_histograms, chunk_phi_reference,
+                     finish_slices, slice_levels)
 
 #: Converged BVP starts re-flown by :func:`verify_starts` at a finer altitude step, and the
 #: refinement factor and the largest miss accepted there [m]: the slices are binned on tens of
@@ -117,6 +121,14 @@ class PlanResult:
     bvp: BVPResult
     seconds: dict
     warnings: list = field(default_factory=list)
+    #: Main-canopy descents integrated in all (BVP shots and Jacobians, the binning pass, the
+    #: verification re-flights).
+    descents: int = 0
+
+    @property
+    def descents_per_sample(self) -> float:
+        """Main-canopy descents per sample (:attr:`descents` / N)."""
+        return self.descents / max(len(self.samples), 1)
 
 
 @dataclass(frozen=True)
@@ -152,16 +164,16 @@ def _solve_chunk(job: _Job, span) -> _Solved:
     t0 = time.perf_counter()
     d = job.design.draw(*span)
     t1 = time.perf_counter()
+    # at the slices' step, so that the binning pass re-flies the converged shots exactly and
+    # their bounding boxes come from those shots
+    lv = job.levels
     bvp = solve_fast(d.impact_xy, d.parameters, job.wind, s.z_max_m, job.vehicle,
-                     step_m=s.step_m, atmosphere=job.atmosphere, tol_m=s.tol_m,
-                     max_iterations=s.max_iterations)
+                     step_m=lv.step_m, atmosphere=job.atmosphere, tol_m=s.tol_m,
+                     max_iterations=s.max_iterations,
+                     bounds_levels=(lv.sub, lv.n_slices, d.weight))
     t2 = time.perf_counter()
     logphi_top = np.where(bvp.converged, d.log_density - bvp.liouville_integral, -np.inf)
-    bounds = None
-    if not bvp.left_wind.any():  # else plan() reports the samples that leave the wind data
-        bounds = chunk_bounds(job.levels, bvp.start_xy, d.parameters,
-                              np.where(bvp.converged, d.weight, 0.0), job.wind,
-                              vehicle=job.vehicle, atmosphere=job.atmosphere)
+    bounds = bvp.slice_bounds
     phi_ref = chunk_phi_reference(job.levels, logphi_top, bvp.liouville_integral)
     seconds = {"discretize": t1 - t0, "bvp": t2 - t1, "slices": time.perf_counter() - t2}
     return _Solved(d.start, d.impact_xy, d.parameters, d.log_density, d.weight, bvp, bounds,
@@ -316,7 +328,7 @@ def plan(distribution: ImpactDistribution, wind, *, uncertainty: Uncertainty | N
     if not bvp.converged.any() or not np.isfinite(np.stack([c.phi_ref for c in solved])).any():
         raise InputError("planner", "no converged sample", "every BVP failed; nothing to bin")
     check = verify_starts(bvp, samples.impact_xy, samples.parameters, wind, settings.z_max_m,
-                          vehicle=vehicle, atmosphere=atmosphere, step_m=settings.step_m)
+                          vehicle=vehicle, atmosphere=atmosphere, step_m=levels.step_m)
     check_miss = float(check.max()) if check.size else 0.0
     if check_miss > VERIFY_MISS_M:
         raise InputError("planner.step_m", settings.step_m,
@@ -340,6 +352,13 @@ def plan(distribution: ImpactDistribution, wind, *, uncertainty: Uncertainty | N
                                             for x, y in zip(hist, h))
         total_mass += m
     del handles
+    # lose nothing: every converged sample's mass lies in the bins of every level
+    lost = total_mass - hist[0].sum(axis=(1, 2))
+    if np.max(np.abs(lost)) > 1e-9 * max(total_mass, 1e-300):
+        k = int(np.argmax(np.abs(lost)))
+        raise RuntimeError(f"planner: probability {lost[k]:.3g} of {total_mass:.3g} fell outside "
+                           f"the bins of the slice at {levels.altitudes_m[k]:g} m (a bounding "
+                           "box that misses a converged trajectory)")
     slices = finish_slices(levels, edges, hist, total_mass, smooth_bins=settings.smooth_bins,
                            attrs={"samples": n, "converged": int(bvp.converged.sum()),
                                   "sampling": design.method})
@@ -349,4 +368,6 @@ def plan(distribution: ImpactDistribution, wind, *, uncertainty: Uncertainty | N
                          "not_converged": int(bad.sum()),
                          "bvp_check_miss_m": check_miss,
                          "chunk_samples": int(settings.chunk_samples)})
-    return PlanResult(slices, samples, bvp, t, warnings)
+    descents = bvp.evaluations + n + min(VERIFY_SAMPLES, int(bvp.converged.sum()))
+    slices.attrs["descents_per_sample"] = descents / n
+    return PlanResult(slices, samples, bvp, t, warnings, descents)
