@@ -89,7 +89,7 @@ def test_descent_parts_give_the_same_slices_to_the_bit(monkeypatch):
     monkeypatch.setattr(desc, "LANE_STEPS_PER_CALL", 1)  # one block of 64 lanes per call
     calls = _counting(monkeypatch, dkernel, "descend_main")
     parts = plan(GAUSS, wind, settings=settings)
-    assert len(calls) > 50
+    assert len(calls) > 30  # 6 parts per chunk and pass: two BVP shots and the binning pass
     np.testing.assert_array_equal(parts.bvp.start_xy, one.bvp.start_xy)
     np.testing.assert_array_equal(parts.slices.density, one.slices.density)
     np.testing.assert_array_equal(parts.slices.x_edges_m, one.slices.x_edges_m)
