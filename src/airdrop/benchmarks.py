@@ -13,6 +13,9 @@ Figures (higher is better):
     The whole planner (N = 2,000,000, 3D grid wind, z_t 240-1,000 m, 120 x 120 bins,
     4 m slices): wall time and peak resident memory of a fresh process (``--quick``: N = 200,000,
     keys ``planner_200k_grid3d_s`` and ``planner_200k_peak_mb``).
+``planner_2m_descents_per_sample``
+    Main-canopy descents the same run integrated per sample (BVP shots and Jacobians, the
+    binning pass: :attr:`airdrop.planner.PlanResult.descents_per_sample`).
 ``planner_2m_dask2_s``, ``planner_2m_local_s``, ``planner_2m_dask2_overhead_pct``
     The same planner run on a 2-worker Dask ``LocalCluster`` (one thread per worker, loopback)
     and, in the same process just before, on the default single-machine path (numba threads on
@@ -158,6 +161,7 @@ r = plan(dist, wind, settings=PlannerSettings(samples=n, bins=(120, 120)))
 wall = time.perf_counter() - t
 peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 print(json.dumps({"wall_s": wall, "peak_mb": peak, "bvp_s": r.seconds["bvp"],
+                  "descents_per_sample": r.descents_per_sample,
                   "not_converged": int((~r.bvp.converged).sum()),
                   "mean_iterations": float(r.bvp.iterations.mean())}))
 """
@@ -226,6 +230,7 @@ def _planner_figures(quick: bool) -> dict:
     solve_scipy(s.impact_xy, s.parameters, wind, 1000.0)
     base = len(s) / (time.perf_counter() - t)
     return {f"planner_{tag}_grid3d_s": fig["wall_s"], f"planner_{tag}_peak_mb": fig["peak_mb"],
+            f"planner_{tag}_descents_per_sample": fig["descents_per_sample"],
             "bvp_per_s": n / fig["bvp_s"], "bvp_scipy_baseline_per_s": base,
             "bvp_speedup": n / fig["bvp_s"] / base,
             "planner_not_converged": fig["not_converged"],

@@ -87,7 +87,8 @@ def test_chunk_size_changes_only_the_last_bits():
 
 @pytest.mark.parametrize("estimator", ["mass", "thesis"])
 def test_dask_slices_identical_to_serial(cluster, estimator):
-    s = settings(estimator=estimator)
+    # at 1 um the drift guess's Jacobian step (2 shots) is not enough: Broyden shots follow
+    s = settings(estimator=estimator, tol_m=1e-6)
     serial = plan(DIST, GRID, settings=s)
     distributed = plan(DIST, GRID, settings=s, executor=cluster)
     _same_plan(serial, distributed)

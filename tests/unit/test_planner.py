@@ -271,3 +271,77 @@ def test_fast_bvp_strong_3d_field_beats_the_thesis_mssm():
     b = solve_fast(s.impact_xy, s.parameters, analytic_field(), 1000.0)
     assert (~b.converged).mean() < 0.001
     assert b.miss_m[b.converged].mean() < 0.01
+
+
+# -- issue 18: fewer descents per sample ----------------------------------------------------------
+def test_bounds_from_the_converging_shots_equal_a_bounds_pass():
+    """The slice bounds collected on the converging BVP shots (kernel MODE_BOUNDS_ACCEPTED) are
+    those of a separate bounds descent of the converged starts, to the bit; samples that do not
+    converge (two shots at 0.03 mm leave about half) and zero-mass samples are left out."""
+    from airdrop.planner.slices import chunk_bounds, slice_levels
+
+    s = discretize(GAUSS, airdrop.Uncertainty(), 3000, method="random", seed=7)
+    wind = smooth_grid_wind()
+    lv = slice_levels(800.0, 240.0, bins=(40, 40))
+    mass = np.where(np.arange(len(s)) % 7 == 0, 0.0, s.mass)
+    for kw in ({}, {"max_iterations": 2, "tol_m": 3e-5}):
+        b = solve_fast(s.impact_xy, s.parameters, wind, 800.0, step_m=lv.step_m,
+                       bounds_levels=(lv.sub, lv.n_slices, mass), **kw)
+        assert b.converged.any()
+        ref = chunk_bounds(lv, b.start_xy, s.parameters, np.where(b.converged, mass, 0.0), wind)
+        np.testing.assert_array_equal(b.slice_bounds, ref)
+    assert 0 < (~b.converged).sum() < len(s)
+
+
+def test_drift_guess_lands_close_and_its_jacobian_is_the_descents():
+    """The lagged drift guess against full RK4 descents: its first shot lands within 0.3 m on a
+    3D field (the plain quasi-steady drift misses by metres) and its own derivative inverts the
+    forward-difference Jacobian of the descents to 5e-3 (which makes the second shot converge)."""
+    from airdrop.planner.bvp import _fd_jacobian, drift_guess, quasi_steady_guess
+
+    s = discretize(GAUSS, airdrop.Uncertainty(), 400, method="random", seed=8)
+    wind = smooth_grid_wind()
+    start, g = drift_guess(s.impact_xy, s.parameters, wind, 1000.0)
+    d = airdrop.descend_main(start[:, 0], start[:, 1], 1000.0, wind, parameters=s.parameters)
+    miss = np.hypot(*(d.impact_xy - s.impact_xy).T)
+    assert miss.max() < 0.3
+    plain = quasi_steady_guess(s.impact_xy, s.parameters, wind, 1000.0)
+    d0 = airdrop.descend_main(plain[:, 0], plain[:, 1], 1000.0, wind, parameters=s.parameters)
+    assert np.median(np.hypot(*(d0.impact_xy - s.impact_xy).T)) > 10 * np.median(miss)
+    j = _fd_jacobian(start, np.arange(len(s)), d.impact_xy, s.parameters, wind, 1000.0, 1.0,
+                     dict(step_m=4.0, on_outside="flag"))
+    assert np.abs(j - np.eye(2)).max() > 0.01     # the field does shear the flow
+    np.testing.assert_allclose(g @ j, np.broadcast_to(np.eye(2), j.shape), atol=5e-3)
+
+
+def test_plan_counts_its_descents_and_loses_no_sample(monkeypatch):
+    """Two shots and the binning pass per sample on a 3D field (issue 18: <= 3; before: 2.6
+    shots, 2 Jacobian descents, a bounds and a binning pass), the same slices on 1 and 2 numba
+    threads, and a bounding box that misses a trajectory is an error, not a lost sample."""
+    r = _small_plan(wind=smooth_grid_wind())
+    n = len(r.samples)
+    assert r.bvp.converged.all() and r.bvp.miss_m.max() < 1e-3
+    assert r.descents == r.bvp.evaluations + n
+    assert r.descents_per_sample == pytest.approx(r.slices.attrs["descents_per_sample"])
+    assert r.descents_per_sample <= 3.0
+    threads = numba.get_num_threads()
+    try:
+        numba.set_num_threads(1)
+        one = _small_plan(wind=smooth_grid_wind())
+    finally:
+        numba.set_num_threads(threads)
+    np.testing.assert_array_equal(one.slices.density, r.slices.density)
+    np.testing.assert_array_equal(one.slices.x_edges_m, r.slices.x_edges_m)
+
+    import airdrop.planner.pipeline as pipeline
+
+    real = pipeline.bin_edges
+
+    def shrunk(levels, bounds):
+        b = bounds.copy()
+        b[5, 1] = 0.5 * (b[5, 0] + b[5, 1])   # one slice's north edge halfway in
+        return real(levels, b)
+
+    monkeypatch.setattr(pipeline, "bin_edges", shrunk)
+    with pytest.raises(RuntimeError, match="fell outside the bins of the slice at 780 m"):
+        _small_plan(wind=smooth_grid_wind())

@@ -121,8 +121,9 @@ class PlanResult:
     bvp: BVPResult
     seconds: dict
     warnings: list = field(default_factory=list)
-    #: Main-canopy descents integrated in all (BVP shots and Jacobians, the binning pass, the
-    #: verification re-flights).
+    #: Main-canopy descents integrated for the samples: BVP shots and Jacobians and the binning
+    #: pass (the :data:`VERIFY_SAMPLES` re-flights of :func:`verify_starts`, a fixed check at a
+    #: finer step, are not counted).
     descents: int = 0
 
     @property
@@ -368,6 +369,6 @@ def plan(distribution: ImpactDistribution, wind, *, uncertainty: Uncertainty | N
                          "not_converged": int(bad.sum()),
                          "bvp_check_miss_m": check_miss,
                          "chunk_samples": int(settings.chunk_samples)})
-    descents = bvp.evaluations + n + min(VERIFY_SAMPLES, int(bvp.converged.sum()))
+    descents = bvp.evaluations + n           # the BVPs' descents and the binning pass
     slices.attrs["descents_per_sample"] = descents / n
     return PlanResult(slices, samples, bvp, t, warnings, descents)
