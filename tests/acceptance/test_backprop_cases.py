@@ -29,8 +29,12 @@ def jet_wind():
 
 def validate(distribution, estimator="mass", n=100_000, n_val=20_000):
     wind = jet_wind()
+    # 2 m steps: the jet's 1 mm edges are discontinuities, and a 4 m RK4 step across one lands
+    # up to ~1.5 m off (0.8 % of the BVP starts re-flown at 0.5 m miss by more than the
+    # planner's 1 m check, with the solver of before issue 18 as with today's: which of them
+    # the check's 64 samples hit was luck)
     settings = PlannerSettings(samples=n, z_max_m=700.0, z_min_m=600.0, bins=(60, 60),
-                               estimator=estimator, seed=1)
+                               estimator=estimator, seed=1, step_m=2.0)
     r = plan(distribution, wind, settings=settings)
     rng = np.random.default_rng(7)
     start = r.slices.sample_positions(700.0, n_val, rng)
