@@ -9,7 +9,8 @@ steady descent (``1 / (k C_d |V|)`` with ``k C_d V^2 = m g / (m + m_a)``), so a 
 met on the way down shifts the impact by ``-tau dW``: the step adds ``tau (W_below - W_above)``
 to the start point.  The fall speed lags the same way (time ``tau / 2``, Eq. 12's eigenvalue
 along the velocity) behind the steady rate, which falls as the air thickens: the canopy falls
-faster than the local rate by ``tau / 2`` times the rate's change per second.  Each step is a midpoint (predictor-corrector) step in position.
+faster than the local rate by ``tau / 2`` times the rate's change per second.  Each step is a
+midpoint (predictor-corrector) step in position.
 
 The same march from ``(x + d, y)`` and ``(x, y + d)`` gives the forward-difference derivative of
 the start point with respect to the target: the inverse of the Jacobian of the impact with

@@ -137,8 +137,8 @@ def drift_guess(targets_xy, parameters: Parameters, wind, top_altitude_m: float,
     perturbed wind at the Eq. (31) rate less the vertical wind, and the canopy's lag behind the
     wind, ``tau = v_d (m + m_a) / (m g)`` (Eq. 12 linearized about the steady descent), shifts
     it by ``tau`` times each wind change met; the fall speed's lag behind the steady rate
-    shortens the fall.  On the benchmark's 3D field the first shot from
-    here lands within 0.2 m (the plain drift of :func:`quasi_steady_guess`: 31 m).
+    shortens the fall.  On the benchmark's 3D field the first shot from here lands within
+    0.2 m (from the plain drift of :func:`quasi_steady_guess`: up to 31 m).
     """
     vehicle = vehicle or Vehicle()
     atmosphere = atmosphere or ThesisAtmosphere()
@@ -147,15 +147,16 @@ def drift_guess(targets_xy, parameters: Parameters, wind, top_altitude_m: float,
     n_up = max(1, int(np.ceil(h0 / positive("guess_step_m", step_m) - 1e-9)))
     dh = h0 / n_up
     h_mid = (np.arange(n_up) + 0.5) * dh
-    def unit_rate(h):
+
+    def unit_rate(h):            # Eq. (31) for C_d = 1 [m s-1]
         return np.asarray(steady_descent_rate(vehicle.main, vehicle.mass_kg, h, atmosphere, 1.0),
                           dtype=float)
 
     rate = np.ascontiguousarray(unit_rate(h_mid))
     m_a = vehicle.main.apparent_mass_kg(atmosphere.density(h_mid))
     tau = np.ascontiguousarray((vehicle.mass_kg + m_a) / (vehicle.mass_kg * G0), dtype=float)
-    lag = np.ascontiguousarray(0.5 * tau * rate * (unit_rate(h_mid + 1.0) - unit_rate(h_mid - 1.0))
-                               / 2.0)
+    d_rate = (unit_rate(h_mid + 1.0) - unit_rate(h_mid - 1.0)) / 2.0     # per metre
+    lag = np.ascontiguousarray(0.5 * tau * rate * d_rate)
     grid = wind.kernel_grid()[:7] + (True,)  # clamp: a guess only needs a plausible wind
     lane = lambda a: np.array(a, dtype=float, order="C")  # noqa: E731 - one numba signature
     out = np.empty((tgt.shape[0], 6))
