@@ -15,6 +15,7 @@ import xarray as xr
 from .atmosphere import Atmosphere, ThesisAtmosphere
 from .core import drop as kernel
 from .errors import InputError, finite_array, in_range, positive
+from .model import DropModel
 from .policy import TransitionPolicy
 from .uncertainty import Parameters
 from .vehicle import Vehicle, steady_descent_rate
@@ -110,7 +111,8 @@ def simulate(release: Release, policy: TransitionPolicy, wind: WindField,
              atmosphere: Atmosphere | None = None, time_step_s: float = 0.1,
              sensor_rate_hz: float = 10.0, max_time_s: float | None = None,
              record_history: bool = False) -> DropResult:
-    """Simulate a batch of complete HALO drops.
+    """Simulate a batch of complete HALO drops (:func:`fly` with the model built from the
+    keyword arguments).
 
     Parameters
     ----------
@@ -139,15 +141,29 @@ def simulate(release: Release, policy: TransitionPolicy, wind: WindField,
     -------
     DropResult
     """
-    vehicle = vehicle or Vehicle()
-    atmosphere = atmosphere or ThesisAtmosphere()
-    dt = positive("simulation.time_step_s", time_step_s)
-    rate = positive("simulation.sensor_rate_hz", sensor_rate_hz)
-    sps = (1.0 / rate) / dt
-    if abs(sps - round(sps)) > 1e-9 or round(sps) < 1:
-        raise InputError("simulation.sensor_rate_hz", sensor_rate_hz,
-                         f"its period must be a whole number of time steps ({dt:g} s)")
-    sps = int(round(sps))
+    model = DropModel(vehicle, atmosphere, time_step_s, sensor_rate_hz)
+    return fly(release, policy, wind, model, parameters, max_time_s=max_time_s,
+               record_history=record_history)
+
+
+def fly(release: Release, policy: TransitionPolicy, wind: WindField, model: DropModel,
+        parameters: Parameters | None = None, *, max_time_s: float | None = None,
+        record_history: bool = False) -> DropResult:
+    """Simulate a batch of complete HALO drops with the settings of ``model``.
+
+    Parameters
+    ----------
+    release, policy, wind, parameters, max_time_s, record_history
+        As for :func:`simulate`.
+    model : DropModel
+        Vehicle, atmosphere, time step and sensor rate.
+
+    Returns
+    -------
+    DropResult
+    """
+    vehicle, atmosphere = model.vehicle, model.atmosphere
+    dt, rate, sps = model.time_step_s, model.sensor_rate_hz, model.steps_per_update
     n = release.size()
     if parameters is None:
         parameters = Parameters.nominal(vehicle.main.drag_coefficient, n)

@@ -1,6 +1,8 @@
-"""A scenario's closed-loop Monte Carlo study, end to end (thesis Chapter 5).
+"""What a scenario runs, end to end: its simulation, its plan and its Monte Carlo study.
 
-:func:`run_study` turns a :class:`~airdrop.scenario.Scenario` into the comparison the thesis
+:mod:`airdrop.scenario` is the schema only; this module puts its sections together.
+:func:`simulate_scenario` flies ``[release]`` with the fixed ``[transition]``,
+:func:`plan_scenario` runs the planner on ``[planner]``, and :func:`run_study` turns a :class:`~airdrop.scenario.Scenario` into the comparison the thesis
 makes: slices planned (or read) for the desired distribution, the onboard optimizer built on
 them, a release box centred on the CARP, and every policy of ``[montecarlo] policies`` flown on
 the same seeded draws.  ``airdrop montecarlo`` is a thin shell over it; the figures and files
@@ -16,13 +18,18 @@ from pathlib import Path
 import numpy as np
 
 from .defaults import THESIS_Z_INF_M
+from .distributions import ImpactDistribution, Raster, Region
 from .errors import InputError
+from .model import DropModel
 from .montecarlo import CampaignResult, CampaignSpec, run_campaign
 from .onboard import DrogueParams, OnboardConfig, SliceTable, WindColumn
-from .planner import carp, inflation_equivalent, line_of_control, open_slices, peak_of, plan
+from .planner import (PlannerSettings, calibrate_inflation, carp, line_of_control, open_slices,
+                      peak_of, plan)
 from .policy_registry import PolicyContext, build_policies, check_names, slices_needed
-from .scenario import Scenario, WindErrorSpec, resolve_path
-from .uncertainty import Uncertainty
+from .policy import FixedAltitude
+from .scenario import CostmapComponentSpec, RasterSpec, Scenario, WindErrorSpec, resolve_path
+from .simulate import Release, fly
+from .uncertainty import Parameters, Uncertainty
 
 
 @dataclass
@@ -55,6 +62,8 @@ class MonteCarloStudy:
         inflation_equivalent` unless the scenario sets them).
     wind, vehicle, atmosphere
         The built objects the campaign flew in.
+    model : DropModel
+        Vehicle, atmosphere, time step, sensor rate and the calibrated inflation compensation.
     seconds : dict
         Wall time per stage [s].
     warnings : list of str
@@ -81,6 +90,7 @@ class MonteCarloStudy:
     seconds: dict = field(default_factory=dict)
     warnings: list = field(default_factory=list)
     policy_context: object = None
+    model: DropModel | None = None
 
 
 def _column(wind, x, y) -> WindColumn:
@@ -122,19 +132,17 @@ def run_study(sc: Scenario, base: Path | None = None, *, progress=None,
     mc, ob, ps = sc.montecarlo, sc.onboard, sc.planner
     t0 = time.perf_counter()
     seconds, warnings = {}, []
-    vehicle = sc.vehicle.build()
     wind = sc.wind.build(base)
-    atmosphere = sc.atmosphere.build(wind)  # density above the wind file's ground if it has one
-    uncertainty = sc.uncertainty.build(vehicle.main.drag_coefficient)
-    distribution = sc.build_distribution(base)
-    window = dict(z_min_m=ps.z_min_m, z_max_m=ps.z_max_m)
-
     say("calibrating the inflation compensation")
     # the calibrating drop deploys where a mid-window transition deploys: z_t + the thesis's z_inf
-    z_inf, t_inf = inflation_equivalent(vehicle, 0.5 * (ps.z_min_m + ps.z_max_m) + THESIS_Z_INF_M,
-                                        atmosphere=atmosphere, z_inf_m=ob.z_inf_m)
-    if ob.inflation_time_s is not None:
-        t_inf = ob.inflation_time_s
+    model = calibrate_inflation(drop_model(sc, wind),
+                                0.5 * (ps.z_min_m + ps.z_max_m) + THESIS_Z_INF_M,
+                                z_inf_m=ob.z_inf_m, inflation_time_s=ob.inflation_time_s)
+    vehicle, atmosphere = model.vehicle, model.atmosphere
+    z_inf, t_inf = model.z_inf_m, model.inflation_time_s
+    uncertainty = sc.uncertainty.build(vehicle.main.drag_coefficient)
+    distribution = build_distribution(sc, base)
+    window = dict(z_min_m=ps.z_min_m, z_max_m=ps.z_max_m)
     if sc.release.altitude_m <= ps.z_max_m + z_inf:
         raise InputError("release.altitude_m", sc.release.altitude_m,
                          f"must be above planner.z_max_m + z_inf ({ps.z_max_m + z_inf:.0f} m) "
@@ -164,8 +172,8 @@ def run_study(sc: Scenario, base: Path | None = None, *, progress=None,
             say("reading the slices")
             slices["optimized"] = open_slices(resolve_path(ob.slices, base))
         else:
-            result = sc.plan(base, progress=lambda stage: say(f"planning: {stage}"),
-                             executor=executor)
+            result = plan_scenario(sc, base, progress=lambda stage: say(f"planning: {stage}"),
+                                   executor=executor)
             warnings += result.warnings
             slices["optimized"] = result.slices
         seconds["plan"] = time.perf_counter() - t1
@@ -174,7 +182,7 @@ def run_study(sc: Scenario, base: Path | None = None, *, progress=None,
         t1 = time.perf_counter()
         result = plan(distribution, wind,
                       uncertainty=Uncertainty.none(vehicle.main.drag_coefficient),
-                      vehicle=vehicle, atmosphere=atmosphere, settings=sc.planner_settings(),
+                      vehicle=vehicle, atmosphere=atmosphere, settings=planner_settings(sc),
                       progress=lambda stage: say(f"planning without uncertainty: {stage}"),
                       executor=executor)
         warnings += result.warnings
@@ -188,7 +196,7 @@ def run_study(sc: Scenario, base: Path | None = None, *, progress=None,
         inflation_time_s=t_inf, selection=ob.selection, default_altitude_m=ob.default_altitude_m,
         candidate_step_m=ob.candidate_step_m, hysteresis=ob.hysteresis,
         smoothing_m=ob.smoothing_m, refine_m=ob.refine_m, predictor=ob.predictor, seed=mc.seed,
-        update_interval_s=1.0 / sc.transition.sensor_rate_hz, ground_elevation_m=ground)
+        update_interval_s=model.update_interval_s, ground_elevation_m=ground)
         for name, s in slices.items()}
 
     wind_error = mc.wind_error.build() if mc.wind_error is not None else None
@@ -202,19 +210,25 @@ def run_study(sc: Scenario, base: Path | None = None, *, progress=None,
     say("flying", 0, mc.runs * len(policies))
     t1 = time.perf_counter()
     campaign: CampaignResult = run_campaign(
-        policies, wind, spec, target_xy=target, vehicle=vehicle, uncertainty=uncertainty,
-        atmosphere=atmosphere, exclusions=distribution.exclusions, regions=regions or None,
+        policies, wind, spec, target_xy=target, model=model, uncertainty=uncertainty,
+        exclusions=distribution.exclusions, regions=regions or None,
         roads=roads or None, workers=mc.workers, executor=executor,
-        progress=lambda done, total: say("flying", done, total),
-        time_step_s=sc.simulation.time_step_s, sensor_rate_hz=sc.transition.sensor_rate_hz,
-        wind_error=wind_error)
+        progress=lambda done, total: say("flying", done, total), wind_error=wind_error)
     seconds["campaign"] = time.perf_counter() - t1
     seconds["total"] = time.perf_counter() - t0
     for name, ws in campaign.warnings.items():
         warnings += [f"{name}: {w}" for w in ws]
     return MonteCarloStudy(sc, campaign, target, centre, found, loc, distribution, regions,
                            roads, slices, configs, z_inf, t_inf, wind, vehicle, atmosphere,
-                           seconds, warnings, context)
+                           seconds, warnings, context, model)
+
+
+def drop_model(sc: Scenario, wind) -> DropModel:
+    """The scenario's drop model: its vehicle, the atmosphere over ``wind``'s ground (density
+    above the wind file's ground if it has one), ``[simulation] time_step_s`` and ``[transition]
+    sensor_rate_hz``."""
+    return DropModel(sc.vehicle.build(), sc.atmosphere.build(wind), sc.simulation.time_step_s,
+                     sc.transition.sensor_rate_hz)
 
 
 def campaign_spec(sc: Scenario, centre) -> CampaignSpec:
@@ -235,10 +249,9 @@ def fly_on_study_draws(study: MonteCarloStudy, policies: dict, *, workers=None,
     mc = sc.montecarlo
     return run_campaign(
         policies, study.wind, campaign_spec(sc, study.release_centre_xy_m),
-        target_xy=study.target_xy_m, vehicle=study.vehicle,
+        target_xy=study.target_xy_m, model=study.model,
         uncertainty=sc.uncertainty.build(study.vehicle.main.drag_coefficient),
-        atmosphere=study.atmosphere, ci=ci, workers=mc.workers if workers is None else workers,
-        time_step_s=sc.simulation.time_step_s, sensor_rate_hz=sc.transition.sensor_rate_hz,
+        ci=ci, workers=mc.workers if workers is None else workers,
         wind_error=mc.wind_error.build() if mc.wind_error is not None else None)
 
 
@@ -257,3 +270,100 @@ def montecarlo_overrides(spec, policies=None, wind_error=None) -> dict:
         base = spec.wind_error or WindErrorSpec()
         out["wind_error"] = base.model_copy(update={"model": wind_error})
     return out
+
+
+def simulate_scenario(sc: Scenario, base: Path | None = None, record_history: bool = False):
+    """Build everything and fly the scenario's drops with its fixed ``[transition]`` altitude
+    (:func:`airdrop.simulate.fly`); the impacts carry the scenario's TOML."""
+    base = Path(".") if base is None else base
+    wind = sc.wind.build(base, sc.release.altitude_m)
+    model = drop_model(sc, wind)
+    result = fly(_release(sc), FixedAltitude(sc.transition.altitude_m), wind, model,
+                 _parameters(sc, model.vehicle), max_time_s=sc.simulation.max_time_s,
+                 record_history=record_history)
+    result.impacts.attrs["scenario"] = sc.to_toml()
+    result.impacts.attrs["scenario_name"] = sc.name
+    return result
+
+
+def _release(sc: Scenario) -> Release:
+    """``[release]``, spread over ``[simulation] runs`` from the simulation's seed."""
+    r, n = sc.release, sc.simulation.runs
+    if n > 1 and any(r.spread_m):
+        rng = np.random.default_rng(np.random.SeedSequence(sc.simulation.seed).spawn(2)[1])
+        x = r.x_m + rng.uniform(-1, 1, n) * r.spread_m[0]
+        y = r.y_m + rng.uniform(-1, 1, n) * r.spread_m[1]
+        return Release(x, y, r.altitude_m, r.velocity_ms)
+    return Release(r.x_m, r.y_m, r.altitude_m, r.velocity_ms)
+
+
+def _parameters(sc: Scenario, vehicle) -> Parameters:
+    """The runs' parameters: nominal, or drawn from ``[uncertainty]`` with the seed."""
+    n = sc.simulation.runs
+    if not sc.simulation.perturb:
+        return Parameters.nominal(vehicle.main.drag_coefficient, n)
+    seed = np.random.SeedSequence(sc.simulation.seed).spawn(2)[0]
+    return sc.uncertainty.build(vehicle.main.drag_coefficient).sample(n, seed)
+
+
+def plan_scenario(sc: Scenario, base: Path | None = None, progress=None, executor=None):
+    """Build everything and run the offline planner (:func:`airdrop.planner.plan`;
+    ``executor``: where its chunks run, e.g. :class:`airdrop.cluster.DaskExecutor`); the slices
+    carry the scenario's TOML."""
+    base = Path(".") if base is None else base
+    vehicle = sc.vehicle.build()
+    wind = sc.wind.build(base)
+    result = plan(build_distribution(sc, base), wind,
+                  uncertainty=sc.uncertainty.build(vehicle.main.drag_coefficient),
+                  vehicle=vehicle, atmosphere=sc.atmosphere.build(wind),
+                  settings=planner_settings(sc), progress=progress, executor=executor)
+    result.slices.attrs["scenario"] = sc.to_toml()
+    result.slices.attrs["scenario_name"] = sc.name
+    return result
+
+
+def planner_settings(sc: Scenario) -> PlannerSettings:
+    """The ``[planner]`` section, with ``[simulation] seed``, as PlannerSettings."""
+    ps = sc.planner
+    return PlannerSettings(ps.samples, ps.sampling, ps.z_min_m, ps.z_max_m, ps.resolution_m,
+                           ps.bins, ps.estimator, ps.step_m, ps.tol_m, ps.smooth_bins,
+                           sc.simulation.seed)
+
+
+def build_distribution(sc: Scenario, base: Path | None = None) -> ImpactDistribution:
+    """The desired impact distribution of ``[planner.distribution]``: cost-map components
+    computed from ``[costmap]`` in the frame of ``[site]``, whose exclusion polygons join the
+    section's ``exclusions``."""
+    base = Path(".") if base is None else base
+    spec, s = sc.planner.distribution, sc.site
+    site = ((s.latitude_deg, s.longitude_deg)
+            if s.latitude_deg is not None and s.longitude_deg is not None else None)
+    comps, excl = [], [r.build() for r in spec.exclusions]
+    for c in spec.components:
+        if isinstance(c, CostmapComponentSpec):
+            raster, cm = costmap_raster(c, base, sc.costmap, site)
+            comps.append(raster)
+            excl += [Region(r) for r in cm.exclusion_rings()]
+        else:
+            comps.append(c.build(base) if isinstance(c, RasterSpec) else c.build())
+    return ImpactDistribution(comps, [c.weight for c in spec.components], excl, spec.purpose)
+
+
+def costmap_raster(component: CostmapComponentSpec, base: Path, costmap=None, site=None):
+    """A cost-map component as ``(Raster, CostMap)`` (values as density): read from its
+    ``file`` or computed from the scenario's ``[costmap]`` section in the frame of ``site``
+    (``(lat, lon)``), whose origin it must share."""
+    from .costmap import compute_costmap, read_costmap
+
+    if component.file is not None:
+        cm = read_costmap(resolve_path(component.file, base))
+    elif costmap is None:
+        raise InputError("planner.distribution.components", "costmap",
+                         "kind = 'costmap' without file needs a [costmap] section")
+    else:
+        cm = compute_costmap(costmap, base, origin=site if costmap.origin is None else None)
+    if site is not None and max(abs(cm.origin[0] - site[0]),
+                                abs(cm.origin[1] - site[1])) > 1e-9:
+        raise InputError("costmap.origin", list(cm.origin), f"must equal [site] "
+                         f"{list(site)} (or be left out): one frame for map and drop")
+    return Raster(cm.x, cm.y, cm.values), cm

@@ -14,6 +14,7 @@ import airdrop
 from airdrop.cluster import DaskExecutor, executor_from_options
 from airdrop.distributions import Gaussian, ImpactDistribution
 from airdrop.errors import positive
+from airdrop.model import DropModel
 from airdrop.montecarlo import CampaignSpec, run_campaign
 from airdrop.onboard import OnboardConfig, OnboardPolicy, SliceTable, WindColumn
 from airdrop.planner import PlannerSettings, discretize, plan
@@ -109,8 +110,8 @@ def _campaign(policies, **kw):
     spec = CampaignSpec(runs=12, seed=5, release_xy_m=(0.0, TARGET[1] - 600.0),
                         release_half_width_m=(0.0, 170.0), release_altitude_m=2000.0,
                         perturb=("main_drag_coefficient", "wind_magnitude_scale"))
-    return run_campaign(policies, WIND, spec, target_xy=TARGET, chunk_runs=6, sensor_rate_hz=2.0,
-                        **kw)
+    return run_campaign(policies, WIND, spec, target_xy=TARGET, chunk_runs=6,
+                        model=DropModel(sensor_rate_hz=2.0), **kw)
 
 
 def _same_campaign(a, b):

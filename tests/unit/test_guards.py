@@ -134,7 +134,7 @@ def test_runaway_threshold_is_far_above_any_real_speed():
 def test_campaign_metrics_leave_out_runs_without_impact(monkeypatch):
     import airdrop.montecarlo.campaign as camp
 
-    real = camp.simulate
+    real = camp.fly
 
     def one_lost(*a, **k):
         r = real(*a, **k)
@@ -143,7 +143,7 @@ def test_campaign_metrics_leave_out_runs_without_impact(monkeypatch):
         r.impacts["status"][0] = DIVERGED
         return r
 
-    monkeypatch.setattr(camp, "simulate", one_lost)
+    monkeypatch.setattr(camp, "fly", one_lost)
     spec = camp.CampaignSpec(runs=6, seed=1, release_altitude_m=1500.0)
     res = camp.run_campaign({"fixed": ad.FixedAltitude(600.0)}, ad.ConstantWind((0.0, 3.0, 0.0)),
                             spec, target_xy=(0.0, 0.0), ci=False)

@@ -128,7 +128,7 @@ def test_stop_pool_does_not_wait_for_the_queued_tasks():
     import time
     from concurrent.futures import ProcessPoolExecutor
 
-    from airdrop.montecarlo.campaign import ignore_interrupts, stop_pool
+    from airdrop.executors import ignore_interrupts, stop_pool
 
     t0 = time.perf_counter()
     with pytest.raises(KeyboardInterrupt):

@@ -6,30 +6,27 @@ uncertain parameters (Appendix B laws; parameters left out of ``perturb`` stay n
 policy flies the same releases with the same parameters.
 
 The runs are cut into fixed chunks (:data:`CHUNK_RUNS`), each flown by a fresh copy of the policy
-in one batched :func:`airdrop.simulate` call, serially, in worker processes of this machine
-(``spawn``, one numba thread each) or as tasks of an executor (e.g. a Dask cluster,
-:class:`airdrop.cluster.DaskExecutor`).  The chunks do not depend on the number of workers and
-the simulator gives the same numbers however many threads run it, so serial, multi-core and
-distributed campaigns agree exactly.
+in one batched :func:`airdrop.simulate.fly` call, on any executor of :mod:`airdrop.executors`:
+serially, in worker processes of this machine (``spawn``, one numba thread each) or as tasks of
+a Dask cluster (:class:`airdrop.cluster.DaskExecutor`).  The chunks do not depend on the number
+of workers and the simulator gives the same numbers however many threads run it, so serial,
+multi-core and distributed campaigns agree exactly.
 """
 
 from __future__ import annotations
 
 import copy
-import inspect
-import multiprocessing
-import os
 import time
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 
 import numpy as np
 import xarray as xr
 
 from ..errors import InputError, positive
-from ..simulate import Release, simulate
+from ..executors import default_workers, ignore_interrupts, local_executor, stop_pool  # noqa: F401
+from ..model import DropModel
+from ..simulate import Release, fly
 from ..uncertainty import Parameters, Uncertainty, normal
-from ..vehicle import Vehicle
 from .metrics import impact_metrics
 
 PARAMETERS = ("main_drag_coefficient", "wind_magnitude_scale", "wind_direction_offset_rad")
@@ -124,18 +121,32 @@ class _RunNumbers:
         return self.policy.transition_altitude(time_s, state, index)
 
 
-def _fly(policy, wind, vehicle, atmosphere, release: Release, params: Parameters, rows,
-         sim_kw, wind_error=None, seed=0):
-    """Fly runs ``rows`` (consecutive) of the campaign with a fresh copy of ``policy`` (a
-    worker's task).  With an active ``wind_error`` model each drop flies its own truth wind
-    (:mod:`.wind_error`: banded grid, policies see the true coordinates)."""
+@dataclass(frozen=True)
+class _Flight:
+    """What every task of a campaign needs (shipped once to each worker): the policies by name,
+    the wind, the drop model, the campaign's draws, the truth-wind model and the seed."""
+
+    policies: dict
+    wind: object
+    model: DropModel
+    release: Release
+    parameters: Parameters
+    wind_error: object = None
+    seed: int = 0
+
+
+def _fly(job: _Flight, policy, rows):
+    """Fly runs ``rows`` (consecutive) of the campaign with ``policy`` (a fresh copy).  With an
+    active ``wind_error`` model each drop flies its own truth wind (:mod:`.wind_error`: banded
+    grid, policies see the true coordinates)."""
     if hasattr(policy, "reset"):
         policy.reset()
-    sub = Release(release.x_m[rows], release.y_m[rows], release.altitude_m)
-    p = params.take(rows)
+    sub = Release(job.release.x_m[rows], job.release.y_m[rows], job.release.altitude_m)
+    p = job.parameters.take(rows)
     pol = _RunNumbers(policy, rows[0])
+    wind_error = job.wind_error
     if wind_error is None or not wind_error.active:
-        r = simulate(sub, pol, wind, vehicle, p, atmosphere=atmosphere, **sim_kw)
+        r = fly(sub, pol, job.wind, job.model, p)
         return r.impacts, list(r.warnings) + list(getattr(policy, "warnings", []))
     from .wind_error import BandedPolicy, band_offsets, banded_wind
 
@@ -143,14 +154,14 @@ def _fly(policy, wind, vehicle, atmosphere, release: Release, params: Parameters
     top = float(np.max(sub.altitude_m))
     scale = p.wind_magnitude_scale if wind_error.on_top_of_uniform else np.ones(n)
     offset = p.wind_direction_offset_rad if wind_error.on_top_of_uniform else np.zeros(n)
-    truth = banded_wind(wind, wind_error, scale, offset,
-                        wind_error.profiles(rows, top, seed), top)
+    truth = banded_wind(job.wind, wind_error, scale, offset,
+                        wind_error.profiles(rows, top, job.seed), top)
     shift = band_offsets(n)
     banded = Release(sub.x_m + shift, sub.y_m, sub.altitude_m)
     flat = Parameters(p.main_drag_coefficient, np.ones(n), np.zeros(n))
-    r = simulate(banded, BandedPolicy(pol, shift, wind_error, seed, rows[0],
-                                      1.0 / sim_kw["sensor_rate_hz"]),
-                 truth, vehicle, flat, atmosphere=atmosphere, **sim_kw)
+    r = fly(banded, BandedPolicy(pol, shift, wind_error, job.seed, rows[0],
+                                 job.model.update_interval_s),
+            truth, job.model, flat)
     ds = r.impacts
     ds["impact_x_m"] = ds.impact_x_m - shift
     ds["release_x_m"] = ds.release_x_m - shift
@@ -159,62 +170,19 @@ def _fly(policy, wind, vehicle, atmosphere, release: Release, params: Parameters
     return ds, list(r.warnings) + list(getattr(policy, "warnings", []))
 
 
-def _fly_task(shared, item):
+def _fly_task(job: _Flight, item):
     """One executor task, item ``(name, rows)``: ``_fly`` with a fresh copy of policy ``name``
-    (a worker keeps ``shared`` for all its tasks: the copy keeps them independent, and a task
-    run again gives the same numbers).  ``shared`` is ``(policies, arguments of _fly)``."""
-    policies, template = shared
+    (a worker keeps ``job`` for all its tasks: the copy keeps them independent, and a task run
+    again gives the same numbers)."""
     name, rows = item
-    a = list(template)
-    a[0], a[_ROWS] = copy.deepcopy(policies[name]), rows
-    return _fly(*a)
-
-
-_ROWS = list(inspect.signature(_fly).parameters).index("rows")
-
-
-def ignore_interrupts():
-    """Initializer of pool workers: Ctrl-C reaches the whole process group, and the parent
-    stops the pool (:func:`stop_pool`); a worker taking it too would print its own traceback."""
-    import signal
-
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-
-
-def _worker_init():
-    ignore_interrupts()
-    try:
-        import numba
-
-        numba.set_num_threads(1)  # one process per core: no oversubscription
-    except Exception:  # noqa: BLE001 - only a performance setting
-        pass
-
-
-def stop_pool(pool) -> None:
-    """Cancel a process pool's queued tasks and end its workers now (on Ctrl-C or an error),
-    instead of letting ``with ProcessPoolExecutor`` wait for every queued task."""
-    procs = list((getattr(pool, "_processes", None) or {}).values())  # shutdown drops them
-    pool.shutdown(wait=False, cancel_futures=True)
-    for proc in procs:
-        proc.terminate()
-
-
-def default_workers() -> int:
-    """Worker processes used by default: the cores this process may run on."""
-    try:
-        return max(1, len(os.sched_getaffinity(0)))
-    except AttributeError:  # pragma: no cover - not Linux
-        return max(1, os.cpu_count() or 1)
+    return _fly(job, copy.deepcopy(job.policies[name]), rows)
 
 
 def run_campaign(policies: dict, wind, spec: CampaignSpec | None = None, *, target_xy,
-                 vehicle: Vehicle | None = None, uncertainty: Uncertainty | None = None,
-                 atmosphere=None, exclusions=(), regions=None, roads=None,
-                 ci: bool = True, workers: int | None = 1, chunk_runs: int = CHUNK_RUNS,
-                 progress=None, time_step_s: float = 0.1,
-                 sensor_rate_hz: float = 10.0, wind_error=None,
-                 executor=None) -> CampaignResult:
+                 model: DropModel | None = None, uncertainty: Uncertainty | None = None,
+                 exclusions=(), regions=None, roads=None, ci: bool = True,
+                 workers: int | None = 1, chunk_runs: int = CHUNK_RUNS, progress=None,
+                 wind_error=None, executor=None) -> CampaignResult:
     """Fly every policy of ``policies`` (name -> TransitionPolicy) on the same draws.
 
     Parameters
@@ -222,111 +190,89 @@ def run_campaign(policies: dict, wind, spec: CampaignSpec | None = None, *, targ
     policies : dict
         Name -> policy.  Each chunk of runs is flown by a fresh copy of the policy (``reset()``
         first if it has one), so a policy's memory never leaks between chunks or campaigns.
-    wind, vehicle, uncertainty, atmosphere
-        As for :func:`airdrop.simulate`; ``uncertainty`` gives the laws the campaign draws from
-        (Appendix B by default).
+    wind : WindField
+        Nominal wind, as for :func:`airdrop.simulate`.
     spec : CampaignSpec
     target_xy : (float, float)
         Centre of the target-centred CEPs [m].
+    model : DropModel, optional
+        Vehicle, atmosphere, time step and sensor rate (:class:`airdrop.model.DropModel`
+        defaults: Appendix B, 0.1 s, 10 Hz).
+    uncertainty : Uncertainty, optional
+        The laws the campaign draws from (Appendix B by default).
     exclusions, regions, roads
         See :func:`airdrop.montecarlo.impact_metrics`.
     ci : bool
         Bootstrap confidence intervals of the CEPs.
     workers : int or None
-        Worker processes; ``None`` uses every core (:func:`default_workers`), 1 flies in this
-        process.  The numbers do not depend on it: draws are made here once, and the runs are
-        cut into the same chunks of ``chunk_runs`` whatever the number of workers.
+        Worker processes of this machine (:class:`airdrop.executors.ProcessExecutor`);
+        ``None`` uses every core, 1 flies in this process.
+    chunk_runs : int
+        Runs per task.  The numbers depend on neither ``workers`` nor ``executor``: the draws
+        are made here once, and the runs are cut into the same chunks whatever runs them.
     progress : callable, optional
         Called as ``progress(done, total)`` (runs flown over all policies) after each chunk.
-    time_step_s, sensor_rate_hz : float
-        Passed to :func:`airdrop.simulate`.
     wind_error : WindErrorModel, optional
         Truth-wind model (:mod:`airdrop.montecarlo.wind_error`): ``None`` or ``"uniform"`` is the
         thesis's scale/offset; ``"correlated"`` adds a per-run Gaussian-process error profile
         drawn from ``seed`` and the run number, and the model's sensor noise is added to what
         the policies measure.
     executor : object, optional
-        Where the chunks run instead of ``workers``: any object with ``map(fn, items, shared)``
-        returning ``fn(shared, item)`` for every item in order (e.g.
-        :class:`airdrop.cluster.DaskExecutor`).  The numbers do not depend on it.
+        Where the chunks run instead of ``workers``: any executor of :mod:`airdrop.executors`
+        (e.g. :class:`airdrop.cluster.DaskExecutor`).
     """
     spec = spec or CampaignSpec()
-    vehicle = vehicle or Vehicle()
-    uncertainty = uncertainty or Uncertainty.appendix_b(vehicle.main.drag_coefficient)
+    model = model or DropModel()
+    uncertainty = uncertainty or Uncertainty.appendix_b(model.vehicle.main.drag_coefficient)
     if int(chunk_runs) < 1:
         raise InputError("montecarlo.chunk_runs", chunk_runs, "must be >= 1")
-    workers = default_workers() if workers is None else int(workers)
-    if workers < 1:
-        raise InputError("montecarlo.workers", workers, "must be >= 1 (or omitted: all cores)")
     release, params = spec.draw(uncertainty)
-    n = int(spec.runs)
-    chunks = _chunks(n, int(chunk_runs))
-    sim_kw = {"time_step_s": time_step_s, "sensor_rate_hz": sensor_rate_hz}
-    tasks = [(name, i) for name in policies for i in range(len(chunks))]
-    total = n * len(policies)
-    out: dict = {}
-    done = 0
+    chunks = _chunks(int(spec.runs), int(chunk_runs))
+    items = [(name, rows) for name in policies for rows in chunks]
+    local = local_executor(workers, len(items))
+    job = _Flight(dict(policies), wind, model, release, params, wind_error, int(spec.seed))
     t0 = time.perf_counter()
-
-    def args(name, i):
-        return (policies[name], wind, vehicle, atmosphere, release, params, chunks[i], sim_kw,
-                wind_error, int(spec.seed))
-
-    if executor is not None:
-        shared = (dict(policies), args(tasks[0][0], 0))
-        results = executor.map(_fly_task, [(name, chunks[i]) for name, i in tasks], shared)
-        for (name, i), res in zip(tasks, results):
-            out[name, i] = res
-            done += chunks[i].size
-            if progress:
-                progress(done, total)
-    elif workers == 1 or len(tasks) == 1:
-        for name, i in tasks:
-            p = copy.deepcopy(policies[name])
-            out[name, i] = _fly(p, *args(name, i)[1:])
-            done += chunks[i].size
-            if progress:
-                progress(done, total)
-    else:
-        ctx = multiprocessing.get_context("spawn")
-        with ProcessPoolExecutor(min(workers, len(tasks)), mp_context=ctx,
-                                 initializer=_worker_init) as pool:
-            try:
-                futures = {pool.submit(_fly, *args(name, i)): (name, i) for name, i in tasks}
-                for fut in as_completed(futures):
-                    key = futures[fut]
-                    out[key] = fut.result()
-                    done += chunks[key[1]].size
-                    if progress:
-                        progress(done, total)
-            except BaseException:
-                stop_pool(pool)
-                raise
+    out, done, total = {}, 0, int(spec.runs) * len(policies)
+    for (name, rows), result in zip(items, (executor or local).map(_fly_task, items, job)):
+        out.setdefault(name, []).append(result)
+        done += rows.size
+        if progress:
+            progress(done, total)
     seconds = {"flight": time.perf_counter() - t0}
-
     impacts, metrics, warns = {}, {}, {}
     for name in policies:
-        parts = [out[name, i] for i in range(len(chunks))]
-        ds = xr.concat([p[0] for p in parts], dim="run")
-        impacts[name] = ds.assign_coords(run=np.arange(n))
-        warns[name] = [f"runs {chunks[i][0]}-{chunks[i][-1]}: {w}" for i, p in enumerate(parts)
-                       for w in p[1]]
-        xy = np.column_stack([ds.impact_x_m.values, ds.impact_y_m.values])
-        # runs with no impact (diverged, time limit) have NaN impacts: left out and counted
-        landed = np.all(np.isfinite(xy), axis=1)
-        if not landed.any():
-            raise InputError(f"montecarlo ({name})", f"{n} runs",
-                             "no run reached the ground (statuses: "
-                             f"{sorted(set(ds.status.values.tolist()))}); nothing to measure")
-        m = impact_metrics(xy[landed], target_xy, exclusions=exclusions, regions=regions,
-                           roads=roads, ci=ci and landed.sum() >= 2, seed=spec.seed)
-        if not landed.all():
-            m["runs_without_impact"] = int((~landed).sum())
-            warns[name].append(f"{int((~landed).sum())} of {n} runs have no impact (status "
-                               f"{sorted(set(ds.status.values[~landed].tolist()))}); the "
-                               "metrics are over the other runs")
-        m["mean_time_under_main_s"] = float(np.nanmean(ds.impact_time_s.values
-                                                       - ds.transition_time_s.values))
-        metrics[name] = m
+        impacts[name], warns[name] = _joined(out[name], chunks)
+        metrics[name] = _policy_metrics(name, impacts[name], warns[name], target_xy,
+                                        exclusions, regions, roads, ci, spec.seed)
     seconds["total"] = time.perf_counter() - t0
     return CampaignResult(impacts, metrics, release, params, warns, seconds)
+
+
+def _joined(parts: list, chunks: list) -> tuple:
+    """One policy's chunk results ``(impacts, warnings)`` joined in run order."""
+    ds = xr.concat([p[0] for p in parts], dim="run")
+    warns = [f"runs {chunks[i][0]}-{chunks[i][-1]}: {w}" for i, p in enumerate(parts)
+             for w in p[1]]
+    return ds.assign_coords(run=np.arange(ds.sizes["run"])), warns
+
+
+def _policy_metrics(name, ds, warns, target_xy, exclusions, regions, roads, ci, seed) -> dict:
+    """The metrics of one policy's impacts; runs with no impact (diverged, time limit) have NaN
+    impacts: they are left out, counted, and said in ``warns``."""
+    n = ds.sizes["run"]
+    xy = np.column_stack([ds.impact_x_m.values, ds.impact_y_m.values])
+    landed = np.all(np.isfinite(xy), axis=1)
+    if not landed.any():
+        raise InputError(f"montecarlo ({name})", f"{n} runs",
+                         "no run reached the ground (statuses: "
+                         f"{sorted(set(ds.status.values.tolist()))}); nothing to measure")
+    m = impact_metrics(xy[landed], target_xy, exclusions=exclusions, regions=regions,
+                       roads=roads, ci=ci and landed.sum() >= 2, seed=seed)
+    if not landed.all():
+        m["runs_without_impact"] = int((~landed).sum())
+        warns.append(f"{int((~landed).sum())} of {n} runs have no impact (status "
+                     f"{sorted(set(ds.status.values[~landed].tolist()))}); the "
+                     "metrics are over the other runs")
+    m["mean_time_under_main_s"] = float(np.nanmean(ds.impact_time_s.values
+                                                   - ds.transition_time_s.values))
+    return m

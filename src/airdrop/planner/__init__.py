@@ -5,7 +5,7 @@ slices for every altitude between z_t,min and z_t,max."""
 from .bvp import BVPResult, quasi_steady_guess, solve_fast
 from .bvp_thesis import solve_mssm, solve_ssm
 from .release_point import CARP, LineOfControl, carp, line_of_control, peak_of
-from .inflation import inflation_equivalent
+from .inflation import calibrate_inflation, inflation_equivalent
 from .joint import GroundSamples, discretize
 from .pipeline import PlannerSettings, PlanResult, plan
 from .slices import Slices, compute_slices, open_slices
@@ -13,4 +13,4 @@ from .slices import Slices, compute_slices, open_slices
 __all__ = ["BVPResult", "solve_fast", "solve_ssm", "solve_mssm", "quasi_steady_guess",
            "GroundSamples", "discretize", "Slices", "compute_slices", "open_slices",
            "PlannerSettings", "PlanResult", "plan", "LineOfControl", "line_of_control", "CARP",
-           "carp", "peak_of", "inflation_equivalent"]
+           "carp", "peak_of", "inflation_equivalent", "calibrate_inflation"]

@@ -13,6 +13,7 @@ from __future__ import annotations
 from ..atmosphere import Atmosphere, ThesisAtmosphere
 from ..descent import descend_main
 from ..errors import InputError, positive
+from ..model import DropModel
 from ..policy import FixedAltitude
 from ..simulate import Release, inflation_distance, simulate
 from ..vehicle import Vehicle
@@ -69,3 +70,17 @@ def inflation_equivalent(vehicle: Vehicle | None = None, deploy_altitude_m: floa
     steady = descend_main([0.0], [0.0], start, ConstantWind(), vehicle, atmosphere=atmosphere,
                           step_m=1.0)
     return z_inf, t_transient - float(steady.impact_time_s[0])
+
+
+def calibrate_inflation(model: DropModel, deploy_altitude_m: float, *,
+                        z_inf_m: float | None = None,
+                        inflation_time_s: float | None = None) -> DropModel:
+    """``model`` with its inflation compensation computed once: ``z_inf_m`` and
+    ``inflation_time_s`` from :func:`inflation_equivalent` (a calibrating drop deployed at
+    ``deploy_altitude_m`` with the model's vehicle, atmosphere and time step), each unless given.
+    """
+    z_inf, t_inf = inflation_equivalent(model.vehicle, deploy_altitude_m,
+                                        atmosphere=model.atmosphere, z_inf_m=z_inf_m,
+                                        time_step_s=model.time_step_s)
+    return model.replace(z_inf_m=z_inf,
+                         inflation_time_s=t_inf if inflation_time_s is None else inflation_time_s)

@@ -27,6 +27,7 @@ import numpy as np
 from ..defaults import Z_T_MAX_M, Z_T_MIN_M
 from ..distributions import ImpactDistribution
 from ..errors import InputError, positive
+from ..executors import SerialExecutor
 from ..uncertainty import Parameters, Uncertainty
 from ..descent import descend_main
 from .bvp import BVPResult, solve_fast
@@ -202,12 +203,6 @@ def chunk_spans(n: int, size: int) -> list[tuple[int, int]]:
     return [(a, min(a + int(size), int(n))) for a in range(0, int(n), int(size))]
 
 
-def _local_map(fn, items, shared, keep=False):
-    for item in items:
-        result = fn(shared, item)
-        yield (result, result) if keep else result
-
-
 def _join_bvp(parts: list[BVPResult]) -> BVPResult:
     cat = lambda name: np.concatenate([getattr(b, name) for b in parts])  # noqa: E731
     return BVPResult(cat("start_xy"), cat("converged"), cat("iterations"), cat("miss_m"),
@@ -252,12 +247,10 @@ def plan(distribution: ImpactDistribution, wind, *, uncertainty: Uncertainty | N
     progress : callable, optional
         Called with a short stage name before each stage.
     executor : object, optional
-        Where the chunks' tasks run: any object with ``map(fn, items, shared)`` returning
-        ``fn(shared, item)`` for every item, in the order of ``items`` (e.g.
-        :class:`airdrop.cluster.DaskExecutor`).  By default they run in this process.  The
-        slices do not depend on it.  ``map(..., keep=True)`` must give ``(result, handle)``
-        pairs, a handle being usable as an item of a later ``map`` whose ``fn`` then gets the
-        result (pass 2 runs on the pass-1 results where they are).
+        Where the chunks' tasks run: any executor of :mod:`airdrop.executors` (``map(fn,
+        items, shared, keep=...)``; e.g. :class:`airdrop.cluster.DaskExecutor`).  By default
+        they run in this process (:class:`~airdrop.executors.SerialExecutor`).  The slices do
+        not depend on it.  Pass 2 runs on the pass-1 results where they are (``keep=True``).
 
     ``seconds`` holds the wall time of the run (``total``) and, per stage, the time summed over
     the chunks' tasks (``discretize``, ``bvp``, ``slices``): equal to the wall time when the
@@ -266,7 +259,7 @@ def plan(distribution: ImpactDistribution, wind, *, uncertainty: Uncertainty | N
     settings = settings or PlannerSettings()
     uncertainty = uncertainty or Uncertainty()
     say = progress or (lambda stage: None)
-    run = executor.map if executor is not None else _local_map
+    run = (executor or SerialExecutor()).map
     t0 = time.perf_counter()
     say("discretizing the ground joint PDF")
     levels = slice_levels(settings.z_max_m, settings.z_min_m, resolution_m=settings.resolution_m,

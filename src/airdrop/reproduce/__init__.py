@@ -89,7 +89,7 @@ def _run_parallel(parts, quick, out, report, n) -> dict:
     import queue as queue_mod
     from concurrent.futures import ProcessPoolExecutor, wait
 
-    from ..montecarlo.campaign import ignore_interrupts, stop_pool
+    from ..executors import ignore_interrupts, stop_pool
 
     ctx = multiprocessing.get_context("spawn")
     done, finished = {}, 0
