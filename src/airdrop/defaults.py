@@ -43,3 +43,8 @@ Z_T_MAX_M = 1000.0
 #: and its deployment altitude, e.g. for placing a calibration drop in the middle of the
 #: window (:func:`airdrop.study.run_study`).
 THESIS_Z_INF_M = 130.0
+
+#: The thesis's fixed-altitude baseline: the main deployed at z_t = 625 m above ground, the
+#: policy the optimized one is compared with in Fig. 5.5, Case 5 and the road case (Chapter 5).
+#: The scenario's ``[transition] altitude_m`` default and the onboard fallback altitude.
+FIXED_TRANSITION_ALTITUDE_M = 625.0

@@ -16,7 +16,8 @@ from airdrop.onboard import learning as onboard_learning
 from airdrop.onboard import physics as onboard_physics
 from airdrop.onboard.config import OnboardConfig
 from airdrop.planner import PlannerSettings
-from airdrop.scenario import PlannerSpec, UncertaintySpec, VehicleSpec
+from airdrop.onboard import config as onboard_config
+from airdrop.scenario import PlannerSpec, TransitionSpec, UncertaintySpec, VehicleSpec
 
 
 def test_values_are_table_b1():
@@ -33,6 +34,7 @@ def test_values_are_table_b1():
     assert defaults.Z_T_MIN_M == 240.0                      # z_t,min
     assert defaults.Z_T_MAX_M == 1000.0                     # z_t,max
     assert defaults.THESIS_Z_INF_M == 130.0                 # Chapter 3
+    assert defaults.FIXED_TRANSITION_ALTITUDE_M == 625.0    # Fig. 5.5, Case 5, road case
 
 
 def test_library_defaults_read_the_home():
@@ -57,6 +59,7 @@ def test_library_defaults_read_the_home():
     window = (defaults.Z_T_MIN_M, defaults.Z_T_MAX_M)
     assert (PlannerSpec().z_min_m, PlannerSpec().z_max_m) == window
     assert (PlannerSettings().z_min_m, PlannerSettings().z_max_m) == window
+    assert TransitionSpec().altitude_m == defaults.FIXED_TRANSITION_ALTITUDE_M
 
 
 def test_onboard_copies_equal_the_home():
@@ -74,6 +77,7 @@ def test_onboard_copies_equal_the_home():
     assert onboard_physics.G0 == dynamics.G0
     fields = {f.name: f for f in dataclasses.fields(OnboardConfig)}
     assert fields["z_inf_m"].default == defaults.THESIS_Z_INF_M
+    assert onboard_config.DEFAULT_ALTITUDE_M == defaults.FIXED_TRANSITION_ALTITUDE_M
     learning = {f.name: f for f in dataclasses.fields(onboard_learning.LearningConfig)}
     main = learning["main"].default_factory()
     assert (main.mass_kg, main.drag_coefficient, main.radius_m) == (

@@ -15,6 +15,10 @@ PREDICTORS = ("quasi_steady", "numerical")
 #: desired impact distribution.
 SELECTION_FOR_PURPOSE = {"inverse_cost": "argmax", "distribution": "sample"}
 _TOL_M = 1e-6
+#: The fallback transition altitude when none is given [m above ground]: the thesis's fixed
+#: baseline, a copy of :data:`airdrop.defaults.FIXED_TRANSITION_ALTITUDE_M` (this module imports
+#: nothing of the package; ``tests/unit/test_defaults.py`` keeps the two equal).
+DEFAULT_ALTITUDE_M = 625.0
 
 
 def _num(name, value, lo=-math.inf, hi=math.inf, lo_open=False):
@@ -144,7 +148,7 @@ class OnboardConfig:
         if sel not in SELECTIONS:
             raise ValueError(f"onboard.selection = {sel!r}: must be one of {SELECTIONS}")
         s(self, "selection", sel)
-        default = min(max(625.0, z_min), z_max) if self.default_altitude_m is None \
+        default = min(max(DEFAULT_ALTITUDE_M, z_min), z_max) if self.default_altitude_m is None \
             else self.default_altitude_m
         s(self, "default_altitude_m", _num("default_altitude_m", default, z_min, z_max))
         s(self, "candidate_step_m", _num("candidate_step_m", self.candidate_step_m, 0.0,

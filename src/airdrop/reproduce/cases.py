@@ -13,13 +13,15 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from ..defaults import FIXED_TRANSITION_ALTITUDE_M
+
 #: The bundled real wind stick (NOAA WP-3D dropsonde, 2020-01-17), stand-in for Yuma's.
 STICK = "bundled:p3_dropsonde_20200117.csv"
 #: Fig. 5.5 / 5.6 setup: Gaussian inverse cost map at (0, 1300) m, variances 1e5 m2, wind 7 m/s
 #: towards the east (+y), uniform in altitude.
 FIG55_TARGET = (0.0, 1300.0)
 FIG55_WIND = (0.0, 7.0, 0.0)
-FIG55_FIXED_M = 625.0
+FIG55_FIXED_M = FIXED_TRANSITION_ALTITUDE_M
 FIG55_CEP50_M = 81.0          # what the release range is calibrated to (thesis, fixed policy)
 #: Gaussian smoothing of the Fig. 5.5 / 5.6 slices [bins of the lowest slice] (ours, not the
 #: thesis's: docs/scenario.md, "2 removes most estimator noise for broad inverse-cost maps";
@@ -166,7 +168,7 @@ def exclusion_scenario(sz: Sizes, *, with_exclusion: bool, policies,
         "description": "Thesis Table 5.1: exclusion regions, wind stick",
         "wind": {"kind": "profile", "file": STICK},
         "release": {"altitude_m": 4000.0},
-        "transition": {"altitude_m": 625.0},
+        "transition": {"altitude_m": FIG55_FIXED_M},
         "simulation": {"seed": 58},
         "planner": _planner(sz.exclusion_samples, [_gaussian(EXCL_TARGET)],
                             exclusions=[EXCL_RECT] if with_exclusion else []),
