@@ -47,6 +47,7 @@ def simulate(
     """Simulate the drop(s) of a scenario and print impact points and times."""
     from . import io
     from .scenario import load_scenario
+    from .study import simulate_scenario
 
     for name, path, allowed in (("--history", history, (".nc", ".csv")),
                                 ("--impacts", impacts, (".nc", ".csv")),
@@ -63,7 +64,7 @@ def simulate(
         raise InputError("--history/--plot", f"{sc.simulation.runs} runs",
                          "histories are kept for at most 1000 runs; lower --runs")
     with console.status(f"simulating {sc.simulation.runs} drop(s) ..."):
-        result = sc.simulate(scenario.resolve().parent, record_history=want_history)
+        result = simulate_scenario(sc, scenario.resolve().parent, record_history=want_history)
     _print_impacts(result, sc.name)
     if history is not None:
         io.write_dataset(result.history, history)
@@ -204,14 +205,15 @@ def plan(
     if seed is not None:
         sc = sc.model_copy(update={"simulation": sc.simulation.model_copy(update={"seed": seed})})
     from .cluster import executor_from_options
+    from .study import plan_scenario
 
     with executor_from_options(scheduler, workers) as executor, \
             Progress(SpinnerColumn(), TextColumn("{task.description}"), TimeElapsedColumn(),
                      console=console, transient=True) as bar:
         task = bar.add_task("planning", total=None)
-        result = sc.plan(scenario.resolve().parent,
-                         progress=lambda stage: bar.update(task, description=stage),
-                         executor=executor)
+        result = plan_scenario(sc, scenario.resolve().parent,
+                               progress=lambda stage: bar.update(task, description=stage),
+                               executor=executor)
     result.slices.save(out)
     if onboard is not None:
         from .onboard import SliceTable

@@ -35,7 +35,7 @@ from .costmap import OSM_CREDIT, compute_costmap, load_map, plot_costmap, road_p
 from .montecarlo import metric_rows
 from .plotting import plot_dispersion, plot_trajectory
 from .scenario import Scenario, load_scenario
-from .study import MonteCarloStudy, run_study
+from .study import MonteCarloStudy, run_study, simulate_scenario
 
 #: Where the bundled wind comes from (README "Data"), for every report the demo writes.
 DATA_SOURCE = ("Wind: NOAA WP-3D dropsonde D20200117_143249, released at 6,794 m at 13.63 N "
@@ -121,8 +121,8 @@ def run_demo(out_dir, runs: int | None = None, *, progress=None,
     say("one nominal drop and its dispersion (a first run also compiles the numba kernels)")
     nominal = scenario.model_copy(update={"simulation": scenario.simulation.model_copy(
         update={"runs": 1, "perturb": False})})
-    one = nominal.simulate(base, record_history=True)
-    many = scenario.simulate(base)
+    one = simulate_scenario(nominal, base, record_history=True)
+    many = simulate_scenario(scenario, base)
     io.write_text(out / "scenario.toml", scenario.to_toml())
     io.write_dataset(one.history, out / "history.nc")
     io.write_dataset(many.impacts.drop_vars("impact_velocity_ms"), out / "impacts.csv")

@@ -1,8 +1,9 @@
 """Declarative scenario files (TOML), validated by one pydantic schema.
 
 The CLI reads these files and every later front end writes them; ``airdrop schema`` prints the
-JSON Schema.  A scenario is pure data (no callables); :meth:`Scenario.build` turns it into the
-library's objects.  See ``docs/scenario.md`` for the format.
+JSON Schema.  A scenario is pure data (no callables): a section's ``build`` makes the library
+object of its own fields (``VehicleSpec.build() -> Vehicle``), and :mod:`airdrop.study` puts the
+sections together (a simulation, a plan, a study).  See ``docs/scenario.md`` for the format.
 
 File references (``wind.file``) are relative to the scenario file; ``bundled:NAME`` names a file
 shipped in ``airdrop/data``.
@@ -23,9 +24,7 @@ from . import uncertainty as unc
 from .costmap.spec import CostmapSpec, parse_costmap
 from .errors import InputError
 from .io import resolve_path
-from .policy import FixedAltitude
 from .policy_registry import NAMES as POLICY_NAMES, REGISTRY as POLICY_REGISTRY
-from .simulate import Release
 from .vehicle import Canopy, InflationModel, Vehicle, steady_descent_rate
 from .wind import ConstantWind, GridWind, WindField, WindProfile
 
@@ -184,7 +183,8 @@ class ReleaseSpec(_Model):
 
 
 class TransitionSpec(_Model):
-    altitude_m: float = Field(625.0, ge=0, description="fixed main deployment altitude AGL [m]")
+    altitude_m: float = Field(dflt.FIXED_TRANSITION_ALTITUDE_M, ge=0,
+                              description="fixed main deployment altitude AGL [m]")
     sensor_rate_hz: float = Field(10.0, gt=0, le=1000, description="policy query rate [Hz]")
 
 
@@ -278,24 +278,6 @@ class CostmapComponentSpec(_Model):
                              "to compute the scenario's [costmap] section")
     weight: float = Field(1.0, gt=0, description="multiplies the density")
 
-    def build(self, base: Path, costmap: CostmapSpec | None = None, site=None):
-        """The cost map as a :class:`~airdrop.distributions.Raster` (values as density)."""
-        from .costmap import compute_costmap, read_costmap
-        from .distributions import Raster
-
-        if self.file is not None:
-            cm = read_costmap(resolve_path(self.file, base))
-        elif costmap is None:
-            raise InputError("planner.distribution.components", "costmap",
-                             "kind = 'costmap' without file needs a [costmap] section")
-        else:
-            cm = compute_costmap(costmap, base,
-                                 origin=site if costmap.origin is None else None)
-        if site is not None and max(abs(cm.origin[0] - site[0]),
-                                    abs(cm.origin[1] - site[1])) > 1e-9:
-            raise InputError("costmap.origin", list(cm.origin), f"must equal [site] "
-                             f"{list(site)} (or be left out): one frame for map and drop")
-        return Raster(cm.x, cm.y, cm.values), cm
 
 
 class ImpactDistributionSpec(_Model):
@@ -308,21 +290,6 @@ class ImpactDistributionSpec(_Model):
     exclusions: list[RegionSpec] = Field(default_factory=list,
                                          description="regions forced to zero density")
 
-    def build(self, base: Path, costmap: CostmapSpec | None = None, site=None):
-        """The distribution; ``costmap`` and ``site`` (``(lat, lon)``) serve components of
-        kind 'costmap', whose exclusion polygons join ``exclusions``."""
-        from .distributions import ImpactDistribution, Region
-
-        comps, excl = [], [r.build() for r in self.exclusions]
-        for c in self.components:
-            if isinstance(c, CostmapComponentSpec):
-                raster, cm = c.build(base, costmap, site)
-                comps.append(raster)
-                excl += [Region(r) for r in cm.exclusion_rings()]
-            else:
-                comps.append(c.build(base) if isinstance(c, RasterSpec) else c.build())
-        return ImpactDistribution(comps, [c.weight for c in self.components], excl,
-                                  self.purpose)
 
 
 class PlannerSpec(_Model):
@@ -497,76 +464,6 @@ class Scenario(_Model):
                 raise ValueError(f"planner.distribution.components[{i}]: kind = 'costmap' "
                                  "without file needs a [costmap] section")
         return self
-
-    # -- building ------------------------------------------------------------------------------
-    def build_distribution(self, base: Path | None = None):
-        """The desired impact distribution of ``[planner.distribution]`` (cost-map components
-        computed from ``[costmap]`` in the frame of ``[site]``)."""
-        base = Path(".") if base is None else base
-        s = self.site
-        site = ((s.latitude_deg, s.longitude_deg)
-                if s.latitude_deg is not None and s.longitude_deg is not None else None)
-        return self.planner.distribution.build(base, self.costmap, site)
-
-    def build_release(self) -> Release:
-        r, n = self.release, self.simulation.runs
-        if n > 1 and any(self.release.spread_m):
-            rng = np.random.default_rng(np.random.SeedSequence(self.simulation.seed).spawn(2)[1])
-            x = r.x_m + rng.uniform(-1, 1, n) * r.spread_m[0]
-            y = r.y_m + rng.uniform(-1, 1, n) * r.spread_m[1]
-            return Release(x, y, r.altitude_m, r.velocity_ms)
-        return Release(r.x_m, r.y_m, r.altitude_m, r.velocity_ms)
-
-    def build_parameters(self, vehicle: Vehicle) -> unc.Parameters:
-        n = self.simulation.runs
-        if not self.simulation.perturb:
-            return unc.Parameters.nominal(vehicle.main.drag_coefficient, n)
-        seed = np.random.SeedSequence(self.simulation.seed).spawn(2)[0]
-        return self.uncertainty.build(vehicle.main.drag_coefficient).sample(n, seed)
-
-    def simulate(self, base: Path | None = None, record_history: bool = False):
-        """Build everything and run :func:`airdrop.simulate.simulate`."""
-        from .simulate import simulate
-
-        base = Path(".") if base is None else base
-        vehicle = self.vehicle.build()
-        wind = self.wind.build(base, self.release.altitude_m)
-        result = simulate(self.build_release(), FixedAltitude(self.transition.altitude_m),
-                          wind, vehicle, self.build_parameters(vehicle),
-                          atmosphere=self.atmosphere.build(wind),
-                          time_step_s=self.simulation.time_step_s,
-                          sensor_rate_hz=self.transition.sensor_rate_hz,
-                          max_time_s=self.simulation.max_time_s, record_history=record_history)
-        result.impacts.attrs["scenario"] = self.to_toml()
-        result.impacts.attrs["scenario_name"] = self.name
-        return result
-
-    def plan(self, base: Path | None = None, progress=None, executor=None):
-        """Build everything and run the offline planner (:func:`airdrop.planner.plan`;
-        ``executor``: where its chunks run, e.g. :class:`airdrop.cluster.DaskExecutor`)."""
-        from .planner import plan
-
-        base = Path(".") if base is None else base
-        vehicle = self.vehicle.build()
-        ps = self.planner
-        settings = self.planner_settings()
-        wind = self.wind.build(base)
-        result = plan(self.build_distribution(base), wind,
-                      uncertainty=self.uncertainty.build(vehicle.main.drag_coefficient),
-                      vehicle=vehicle, atmosphere=self.atmosphere.build(wind), settings=settings,
-                      progress=progress, executor=executor)
-        result.slices.attrs["scenario"] = self.to_toml()
-        result.slices.attrs["scenario_name"] = self.name
-        return result
-
-    def planner_settings(self):
-        """The ``[planner]`` section as :class:`airdrop.planner.PlannerSettings`."""
-        from .planner import PlannerSettings
-
-        ps = self.planner
-        return PlannerSettings(ps.samples, ps.sampling, ps.z_min_m, ps.z_max_m, ps.resolution_m,
-                               ps.bins, ps.estimator, ps.step_m, ps.tol_m, ps.smooth_bins,
-                               self.simulation.seed)
 
     def to_toml(self) -> str:
         """The scenario as TOML text (round-trips through :func:`load_scenario`).

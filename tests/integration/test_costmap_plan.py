@@ -11,6 +11,7 @@ import shapely
 
 from airdrop.costmap import LocalFrame
 from airdrop.scenario import load_scenario
+from airdrop.study import plan_scenario
 
 EXAMPLE = Path(str(resources.files("airdrop") / "examples" / "costmap_roads.toml"))
 HEAD = """
@@ -34,7 +35,7 @@ def test_planner_samples_follow_the_costmap(tmp_path):
     path = tmp_path / "s.toml"
     path.write_text(HEAD + text)
     sc = load_scenario(path)
-    r = sc.plan(tmp_path)
+    r = plan_scenario(sc, tmp_path)
     xy = r.samples.impact_xy[r.samples.mass > 0]
     assert len(xy) > 1000
     f = LocalFrame((60.53, 26.95))

@@ -17,6 +17,7 @@ import airdrop as ad
 from airdrop.errors import InputError
 from airdrop.quality import MAX_PLAUSIBLE_WIND_MS, QCReport
 from airdrop.scenario import parse_scenario
+from airdrop.study import simulate_scenario
 from airdrop.vehicle import steady_descent_rate
 from airdrop.weather import KINDS, read_wind
 from airdrop.weather.despike import hampel_outliers
@@ -275,7 +276,7 @@ def test_scenario_simulate_flies_the_density_of_the_soundings_ground(shared_data
     for given, ground in ((None, 345.0), (0.0, 0.0)):
         sc = parse_scenario({**spec, **({} if given is None else
                                         {"atmosphere": {"ground_elevation_m": given}})})
-        vz = float(sc.simulate().impacts["impact_velocity_ms"].values[0, 2])
+        vz = float(simulate_scenario(sc).impacts["impact_velocity_ms"].values[0, 2])
         steady = steady_descent_rate(v.main, v.mass_kg, 0.0, ad.ThesisAtmosphere(ground))
         assert -vz == pytest.approx(steady, abs=0.01)   # quasi-steady at the ground
     assert steady_descent_rate(v.main, v.mass_kg, 0.0, ad.ThesisAtmosphere(345.0)) > 7.43

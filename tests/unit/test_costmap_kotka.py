@@ -114,13 +114,14 @@ def test_netcdf_round_trip_and_planner_raster(example, tmp_path):
 
 def test_scenario_uses_the_costmap_in_the_site_frame(tmp_path):
     from airdrop.scenario import json_schema, load_scenario
+    from airdrop.study import build_distribution
 
     text = EXAMPLE.read_text()
     scen = tmp_path / "s.toml"
     scen.write_text('[site]\nlatitude_deg = 60.53\nlongitude_deg = 26.95\n'
                     '[planner.distribution]\ncomponents = [{ kind = "costmap" }]\n' + text)
     sc = load_scenario(scen)
-    dist = sc.build_distribution(tmp_path)
+    dist = build_distribution(sc, tmp_path)
     spec = sc.costmap
     f = LocalFrame((60.53, 26.95))
     a = f.from_crs([spec.roads.impact_point], "lonlat")[0]

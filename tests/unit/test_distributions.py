@@ -7,6 +7,7 @@ import xarray as xr
 from airdrop import InputError
 from airdrop.distributions import Gaussian, ImpactDistribution, Raster, Region, Uniform
 from airdrop.scenario import parse_scenario
+from airdrop.study import build_distribution
 
 
 def integral(d, n=1200):
@@ -78,7 +79,7 @@ def test_scenario_builds_each_component(tmp_path):
                        {"kind": "uniform", "polygon_m": [[0, 0], [5, 0], [0, 5]]},
                        {"kind": "raster", "file": "m.nc", "weight": 0.5}],
         "exclusions": [{"rectangle_m": [-5, 5, -5, 5]}]}}})
-    d = s.planner.distribution.build(tmp_path)
+    d = build_distribution(s, tmp_path)
     assert d.purpose == "distribution" and len(d.components) == 4
     assert d.pdf(0.0, 0.0) == 0.0
     with pytest.raises(InputError, match="exactly one of"):

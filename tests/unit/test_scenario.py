@@ -8,6 +8,7 @@ import pytest
 
 from airdrop import InputError
 from airdrop.scenario import Scenario, json_schema, load_scenario, parse_scenario
+from airdrop.study import simulate_scenario
 
 
 def test_defaults_are_appendix_b():
@@ -38,11 +39,11 @@ def test_same_seed_same_numbers_and_runs_use_distinct_draws():
     s = parse_scenario({"wind": {"kind": "constant", "velocity_ms": [0, 7, 0]},
                         "release": {"altitude_m": 1500, "spread_m": [100, 100]},
                         "simulation": {"runs": 5, "perturb": True, "seed": 11}})
-    a, b = s.simulate(), s.simulate()
+    a, b = simulate_scenario(s), simulate_scenario(s)
     np.testing.assert_array_equal(a.impact_xy, b.impact_xy)
     assert np.unique(a.impacts.main_drag_coefficient.values).size == 5
     other = s.model_copy(update={"simulation": s.simulation.model_copy(update={"seed": 12})})
-    assert not np.allclose(other.simulate().impact_xy, a.impact_xy)
+    assert not np.allclose(simulate_scenario(other).impact_xy, a.impact_xy)
 
 
 def test_unknown_distribution_is_named():
