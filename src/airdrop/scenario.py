@@ -367,11 +367,11 @@ class WindErrorSpec(_Model):
         "correlated", description='truth wind: "uniform" = the thesis\'s scale/offset only; '
         '"correlated" adds per-run u/v error profiles, Gaussian processes in altitude with the '
         "exponential kernel sigma^2 exp(-|dh|/L) (docs/learning.md)")
-    sigma_mps: float = Field(1.0, ge=0, le=50, description="std of each error component "
+    sigma_ms: float = Field(1.0, ge=0, le=50, description="std of each error component "
                              "[m s-1]")
     length_m: float = Field(1000.0, ge=10, le=1e6, description="correlation length L [m]")
     on_top_of_uniform: bool = Field(True, description="keep the uniform scale/offset too")
-    sensor_velocity_noise_mps: float = Field(0.0, ge=0, le=20, description="white noise on "
+    sensor_velocity_noise_ms: float = Field(0.0, ge=0, le=20, description="white noise on "
                                              "each measured velocity component [m s-1]")
     sensor_position_noise_m: float = Field(0.0, ge=0, le=1000, description="white noise on "
                                            "each measured position component [m]")

@@ -51,7 +51,7 @@ def _policy(setup, model, estimate=True):
 
 def test_serial_and_two_workers_agree(setup):
     wind = setup[0]
-    model = WindErrorModel(sigma_mps=1.0, length_m=800.0, sensor_velocity_noise_mps=0.1,
+    model = WindErrorModel(sigma_ms=1.0, length_m=800.0, sensor_velocity_noise_ms=0.1,
                            sensor_position_noise_m=2.0)
     spec = CampaignSpec(runs=2, seed=9, release_xy_m=(0.0, 284.0),
                         release_half_width_m=(0.0, 170.0), perturb=PERTURB)
@@ -69,7 +69,7 @@ def test_serial_and_two_workers_agree(setup):
 @pytest.mark.slow
 def test_estimation_off_matches_the_thesis_and_learning_beats_it(setup):
     wind, dist, vehicle, base = setup
-    model = WindErrorModel("uniform", sensor_velocity_noise_mps=0.1)
+    model = WindErrorModel("uniform", sensor_velocity_noise_ms=0.1)
     spec = CampaignSpec(runs=96, seed=2, release_xy_m=(0.0, 284.0),
                         release_half_width_m=(0.0, 170.0), perturb=PERTURB)
     pols = {"thesis": OnboardPolicy(base), "prior": _policy(setup, model, estimate=False),
@@ -110,7 +110,7 @@ runs = 6
 seed = 4
 workers = 1
 perturb = ["main_drag_coefficient", "wind_magnitude_scale"]
-wind_error = {model = "uniform", sigma_mps = 0.8, length_m = 600.0, sensor_velocity_noise_mps = 0.1}
+wind_error = {model = "uniform", sigma_ms = 0.8, length_m = 600.0, sensor_velocity_noise_ms = 0.1}
 """)
     out = tmp_path / "out"
     r = CliRunner().invoke(app, ["montecarlo", str(sc), "-o", str(out), "--no-figures",

@@ -44,7 +44,7 @@ def test_estimator_recovers_a_constant_bias_within_its_uncertainty(biased_descen
     t, alt, v = biased_descent
     seeds, sig = 200, 0.1
     rng = np.random.default_rng(12)
-    est = WindEstimator(EstimatorConfig(sigma_mps=0.0, velocity_noise_mps=sig),
+    est = WindEstimator(EstimatorConfig(sigma_ms=0.0, velocity_noise_ms=sig),
                         WindColumn.constant(*WIND))
     ids = np.arange(seeds)
     for k in range(t.size):
@@ -61,7 +61,7 @@ def test_estimator_with_the_correlated_prior_tracks_the_bias_and_widens_below(bi
     """With the correlated prior (sigma 1 m/s, L 1000 m) the same bias is found at the current
     altitude; below it the reported uncertainty grows with the kernel."""
     t, alt, v = biased_descent
-    est = WindEstimator(EstimatorConfig(sigma_mps=1.0, length_m=1000.0),
+    est = WindEstimator(EstimatorConfig(sigma_ms=1.0, length_m=1000.0),
                         WindColumn.constant(*WIND))
     rng = np.random.default_rng(3)
     for k in range(t.size):
@@ -90,7 +90,7 @@ def test_correlated_profiles_have_the_kernel_covariance():
     """Sample covariance of 4,000 drawn profiles against sigma^2 exp(-|dh| / L) (standard
     error ~ 0.02 sigma^2); components independent; each run's profile depends only on the seed
     and its run number."""
-    m = WindErrorModel(sigma_mps=1.5, length_m=600.0, step_m=50.0)
+    m = WindErrorModel(sigma_ms=1.5, length_m=600.0, step_m=50.0)
     e = m.profiles(np.arange(4000), 2000.0, seed=4)
     lv = m.levels(2000.0)
     for comp in range(2):
@@ -123,12 +123,12 @@ def test_banded_truth_without_error_equals_the_plain_campaign():
     pol = {"fixed": ad.FixedAltitude(625.0)}
     a = run_campaign(pol, wind, spec, target_xy=(0.0, 1300.0), ci=False)
     b = run_campaign(pol, wind, spec, target_xy=(0.0, 1300.0), ci=False,
-                     wind_error=WindErrorModel(sigma_mps=0.0, sensor_velocity_noise_mps=0.1))
+                     wind_error=WindErrorModel(sigma_ms=0.0, sensor_velocity_noise_ms=0.1))
     for k in ("impact_x_m", "impact_y_m", "release_x_m", "wind_magnitude_scale"):
         np.testing.assert_allclose(a.impacts["fixed"][k].values, b.impacts["fixed"][k].values,
                                    atol=1e-6)
     c = run_campaign(pol, wind, spec, target_xy=(0.0, 1300.0), ci=False,
-                     wind_error=WindErrorModel(sigma_mps=1.0, length_m=1000.0))
+                     wind_error=WindErrorModel(sigma_ms=1.0, length_m=1000.0))
     spread = np.std(c.impacts["fixed"].impact_x_m.values)
     assert spread > 3.0 * np.std(a.impacts["fixed"].impact_x_m.values) + 10.0
 
@@ -146,7 +146,7 @@ def _config(estimate=True, **kw):
         return np.exp(-0.5 * (x ** 2 + (y - 1300.0) ** 2) / 1e5) / (2 * np.pi * 1e5)
 
     ground = GroundMap.from_function(gauss, (-1300.0, 1300.0), (0.0, 2600.0), 10.0)
-    return LearningConfig(base, ground, estimator=EstimatorConfig(sigma_mps=1.0), draws=16,
+    return LearningConfig(base, ground, estimator=EstimatorConfig(sigma_ms=1.0), draws=16,
                           estimate=estimate, **kw)
 
 
@@ -169,7 +169,7 @@ def test_drift_model_matches_the_simulator():
     for values in (X + 1000.0, Y):
         g = GroundMap(float(xs[0]), float(ys[0]), 2.0, 2.0, values)
         pol = LearningPolicy(LearningConfig(c.base, g, c.main, 0.0, EstimatorConfig(
-            sigma_mps=0.0, sigma_scale=0.0, sigma_direction_rad=0.0), draws=1))
+            sigma_ms=0.0, sigma_scale=0.0, sigma_direction_rad=0.0), draws=1))
         land.append(pol.scores(s[None, :3], s[None, 3:5], np.zeros((1, 4)), np.zeros((1, 4, 4)),
                                np.array([[300.0, 600.0, 1000.0]]))[0])
     land = np.column_stack([land[0] - 1000.0, land[1]])
@@ -275,8 +275,8 @@ def test_sampling_draws_the_posterior_phi_d():
     b = c.base
     e = c.estimator
     grid = np.arange(b.z_min_m, b.z_max_m + 1e-9, 8.0)
-    cov = np.diag([e.sigma_scale ** 2, e.sigma_direction_rad ** 2, e.sigma_mps ** 2,
-                   e.sigma_mps ** 2])[None]
+    cov = np.diag([e.sigma_scale ** 2, e.sigma_direction_rad ** 2, e.sigma_ms ** 2,
+                   e.sigma_ms ** 2])[None]
     sv = LearningPolicy(c).scores(pos[:1], vel[:1, :2], np.zeros((1, 4)), cov, grid[None])[0]
     assert sv.max() > 2.0 * sv.min()            # the density is far from flat
     edges = np.linspace(b.z_min_m, b.z_max_m, 5)
@@ -308,7 +308,7 @@ def test_sampled_deployments_follow_the_drawn_density():
 
     ground = GroundMap.from_function(step, (-600.0, 600.0), (lo - 400.0, yb + 1600.0), 5.0)
     c = replace(c, ground=ground, base=replace(b, selection="sample"),
-                estimator=EstimatorConfig(sigma_mps=0.0, sigma_scale=0.05,
+                estimator=EstimatorConfig(sigma_ms=0.0, sigma_scale=0.05,
                                           sigma_direction_rad=0.05))
     n = 1500
     r = ad.simulate(ad.Release(np.zeros(n), np.zeros(n), 2500.0), LearningPolicy(c), wind)

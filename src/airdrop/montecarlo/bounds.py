@@ -78,7 +78,7 @@ def unseen_drift(model, release_altitude_m, seed, deployed, cd, *, vehicle, atmo
     Parameters
     ----------
     model : WindErrorModel
-        The campaign's correlated error (exponential kernel, ``length_m``, ``sigma_mps``).
+        The campaign's correlated error (exponential kernel, ``length_m``, ``sigma_ms``).
     release_altitude_m : float
         Top of its profiles [m].
     seed : int
@@ -104,7 +104,7 @@ def unseen_drift(model, release_altitude_m, seed, deployed, cd, *, vehicle, atmo
     lv = model.levels(release_altitude_m)
     prof = model.profiles(np.arange(n), release_altitude_m, seed)               # (n, nh, 2)
     grid = np.arange(0.5 * step_m, float(np.nanmax(deployed)) + step_m, step_m)
-    L, s2 = model.length_m, model.sigma_mps ** 2
+    L, s2 = model.length_m, model.sigma_ms ** 2
     e = np.stack([np.stack([np.interp(grid, lv, p[:, c]) for c in range(2)], axis=-1)
                   for p in prof])                                                # (n, G, 2)
     e_dep = np.stack([np.stack([np.interp(deployed[i], lv, prof[i, :, c]) for c in range(2)],

@@ -63,7 +63,7 @@ def learning_config(base: OnboardConfig, distribution: ImpactDistribution, vehic
         The campaign's laws; only the parameters in ``perturb`` are uncertain to the policy.
     perturb : sequence of str
     wind_error : WindErrorModel, optional
-        The truth model: its ``sigma_mps``/``length_m`` (correlated), whether the uniform part is
+        The truth model: its ``sigma_ms``/``length_m`` (correlated), whether the uniform part is
         kept, and its sensor noise.
     exclusion_penalty : float
         See :func:`ground_map` (0: phi_PI = 0 in the exclusion zones, as the thesis).
@@ -72,15 +72,15 @@ def learning_config(base: OnboardConfig, distribution: ImpactDistribution, vehic
     uniform = wind_error is None or wind_error.on_top_of_uniform
     correlated = wind_error is not None and wind_error.adds_profile
     noise = max(MIN_VELOCITY_NOISE_MPS,
-                wind_error.sensor_velocity_noise_mps if wind_error is not None else 0.0)
+                wind_error.sensor_velocity_noise_ms if wind_error is not None else 0.0)
     est = EstimatorConfig(
         sigma_scale=_std(uncertainty.wind_magnitude_scale)
         if uniform and "wind_magnitude_scale" in perturb else 0.0,
         sigma_direction_rad=_std(uncertainty.wind_direction_offset_rad)
         if uniform and "wind_direction_offset_rad" in perturb else 0.0,
-        sigma_mps=wind_error.sigma_mps if correlated else 0.0,
+        sigma_ms=wind_error.sigma_ms if correlated else 0.0,
         length_m=wind_error.length_m if correlated else 1000.0,
-        velocity_noise_mps=noise)
+        velocity_noise_ms=noise)
     main = DrogueParams(vehicle.mass_kg, vehicle.main.drag_coefficient, vehicle.main.radius_m,
                         0.0)
     sigma_cd = _std(uncertainty.main_drag_coefficient) if "main_drag_coefficient" in perturb \

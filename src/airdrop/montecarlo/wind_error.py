@@ -52,7 +52,7 @@ class WindErrorModel:
     model : {"uniform", "correlated"}
         ``"uniform"``: the thesis's scale and offset only (nothing added).  ``"correlated"``:
         add an exponential-kernel Gaussian-process error profile per drop.
-    sigma_mps : float
+    sigma_ms : float
         Standard deviation of each horizontal error component [m s-1] (e.g. 0.5-2).
     length_m : float
         Correlation length ``L`` of the exponential kernel [m] (e.g. 300-2,000).
@@ -60,7 +60,7 @@ class WindErrorModel:
         Keep the drop's uniform scale/offset as well (``False``: nominal wind + profile only).
     step_m : float
         Altitude step of the sampled profile [m] (linear in between).
-    sensor_velocity_noise_mps : float
+    sensor_velocity_noise_ms : float
         Standard deviation of white noise added to each measured velocity component handed to
         the policies [m s-1] (0: perfect sensors).
     sensor_position_noise_m : float
@@ -68,19 +68,19 @@ class WindErrorModel:
     """
 
     model: str = "correlated"
-    sigma_mps: float = 1.0
+    sigma_ms: float = 1.0
     length_m: float = 1000.0
     on_top_of_uniform: bool = True
     step_m: float = 20.0
-    sensor_velocity_noise_mps: float = 0.0
+    sensor_velocity_noise_ms: float = 0.0
     sensor_position_noise_m: float = 0.0
 
     def __post_init__(self):
         if self.model not in MODELS:
             raise InputError("montecarlo.wind_error.model", self.model,
                              f"must be one of {', '.join(MODELS)}")
-        for name, lo, hi in (("sigma_mps", 0.0, 50.0), ("length_m", 10.0, 1e6),
-                             ("step_m", 1.0, 500.0), ("sensor_velocity_noise_mps", 0.0, 20.0),
+        for name, lo, hi in (("sigma_ms", 0.0, 50.0), ("length_m", 10.0, 1e6),
+                             ("step_m", 1.0, 500.0), ("sensor_velocity_noise_ms", 0.0, 20.0),
                              ("sensor_position_noise_m", 0.0, 1000.0)):
             v = getattr(self, name)
             try:
@@ -92,11 +92,11 @@ class WindErrorModel:
 
     @property
     def adds_profile(self) -> bool:
-        return self.model == "correlated" and self.sigma_mps > 0.0
+        return self.model == "correlated" and self.sigma_ms > 0.0
 
     @property
     def noisy(self) -> bool:
-        return self.sensor_velocity_noise_mps > 0 or self.sensor_position_noise_m > 0
+        return self.sensor_velocity_noise_ms > 0 or self.sensor_position_noise_m > 0
 
     @property
     def active(self) -> bool:
@@ -118,7 +118,7 @@ class WindErrorModel:
         if not self.adds_profile:
             return out
         rho = float(np.exp(-self.step_m / self.length_m))
-        s = float(self.sigma_mps)
+        s = float(self.sigma_ms)
         xi = np.stack([np.random.default_rng(np.random.SeedSequence(int(seed),
                                                                     spawn_key=(2, int(r))))
                        .standard_normal((nh, 2)) for r in runs])
@@ -204,7 +204,7 @@ class BandedPolicy:
             ids = (rows + self.first).astype(np.int64)
             for c in range(6):
                 sig = (self.model.sensor_position_noise_m if c < 3
-                       else self.model.sensor_velocity_noise_mps)
+                       else self.model.sensor_velocity_noise_ms)
                 if sig > 0:
                     s[:, c] += sig * _normal(self.seed * 7 + c + 1, ids, k)
         return self.policy.transition_altitude(time_s, s, index)

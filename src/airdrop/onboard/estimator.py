@@ -59,13 +59,13 @@ class EstimatorConfig:
         Prior standard deviation of ``a`` (wind magnitude scale - 1) [-]; Appendix B: 0.05.
     sigma_direction_rad : float
         Prior standard deviation of ``b`` (~ direction offset) [rad]; Appendix B: 0.0873.
-    sigma_mps : float
+    sigma_ms : float
         Standard deviation of each component of the correlated error ``e(h)`` [m s-1].
     length_m : float
         Correlation length ``L`` of its exponential kernel [m].
-    velocity_noise_mps : float
+    velocity_noise_ms : float
         Measurement noise of each horizontal velocity component [m s-1].
-    model_noise_mps : float
+    model_noise_ms : float
         Process noise of the lag model [m s-1 per sqrt(s)].
     gate : float
         Chi-square (2 degrees of freedom) threshold of the innovation; beyond it the measurement
@@ -80,10 +80,10 @@ class EstimatorConfig:
 
     sigma_scale: float = 0.05
     sigma_direction_rad: float = 0.0873
-    sigma_mps: float = 1.0
+    sigma_ms: float = 1.0
     length_m: float = 1000.0
-    velocity_noise_mps: float = 0.1
-    model_noise_mps: float = 0.003
+    velocity_noise_ms: float = 0.1
+    model_noise_ms: float = 0.003
     gate: float = 18.4
     min_updates: int = 30
     max_gap_s: float = 2.0
@@ -91,12 +91,12 @@ class EstimatorConfig:
 
     def __post_init__(self):
         s = object.__setattr__
-        for name in ("sigma_scale", "sigma_direction_rad", "sigma_mps"):
+        for name in ("sigma_scale", "sigma_direction_rad", "sigma_ms"):
             s(self, name, _pos(name, getattr(self, name), hi=100.0))
         s(self, "length_m", _pos("length_m", self.length_m, False, 1e7))
-        s(self, "velocity_noise_mps", _pos("velocity_noise_mps", self.velocity_noise_mps, False,
+        s(self, "velocity_noise_ms", _pos("velocity_noise_ms", self.velocity_noise_ms, False,
                                            100.0))
-        s(self, "model_noise_mps", _pos("model_noise_mps", self.model_noise_mps, False, 100.0))
+        s(self, "model_noise_ms", _pos("model_noise_ms", self.model_noise_ms, False, 100.0))
         s(self, "gate", _pos("gate", self.gate, False))
         s(self, "max_gap_s", _pos("max_gap_s", self.max_gap_s, False, 3600.0))
         if int(self.min_updates) < 1:
@@ -128,9 +128,9 @@ class WindEstimator:
         self.ground = float(ground_elevation_m)
         self.max_altitude, self.max_speed = float(max_altitude_m), float(max_speed_ms)
         c = config
-        self._p0 = np.diag([c.sigma_scale ** 2, c.sigma_direction_rad ** 2, c.sigma_mps ** 2,
-                            c.sigma_mps ** 2, c.velocity_noise_mps ** 2,
-                            c.velocity_noise_mps ** 2])
+        self._p0 = np.diag([c.sigma_scale ** 2, c.sigma_direction_rad ** 2, c.sigma_ms ** 2,
+                            c.sigma_ms ** 2, c.velocity_noise_ms ** 2,
+                            c.velocity_noise_ms ** 2])
         self.reset()
 
     def reset(self):
@@ -203,7 +203,7 @@ class WindEstimator:
                 mu[:, 4:] = v[restart]
                 P[:, 4:, :] = 0.0
                 P[:, :, 4:] = 0.0
-                P[:, 4, 4] = P[:, 5, 5] = c.velocity_noise_mps ** 2
+                P[:, 4, 4] = P[:, 5, 5] = c.velocity_noise_ms ** 2
                 self.mean[r], self.cov[r] = mu, P
                 self.t[r], self.h[r] = t, h[restart]
                 self.samples[r] += 1
@@ -231,11 +231,11 @@ class WindEstimator:
         u = np.zeros((n, 6))
         u[:, 4], u[:, 5] = k * wn, k * we
         Q = np.zeros((n, 6, 6))
-        Q[:, 2, 2] = Q[:, 3, 3] = c.sigma_mps ** 2 * (1.0 - rho * rho)
-        Q[:, 4, 4] = Q[:, 5, 5] = c.model_noise_mps ** 2 * dt
+        Q[:, 2, 2] = Q[:, 3, 3] = c.sigma_ms ** 2 * (1.0 - rho * rho)
+        Q[:, 4, 4] = Q[:, 5, 5] = c.model_noise_ms ** 2 * dt
         mu = np.einsum("nij,nj->ni", F, self.mean[r]) + u
         P = F @ self.cov[r] @ np.transpose(F, (0, 2, 1)) + Q
-        S = P[:, 4:, 4:] + np.eye(2) * c.velocity_noise_mps ** 2
+        S = P[:, 4:, 4:] + np.eye(2) * c.velocity_noise_ms ** 2
         nu = v - mu[:, 4:]
         det = S[:, 0, 0] * S[:, 1, 1] - S[:, 0, 1] * S[:, 1, 0]
         Si = np.empty_like(S)
@@ -289,5 +289,5 @@ class WindEstimator:
         C[:, :, 1, 0], C[:, :, 1, 1], C[:, :, 1, 3] = we, wn, rho
         mean = np.einsum("mqcj,mj->mqc", C, mu)
         var = np.einsum("mqcj,mjk,mqck->mqc", C, P, C)
-        var = var + (self.config.sigma_mps ** 2 * (1.0 - rho ** 2))[:, :, None]
+        var = var + (self.config.sigma_ms ** 2 * (1.0 - rho ** 2))[:, :, None]
         return mean, np.sqrt(np.maximum(var, 0.0))

@@ -231,7 +231,7 @@ class LearningPolicy:
         self.B_m = _cumtrapz((ex * inv_m)[:, None], dz)[:, 0]
         rng = np.random.default_rng(np.random.SeedSequence(c.seed, spawn_key=(11,)))
         D = c.draws
-        s = c.estimator.sigma_mps
+        s = c.estimator.sigma_ms
         rho = math.exp(-dz / L)
         xi = rng.standard_normal((D, g.size, 2))
         u = np.zeros((D, g.size, 2))
@@ -378,7 +378,7 @@ class LearningPolicy:
             e = self.config.estimator
             mean = np.zeros((ids.size, 4))
             cov = np.broadcast_to(np.diag([e.sigma_scale ** 2, e.sigma_direction_rad ** 2,
-                                           e.sigma_mps ** 2, e.sigma_mps ** 2]),
+                                           e.sigma_ms ** 2, e.sigma_ms ** 2]),
                                   (ids.size, 4, 4)).copy()
         sc = self.scores(pos, vel[:, :2], mean, cov, cand)
         out = np.full(ids.size, np.nan)

@@ -61,16 +61,16 @@ PLAIN_PRIOR = "learning_prior_thesis_map"
 
 
 def models() -> dict:
-    kw = dict(sensor_velocity_noise_mps=VELOCITY_NOISE_MPS,
+    kw = dict(sensor_velocity_noise_ms=VELOCITY_NOISE_MPS,
               sensor_position_noise_m=POSITION_NOISE_M)
     return {"uniform": WindErrorModel("uniform", 0.0, LENGTH_M, **kw),
             "correlated": WindErrorModel("correlated", SIGMA_MPS, LENGTH_M, **kw)}
 
 
 def _wind_error_dict(m: WindErrorModel) -> dict:
-    return {"model": m.model, "sigma_mps": m.sigma_mps, "length_m": m.length_m,
+    return {"model": m.model, "sigma_ms": m.sigma_ms, "length_m": m.length_m,
             "on_top_of_uniform": m.on_top_of_uniform,
-            "sensor_velocity_noise_mps": m.sensor_velocity_noise_mps,
+            "sensor_velocity_noise_ms": m.sensor_velocity_noise_ms,
             "sensor_position_noise_m": m.sensor_position_noise_m}
 
 
