@@ -25,8 +25,8 @@ import numpy as np
 from ..errors import InputError
 from .checks import MAX_GROUND_GAP_M, existing_file
 from ..quality import QCReport
-from .gridding import columns_to_grid, screen_columns
-from .projection import LAMBERT, POLAR, earth_relative, grid_angle, rotation_angle, to_local
+from .gridding import columns_to_grid, local_grid, screen_columns
+from .projection import LAMBERT, POLAR, earth_relative, grid_angle, rotation_angle
 from .wrf import select_time
 
 G0 = 9.80665  # m s-2, WMO standard gravity (geopotential to geopotential height)
@@ -407,14 +407,7 @@ def from_dataset(ds, name, path, kind, *, time=None, origin=None, box_m=None,
     else:
         LAT, LON = lat.transpose(*horiz).values, lon.transpose(*horiz).values
     LON = (LON + 180.0) % 360.0 - 180.0
-    if origin is None:
-        j, i = LAT.shape[0] // 2, LAT.shape[1] // 2
-        origin = (float(LAT[j, i]), float(LON[j, i]))
-    x, y = to_local(LAT, LON, origin)
-    if box_m is None:
-        from .gridding import default_box
-
-        box_m = default_box(x, y)
+    x, y, origin, box_m = local_grid(LAT, LON, origin, box_m)
     if resolution_m is None:
         resolution_m = float(np.median(np.abs(np.diff(x, axis=0))))
     nz = U.shape[0]

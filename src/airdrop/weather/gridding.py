@@ -23,6 +23,7 @@ from ..errors import InputError
 from ..quality import MAX_PLAUSIBLE_VERTICAL_WIND_MS, MAX_PLAUSIBLE_WIND_MS
 from ..wind import GridWind
 from .checks import MAX_GROUND_GAP_M, altitude_reach, some_valid
+from .projection import to_local
 
 
 def screen_columns(qc, height_m, wind, *, below_ground=None) -> np.ndarray:
@@ -72,6 +73,20 @@ def axis(lo: float, hi: float, step: float) -> np.ndarray:
     """Regular axis from ``lo`` to ``hi`` (inclusive when it divides evenly) [m]."""
     n = int(np.floor((hi - lo) / step + 1e-9)) + 1
     return lo + step * np.arange(max(n, 1))
+
+
+def local_grid(lat, lon, origin=None, box_m=None):
+    """A model grid's points in the local frame: ``(x, y, origin, box_m)``.
+
+    ``lat``, ``lon`` [deg] have the grid's 2-D shape; ``origin`` (lat, lon) defaults to the
+    grid's middle point, ``x``, ``y`` are north and east of it [m] (:func:`~.projection.to_local`)
+    and ``box_m`` defaults to :func:`default_box` of the footprint.
+    """
+    if origin is None:
+        j, i = lat.shape[0] // 2, lat.shape[1] // 2
+        origin = (float(lat[j, i]), float(lon[j, i]))
+    x, y = to_local(lat, lon, origin)
+    return x, y, origin, (default_box(x, y) if box_m is None else box_m)
 
 
 def default_box(x, y, centre=(0.0, 0.0), fraction: float = 1.0):

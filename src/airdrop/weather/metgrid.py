@@ -17,8 +17,7 @@ import numpy as np
 
 from ..quality import QCReport
 from .checks import MAX_GROUND_GAP_M, open_netcdf
-from .gridding import columns_to_grid, default_box, screen_columns
-from .projection import to_local
+from .gridding import columns_to_grid, local_grid, screen_columns
 from .wrf import _times, destagger, field_at, rotate
 
 MET_EM_VARIABLES = ("UU", "VV", "GHT", "HGT_M", "XLAT_M", "XLONG_M")
@@ -53,12 +52,7 @@ def read_met_em(path, *, origin=None, box_m=None, resolution_m=None,
     surface = np.abs(agl) < 1.0
     below = (agl < 1.0) & ~surface
     height = np.where(surface, SURFACE_WIND_HEIGHT_M, np.where(agl >= 1.0, agl, np.nan))
-    if origin is None:
-        j, i = lat.shape[0] // 2, lat.shape[1] // 2
-        origin = (float(lat[j, i]), float(lon[j, i]))
-    x, y = to_local(lat, lon, origin)
-    if box_m is None:
-        box_m = default_box(x, y)
+    x, y, origin, box_m = local_grid(lat, lon, origin, box_m)
     resolution_m = float(attrs.get("DX", 1000.0)) if resolution_m is None else resolution_m
     nz = u.shape[0]
     wind = np.stack([v_n, u_e, np.zeros_like(u)], axis=-1).reshape(nz, -1, 3).transpose(1, 0, 2)
