@@ -10,6 +10,7 @@ from scipy.interpolate import RegularGridInterpolator
 
 import airdrop as ad
 from airdrop.core.terrain import TerrainTable
+from airdrop.model import DropModel
 from airdrop.montecarlo import CampaignSpec, run_campaign
 from airdrop.montecarlo.wind_error import WindErrorModel
 from airdrop.plotting import altitude_downrange_figure, plot_terrain_impacts, \
@@ -33,7 +34,8 @@ def campaigns(colorado):
     datum, table = colorado
     spec = CampaignSpec(runs=40, seed=3, release_xy_m=(700.0, 800.0),
                         release_half_width_m=(150.0, 150.0), release_altitude_m=3000.0)
-    kw = dict(target_xy=TARGET, atmosphere=ad.ThesisAtmosphere(datum), ci=False)
+    kw = dict(target_xy=TARGET, model=DropModel(atmosphere=ad.ThesisAtmosphere(datum)),
+              ci=False)
     policies = {"fixed 900 m": ad.FixedAltitude(900.0)}
     return (run_campaign(policies, WIND, spec, terrain=table, **kw),
             run_campaign(policies, WIND, spec, **kw))

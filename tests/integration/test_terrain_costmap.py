@@ -10,6 +10,7 @@ import pytest
 
 import airdrop as ad
 from airdrop.costmap import LocalFrame, compute_costmap
+from airdrop.study import build_distribution
 from airdrop.terrain import read_terrain
 
 ORIGIN = (36.589167, -84.245833)  # the DEM's centre pixel [deg]
@@ -95,7 +96,7 @@ def test_scenario_and_cli_take_the_terrain(dem, tmp_path, capsys):
           "planner": {"distribution": {"components": [{"kind": "costmap"}]}}}
     path = tmp_path / "steep.toml"
     path.write_text(tomli_w.dumps(sc))
-    dist = load_scenario(path).build_distribution(tmp_path)
+    dist = build_distribution(load_scenario(path), tmp_path)
     terrain = read_terrain(dem / "jacksboro.tif", origin=ORIGIN)
     raster = dist.components[0]
     X, Y = np.meshgrid(raster.x, raster.y, indexing="ij")
