@@ -81,15 +81,15 @@ def test_main_exits_with_the_status(scenario):
 def test_ctrl_c_exits_130_and_keeps_the_earlier_output(scenario, tmp_path, monkeypatch,
                                                        capsys):
     """Ctrl-C used to exit 0 silently (cli.main dropped typer's 130)."""
-    from airdrop.scenario import Scenario
+    import airdrop.study
 
     old = tmp_path / "i.csv"
     old.write_text("earlier run\n")
 
-    def interrupted(self, *args, **kwargs):
+    def interrupted(*args, **kwargs):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(Scenario, "simulate", interrupted)
+    monkeypatch.setattr(airdrop.study, "simulate_scenario", interrupted)
     with pytest.raises(SystemExit) as e:
         main(["simulate", str(scenario), "--impacts", str(old)])
     assert e.value.code == 130
@@ -102,13 +102,13 @@ def test_ctrl_c_exits_130_and_keeps_the_earlier_output(scenario, tmp_path, monke
 def test_ctrl_c_inside_a_numba_call_is_an_interrupt(scenario, monkeypatch, capsys):
     """numba's dispatcher turns a KeyboardInterrupt that arrives during its call into a
     SystemError ("returned a result with an exception set"): the probe saw a traceback."""
-    from airdrop.scenario import Scenario
+    import airdrop.study
 
-    def interrupted(self, *args, **kwargs):
+    def interrupted(*args, **kwargs):
         raise SystemError("CPUDispatcher(...) returned a result with an exception set") \
             from KeyboardInterrupt()
 
-    monkeypatch.setattr(Scenario, "simulate", interrupted)
+    monkeypatch.setattr(airdrop.study, "simulate_scenario", interrupted)
     assert run_command(["simulate", str(scenario)]) == 130
     assert "interrupted" in capsys.readouterr().err
 
@@ -140,14 +140,14 @@ def test_ctrl_c_while_writing_a_study_keeps_the_earlier_folder(scenario, tmp_pat
 
 
 @pytest.mark.parametrize("argv, option, stub", [
-    (["simulate", "{s}", "--impacts", "{f}/x.csv"], "--impacts", "scenario.Scenario.simulate"),
-    (["simulate", "{s}", "--history", "{f}/h.nc"], "--history", "scenario.Scenario.simulate"),
-    (["simulate", "{s}", "--plot", "{f}/p.png"], "--plot", "scenario.Scenario.simulate"),
+    (["simulate", "{s}", "--impacts", "{f}/x.csv"], "--impacts", "study.simulate_scenario"),
+    (["simulate", "{s}", "--history", "{f}/h.nc"], "--history", "study.simulate_scenario"),
+    (["simulate", "{s}", "--plot", "{f}/p.png"], "--plot", "study.simulate_scenario"),
     (["simulate", "{s}", "--impacts", "{d}/i.csv", "--history", "{d}/i.csv"], "--history",
-     "scenario.Scenario.simulate"),
-    (["plan", "{s}", "-o", "{f}/x.nc"], "--out", "scenario.Scenario.plan"),
+     "study.simulate_scenario"),
+    (["plan", "{s}", "-o", "{f}/x.nc"], "--out", "study.plan_scenario"),
     (["plan", "{s}", "-o", "{d}/ok.nc", "--onboard", "{f}/x.npz"], "--onboard",
-     "scenario.Scenario.plan"),
+     "study.plan_scenario"),
     (["montecarlo", "{s}", "-o", "{f}/sub"], "--out", "study.run_study"),
     (["montecarlo", "{s}", "-o", "{f}"], "--out", "study.run_study"),
     (["bench", "--out", "{f}/x.json"], "--out", "benchmarks.run"),
@@ -170,7 +170,7 @@ def test_output_paths_are_checked_before_the_work(scenario, afile, tmp_path, mon
     module, _, attr = ("airdrop." + stub).rpartition(".")
     try:
         owner = importlib.import_module(module)
-    except ImportError:  # a class: airdrop.scenario.Scenario.simulate
+    except ImportError:  # a class attribute: airdrop.module.Class.method
         mod, _, cls = module.rpartition(".")
         owner = getattr(importlib.import_module(mod), cls)
     monkeypatch.setattr(owner, attr, _no_work)
