@@ -311,18 +311,28 @@ def montecarlo(
 ):
     """Closed-loop Monte Carlo: every policy of [montecarlo] flies the same seeded draws; writes
     metrics, impacts (CSV, GeoJSON) and the thesis's Chapter 5 figures."""
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
-    from rich.progress import TimeElapsedColumn, TimeRemainingColumn
-
     from .io import atomic_folder, check_output_folder
-    from .montecarlo import metric_rows
     from .outputs import write_study
-    from .scenario import load_scenario
-    from .study import run_study
 
     if slices is not None and slices.suffix != ".nc":
         raise InputError("--slices", str(slices), "must end in .nc")
-    sc = load_scenario(scenario)
+    sc = _montecarlo_scenario(scenario, runs=runs, seed=seed, policy=policy,
+                              wind_error=wind_error, slices=slices, samples=samples)
+    check_output_folder("--out", out, overwrite)  # before the study, which takes minutes
+    study = _run_study_with_progress(sc, scenario.resolve().parent, scheduler, workers)
+    with console.status("writing tables and figures ..."), \
+            atomic_folder(out, overwrite, field="--out") as tmp:
+        paths = write_study(study, tmp, figures=figures)
+    _print_study(study)
+    console.print(f"wrote {len(paths)} files to {out}/: " + ", ".join(p.name for p in
+                                                                    paths.values()))
+
+
+def _montecarlo_scenario(path: Path, *, runs, seed, policy, wind_error, slices, samples):
+    """The scenario file with the ``airdrop montecarlo`` overrides applied."""
+    from .scenario import load_scenario
+
+    sc = load_scenario(path)
     mc = {k: v for k, v in (("runs", runs), ("seed", seed)) if v is not None}
     if policy or wind_error:
         from .study import montecarlo_overrides
@@ -335,7 +345,18 @@ def montecarlo(
             update={"slices": str(slices.resolve())})})
     if samples is not None:
         sc = sc.model_copy(update={"planner": sc.planner.model_copy(update={"samples": samples})})
-    check_output_folder("--out", out, overwrite)  # before the study, which takes minutes
+    return sc
+
+
+def _run_study_with_progress(sc, base: Path, scheduler, workers):
+    """:func:`airdrop.study.run_study` under a progress bar, on the executor that the options
+    ask for."""
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
+    from rich.progress import TimeElapsedColumn, TimeRemainingColumn
+
+    from .cluster import executor_from_options
+    from .study import run_study
+
     with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
                   TimeElapsedColumn(), TimeRemainingColumn(), console=console,
                   transient=True) as bar:
@@ -344,23 +365,23 @@ def montecarlo(
         def progress(stage, done=None, total=None):
             bar.update(task, description=stage, completed=done or 0, total=total)
 
-        from .cluster import executor_from_options
-
         with executor_from_options(scheduler, workers) as executor:
-            study = run_study(sc, scenario.resolve().parent, progress=progress,
-                              executor=executor)
-    with console.status("writing tables and figures ..."), \
-            atomic_folder(out, overwrite, field="--out") as tmp:
-        paths = write_study(study, tmp, figures=figures)
-    m = study.campaign.metrics
+            return run_study(sc, base, progress=progress, executor=executor)
+
+
+def _print_study(study) -> None:
+    """The study's metrics table, its warnings and where it released and aimed."""
+    from rich.markup import escape
+
+    from .montecarlo import metric_rows
+
+    sc, m = study.scenario, study.campaign.metrics
     table = Table(title=f"{sc.name}: {sc.montecarlo.runs} runs per policy")
     table.add_column("metric")
     for name in m:
         table.add_column(name, justify="right")
     keys = metric_rows(("cep50_m", "cep90_m", "mean_error_north_m", "mean_error_east_m",
                         "exclusion_hits", "road_median_m", "mean_time_under_main_s"), m)
-    from rich.markup import escape
-
     for label, key, fmt in keys:
         if any(key in v for v in m.values()):
             table.add_row(escape(label), *("" if key not in v else fmt.format(v[key])
@@ -371,8 +392,6 @@ def montecarlo(
     console.print(f"release centre ({study.release_centre_xy_m[0]:.1f}, "
                   f"{study.release_centre_xy_m[1]:.1f}) m, target ({study.target_xy_m[0]:.1f}, "
                   f"{study.target_xy_m[1]:.1f}) m; {study.seconds['total']:.1f} s")
-    console.print(f"wrote {len(paths)} files to {out}/: " + ", ".join(p.name for p in
-                                                                    paths.values()))
 
 
 @app.command("costmap")

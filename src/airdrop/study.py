@@ -2,11 +2,12 @@
 
 :mod:`airdrop.scenario` is the schema only; this module puts its sections together.
 :func:`simulate_scenario` flies ``[release]`` with the fixed ``[transition]``,
-:func:`plan_scenario` runs the planner on ``[planner]``, and :func:`run_study` turns a :class:`~airdrop.scenario.Scenario` into the comparison the thesis
-makes: slices planned (or read) for the desired distribution, the onboard optimizer built on
-them, a release box centred on the CARP, and every policy of ``[montecarlo] policies`` flown on
-the same seeded draws.  ``airdrop montecarlo`` is a thin shell over it; the figures and files
-are written by :func:`airdrop.outputs.write_study`.
+:func:`plan_scenario` runs the planner on ``[planner]``, and :func:`run_study` turns a
+:class:`~airdrop.scenario.Scenario` into the comparison the thesis makes (Chapter 5): slices
+planned (or read) for the desired distribution, the onboard optimizer built on them, a release
+box centred on the CARP, and every policy of ``[montecarlo] policies`` flown on the same seeded
+draws.  ``airdrop montecarlo`` is a thin shell over it; the figures and files are written by
+:func:`airdrop.outputs.write_study`.
 """
 
 from __future__ import annotations
@@ -129,43 +130,82 @@ def run_study(sc: Scenario, base: Path | None = None, *, progress=None,
     """
     base = Path(".") if base is None else base
     say = progress or (lambda stage, done=None, total=None: None)
-    mc, ob, ps = sc.montecarlo, sc.onboard, sc.planner
+    mc = sc.montecarlo
     t0 = time.perf_counter()
     seconds, warnings = {}, []
     wind = sc.wind.build(base)
     say("calibrating the inflation compensation")
+    model = _study_model(sc, wind)
+    vehicle, atmosphere = model.vehicle, model.atmosphere
+    uncertainty = sc.uncertainty.build(vehicle.main.drag_coefficient)
+    distribution = build_distribution(sc, base)
+    window = dict(z_min_m=sc.planner.z_min_m, z_max_m=sc.planner.z_max_m)
+    say("placing the release point")
+    target = tuple(mc.target_m) if mc.target_m is not None else tuple(peak_of(distribution))
+    centre, found, loc = _release_centre(sc, wind, model, target, window, warnings)
+    seconds["setup"] = time.perf_counter() - t0
+    slices = _study_slices(sc, base, distribution, wind, model, say, executor, seconds,
+                           warnings)
+    configs = _onboard_configs(sc, slices, wind, model, centre)
+    wind_error = mc.wind_error.build() if mc.wind_error is not None else None
+    context = PolicyContext(sc, distribution, wind, vehicle, atmosphere, uncertainty,
+                            model.z_inf_m, window, configs, wind_error)
+    policies = build_policies(mc.policies, context)
+    regions = {name: r.build() for name, r in mc.regions.items()}
+    roads = [np.asarray(r, float) for r in mc.roads_m]
+    say("flying", 0, mc.runs * len(policies))
+    t1 = time.perf_counter()
+    campaign: CampaignResult = run_campaign(
+        policies, wind, campaign_spec(sc, centre), target_xy=target, model=model,
+        uncertainty=uncertainty, exclusions=distribution.exclusions, regions=regions or None,
+        roads=roads or None, workers=mc.workers, executor=executor,
+        progress=lambda done, total: say("flying", done, total), wind_error=wind_error)
+    seconds["campaign"] = time.perf_counter() - t1
+    seconds["total"] = time.perf_counter() - t0
+    for name, ws in campaign.warnings.items():
+        warnings += [f"{name}: {w}" for w in ws]
+    return MonteCarloStudy(sc, campaign, target, centre, found, loc, distribution, regions,
+                           roads, slices, configs, model.z_inf_m, model.inflation_time_s, wind,
+                           vehicle, atmosphere, seconds, warnings, context, model)
+
+
+def _study_model(sc: Scenario, wind) -> DropModel:
+    """The study's drop model with its inflation compensation calibrated once; the release
+    must lie above the window's top plus z_inf."""
+    ps, ob = sc.planner, sc.onboard
     # the calibrating drop deploys where a mid-window transition deploys: z_t + the thesis's z_inf
     model = calibrate_inflation(drop_model(sc, wind),
                                 0.5 * (ps.z_min_m + ps.z_max_m) + THESIS_Z_INF_M,
                                 z_inf_m=ob.z_inf_m, inflation_time_s=ob.inflation_time_s)
-    vehicle, atmosphere = model.vehicle, model.atmosphere
-    z_inf, t_inf = model.z_inf_m, model.inflation_time_s
-    uncertainty = sc.uncertainty.build(vehicle.main.drag_coefficient)
-    distribution = build_distribution(sc, base)
-    window = dict(z_min_m=ps.z_min_m, z_max_m=ps.z_max_m)
-    if sc.release.altitude_m <= ps.z_max_m + z_inf:
+    if sc.release.altitude_m <= ps.z_max_m + model.z_inf_m:
         raise InputError("release.altitude_m", sc.release.altitude_m,
-                         f"must be above planner.z_max_m + z_inf ({ps.z_max_m + z_inf:.0f} m) "
-                         "for a Monte Carlo study")
+                         f"must be above planner.z_max_m + z_inf "
+                         f"({ps.z_max_m + model.z_inf_m:.0f} m) for a Monte Carlo study")
+    return model
 
-    say("placing the release point")
-    target = tuple(mc.target_m) if mc.target_m is not None else tuple(peak_of(distribution))
-    found = None
+
+def _release_centre(sc: Scenario, wind, model: DropModel, target, window, warnings) -> tuple:
+    """``(centre, carp, line_of_control)``: the computed release point when ``release_centre
+    = "carp"`` (its warnings join ``warnings``), else the given centre and its line of
+    control (``carp`` None)."""
+    mc, h = sc.montecarlo, sc.release.altitude_m
+    kw = dict(vehicle=model.vehicle, atmosphere=model.atmosphere, z_inf_m=model.z_inf_m,
+              **window)
     if mc.release_centre == "carp":
-        found = carp(np.asarray(target), wind, sc.release.altitude_m, vehicle=vehicle,
-                     atmosphere=atmosphere, z_inf_m=z_inf, **window)
+        found = carp(np.asarray(target), wind, h, **kw)
         warnings += list(found.warnings)
-        centre = tuple(float(v) for v in found.release_xy_m)
-        loc = found.line_of_control
-    else:
-        centre = ((sc.release.x_m, sc.release.y_m) if mc.release_centre == "release"
-                  else tuple(mc.release_centre))
-        loc = line_of_control(centre, sc.release.altitude_m, wind, vehicle=vehicle,
-                              atmosphere=atmosphere, z_inf_m=z_inf, **window)
-    seconds["setup"] = time.perf_counter() - t0
+        return tuple(float(v) for v in found.release_xy_m), found, found.line_of_control
+    centre = ((sc.release.x_m, sc.release.y_m) if mc.release_centre == "release"
+              else tuple(mc.release_centre))
+    return centre, None, line_of_control(centre, h, wind, **kw)
 
-    slices = {}
-    wants = slices_needed(mc.policies)
+
+def _study_slices(sc: Scenario, base, distribution, wind, model: DropModel, say, executor,
+                  seconds, warnings) -> dict:
+    """The slices the policies fly on (:func:`~airdrop.policy_registry.slices_needed`), planned
+    or read; their wall times join ``seconds`` and the planner's warnings ``warnings``."""
+    slices, ob = {}, sc.onboard
+    wants = slices_needed(sc.montecarlo.policies)
     if "optimized" in wants:
         t1 = time.perf_counter()
         if ob.slices is not None:
@@ -180,47 +220,32 @@ def run_study(sc: Scenario, base: Path | None = None, *, progress=None,
     if "no_uncertainty" in wants:
         # thesis Case 8: the PDF propagated as if every parameter were known exactly
         t1 = time.perf_counter()
-        result = plan(distribution, wind,
-                      uncertainty=Uncertainty.none(vehicle.main.drag_coefficient),
-                      vehicle=vehicle, atmosphere=atmosphere, settings=planner_settings(sc),
+        cd = model.vehicle.main.drag_coefficient
+        result = plan(distribution, wind, uncertainty=Uncertainty.none(cd),
+                      vehicle=model.vehicle, atmosphere=model.atmosphere,
+                      settings=planner_settings(sc),
                       progress=lambda stage: say(f"planning without uncertainty: {stage}"),
                       executor=executor)
         warnings += result.warnings
         slices["no_uncertainty"] = result.slices
         seconds["plan_no_uncertainty"] = time.perf_counter() - t1
+    return slices
 
+
+def _onboard_configs(sc: Scenario, slices: dict, wind, model: DropModel, centre) -> dict:
+    """Slices name -> the OnboardConfig of ``[onboard]`` on those slices, with the wind
+    column at the release centre and the model's inflation compensation."""
+    ob = sc.onboard
     column = _column(wind, *centre)
-    ground = float(getattr(atmosphere, "ground_elevation_m", 0.0))
-    configs = {name: OnboardConfig(
-        SliceTable.from_slices(s), column, _drogue(vehicle), z_inf_m=z_inf,
-        inflation_time_s=t_inf, selection=ob.selection, default_altitude_m=ob.default_altitude_m,
-        candidate_step_m=ob.candidate_step_m, hysteresis=ob.hysteresis,
-        smoothing_m=ob.smoothing_m, refine_m=ob.refine_m, predictor=ob.predictor, seed=mc.seed,
+    ground = float(getattr(model.atmosphere, "ground_elevation_m", 0.0))
+    return {name: OnboardConfig(
+        SliceTable.from_slices(s), column, _drogue(model.vehicle), z_inf_m=model.z_inf_m,
+        inflation_time_s=model.inflation_time_s, selection=ob.selection,
+        default_altitude_m=ob.default_altitude_m, candidate_step_m=ob.candidate_step_m,
+        hysteresis=ob.hysteresis, smoothing_m=ob.smoothing_m, refine_m=ob.refine_m,
+        predictor=ob.predictor, seed=sc.montecarlo.seed,
         update_interval_s=model.update_interval_s, ground_elevation_m=ground)
         for name, s in slices.items()}
-
-    wind_error = mc.wind_error.build() if mc.wind_error is not None else None
-    context = PolicyContext(sc, distribution, wind, vehicle, atmosphere, uncertainty, z_inf,
-                            window, configs, wind_error)
-    policies = build_policies(mc.policies, context)
-
-    spec = campaign_spec(sc, centre)
-    regions = {name: r.build() for name, r in mc.regions.items()}
-    roads = [np.asarray(r, float) for r in mc.roads_m]
-    say("flying", 0, mc.runs * len(policies))
-    t1 = time.perf_counter()
-    campaign: CampaignResult = run_campaign(
-        policies, wind, spec, target_xy=target, model=model, uncertainty=uncertainty,
-        exclusions=distribution.exclusions, regions=regions or None,
-        roads=roads or None, workers=mc.workers, executor=executor,
-        progress=lambda done, total: say("flying", done, total), wind_error=wind_error)
-    seconds["campaign"] = time.perf_counter() - t1
-    seconds["total"] = time.perf_counter() - t0
-    for name, ws in campaign.warnings.items():
-        warnings += [f"{name}: {w}" for w in ws]
-    return MonteCarloStudy(sc, campaign, target, centre, found, loc, distribution, regions,
-                           roads, slices, configs, z_inf, t_inf, wind, vehicle, atmosphere,
-                           seconds, warnings, context, model)
 
 
 def drop_model(sc: Scenario, wind) -> DropModel:
