@@ -119,6 +119,19 @@ def run_demo(out_dir, runs: int | None = None, *, progress=None,
             update={"workers": int(workers)})})
 
     say("one nominal drop and its dispersion (a first run also compiles the numba kernels)")
+    one, many = _dispersion(scenario, base, out)
+    seconds = {"dispersion": time.perf_counter() - t0}
+
+    t1 = time.perf_counter()
+    study = run_study(scenario, base, progress=say)
+    seconds["study"] = time.perf_counter() - t1
+    cells = _costmap_figure(scenario, base, out)
+    return DemoRun(_summary(scenario, one, many, study, cells), study, scenario, seconds, t0)
+
+
+def _dispersion(scenario, base, out: Path) -> tuple:
+    """Part 1: the nominal drop (with its history) and the dispersion of the scenario's runs,
+    their files and figures in ``out``; returns the two DropResults."""
     nominal = scenario.model_copy(update={"simulation": scenario.simulation.model_copy(
         update={"runs": 1, "perturb": False})})
     one = simulate_scenario(nominal, base, record_history=True)
@@ -130,20 +143,23 @@ def run_demo(out_dir, runs: int | None = None, *, progress=None,
                     title="Nominal drop, P-3 dropsonde wind (2020-01-17)")
     plot_dispersion(many.impacts, out / "dispersion.png",
                     title=f"{scenario.simulation.runs} drops, Appendix B uncertainty")
-    seconds = {"dispersion": time.perf_counter() - t0}
+    return one, many
 
-    t1 = time.perf_counter()
-    study = run_study(scenario, base, progress=say)
-    seconds["study"] = time.perf_counter() - t1
-    cells = None
-    if scenario.costmap is not None:
-        site = (scenario.site.latitude_deg, scenario.site.longitude_deg)
-        cm = compute_costmap(scenario.costmap, base, origin=site)  # cached pieces: ~0.1 s
-        plot_costmap(cm, out / "costmap.png", load_map(cm.spec.map, cm.origin),
-                     title="Inverse cost map, road-network mode (thesis Fig. 4.20, 5.15): "
-                           "maximal at A")
-        cells = list(cm.values.shape)
 
+def _costmap_figure(scenario, base, out: Path):
+    """The scenario's cost map drawn to ``costmap.png``; its cell counts, or None without one."""
+    if scenario.costmap is None:
+        return None
+    site = (scenario.site.latitude_deg, scenario.site.longitude_deg)
+    cm = compute_costmap(scenario.costmap, base, origin=site)  # cached pieces: ~0.1 s
+    plot_costmap(cm, out / "costmap.png", load_map(cm.spec.map, cm.origin),
+                 title="Inverse cost map, road-network mode (thesis Fig. 4.20, 5.15): "
+                       "maximal at A")
+    return list(cm.values.shape)
+
+
+def _summary(scenario, one, many, study, cells=None) -> dict:
+    """The demo's summary numbers: the nominal drop, the dispersion and the study's metrics."""
     imp = one.impacts.isel(run=0)
     x, y = many.impacts.impact_x_m.values, many.impacts.impact_y_m.values
     r = np.hypot(x - x.mean(), y - y.mean())
@@ -174,7 +190,7 @@ def run_demo(out_dir, runs: int | None = None, *, progress=None,
             if key in m:
                 v = m[key]
                 summary[f"{name}_{key}"] = int(v) if key == "exclusion_hits" else float(v)
-    return DemoRun(summary, study, scenario, seconds, t0)
+    return summary
 
 
 def write_report(run: DemoRun, out_dir, study_files: dict | None = None) -> dict:
@@ -230,7 +246,6 @@ def _summary_markdown(scenario: Scenario, s: dict, study: MonteCarloStudy, secon
     mc, ps = scenario.montecarlo, scenario.planner
     metrics = study.campaign.metrics
     names = list(metrics)
-    excl = ps.distribution.exclusions
     lines = ["# airdrop demo", "",
              f"Scenario `{scenario.name}`: {scenario.description}.", "", DATA_SOURCE, "",
              *([MAP_SOURCE, ""] if scenario.costmap is not None else []),
@@ -275,6 +290,28 @@ def _summary_markdown(scenario: Scenario, s: dict, study: MonteCarloStudy, secon
           for n in names if "cep50_ci_m" in metrics[n]]
     if ci:
         lines += ["", "95 % bootstrap intervals of the 50 % CEP: " + "; ".join(ci) + "."]
+    lines += _figure_lines(scenario, files)
+    if "summary.md" in files:
+        lines += ["", "The study's own report: [`montecarlo/summary.md`](montecarlo/summary.md)"
+                  + (", numbers in `montecarlo/metrics.json`" if "metrics.json" in files
+                     else "") + "."]
+    lines += [""]
+    if study.warnings:
+        lines += ["Warnings:", ""] + [f"- {w}" for w in study.warnings] + [""]
+    lines += ["## Files", "",
+              "`summary.json` (the numbers of this report), `scenario.toml` (the whole "
+              "scenario; rerun part 2 with `airdrop montecarlo scenario.toml`), `history.nc` "
+              "(nominal drop), `impacts.csv` (part 1 drops), `trajectory.png`, "
+              "`dispersion.png`, `costmap.png`; `montecarlo/`: `metrics.json`, `impacts.csv` (one row per "
+              "policy and run), `campaign.png`, `phi_d.png`, `altitude_downrange.png`, "
+              "`summary.md`.", "",
+              "Wall time: " + ", ".join(f"{k} {v:.1f} s" for k, v in seconds.items()) + "."]
+    return "\n".join(lines) + "\n"
+
+
+def _figure_lines(scenario: Scenario, files: set) -> list:
+    """The report's list of figures that were written, the two shown inline, the map credit."""
+    lines = []
     figs = [("costmap.png", "the inverse cost map with the roads and A (thesis Fig. 4.20, "
              "5.15)")] if "costmap.png" in files else []
     figs += [("campaign.png", "impacts of both policies over the desired distribution, with the "
@@ -293,22 +330,7 @@ def _summary_markdown(scenario: Scenario, s: dict, study: MonteCarloStudy, secon
         lines += ["", "![campaign](montecarlo/campaign.png)"]
     if scenario.costmap is not None:
         lines += ["", f"Map data {OSM_CREDIT}."]
-    if "summary.md" in files:
-        lines += ["", "The study's own report: [`montecarlo/summary.md`](montecarlo/summary.md)"
-                  + (", numbers in `montecarlo/metrics.json`" if "metrics.json" in files
-                     else "") + "."]
-    lines += [""]
-    if study.warnings:
-        lines += ["Warnings:", ""] + [f"- {w}" for w in study.warnings] + [""]
-    lines += ["## Files", "",
-              "`summary.json` (the numbers of this report), `scenario.toml` (the whole "
-              "scenario; rerun part 2 with `airdrop montecarlo scenario.toml`), `history.nc` "
-              "(nominal drop), `impacts.csv` (part 1 drops), `trajectory.png`, "
-              "`dispersion.png`, `costmap.png`; `montecarlo/`: `metrics.json`, `impacts.csv` (one row per "
-              "policy and run), `campaign.png`, `phi_d.png`, `altitude_downrange.png`, "
-              "`summary.md`.", "",
-              "Wall time: " + ", ".join(f"{k} {v:.1f} s" for k, v in seconds.items()) + "."]
-    return "\n".join(lines) + "\n"
+    return lines
 
 
 __all__ = ["run_demo", "write_report", "DemoRun", "demo_scenario", "DATA_SOURCE",

@@ -283,12 +283,7 @@ def campaign_figure(result, target_xy, *, distribution=None, exclusions=(), regi
     regions = _named(regions)
     loc = None if line_of_control is None else _line_of_control(line_of_control)
     impacts = {n: _finite_impacts(result.impacts[n]) for n in names}
-    pts = [target_xy[None]] + [xy for xy in impacts.values()]
-    pts += [_vertices(r) for r in exclusions] + [_vertices(r) for _, r in regions]
-    pts += [_circle(target_xy, cep(xy, target_xy, 90)) for xy in impacts.values() if xy.size]
-    if loc is not None:
-        pts.append(loc[0])
-    box = _extent(pts)
+    box = _campaign_extent(target_xy, impacts, exclusions, regions, loc)
     fig = Figure(figsize=(4.8 * len(names) + 1.2, 6.8), layout="constrained")
     axes = fig.subplots(1, len(names), sharex=True, sharey=True, squeeze=False)[0]
     density = None if distribution is None else _density(distribution, box)
@@ -313,6 +308,17 @@ def campaign_figure(result, target_xy, *, distribution=None, exclusions=(), regi
         fig.text(0.995, 0.005, roads_credit, ha="right", va="bottom", fontsize=7, color="0.3")
     fig.suptitle(title or "Monte Carlo impacts")
     return fig
+
+
+def _campaign_extent(target_xy, impacts: dict, exclusions, regions, loc):
+    """The box every panel of :func:`campaign_figure` shows: the target, the impacts, the
+    zones, the 90 % CEP circles and the line of control."""
+    pts = [target_xy[None]] + [xy for xy in impacts.values()]
+    pts += [_vertices(r) for r in exclusions] + [_vertices(r) for _, r in regions]
+    pts += [_circle(target_xy, cep(xy, target_xy, 90)) for xy in impacts.values() if xy.size]
+    if loc is not None:
+        pts.append(loc[0])
+    return _extent(pts)
 
 
 def plot_campaign(result, target_xy, path, **kwargs):

@@ -370,15 +370,7 @@ class Engine:
             if c.selection == "argmax":
                 z, found = self._argmax(phi_g, phi_e, valid_g, has_held, top, held)
             else:
-                cand = np.empty((n, k + 1))
-                cand[:, :k] = g
-                cand[:, k] = top
-                phi = np.empty((n, k + 1))
-                phi[:, :k] = np.where(valid_g, phi_g, 0.0)
-                phi[:, k] = phi_e[:, 0]
-                valid = np.ones((n, k + 1), dtype=bool)
-                valid[:, :k] = valid_g
-                z, found = self._sample(ids, t, vel, cand, phi, valid, top)
+                z, found = self._sample_window(ids, t, vel, phi_g, phi_e[:, 0], valid_g, top)
         if c.selection == "argmax" and self._refine_win is not None:
             # only where the refined choice could fire by the next update: it moves z by at
             # most refine_m, and until then the choice is re-made at every update anyway
@@ -404,6 +396,19 @@ class Engine:
             info = (np.append(g[:m], top[:1]) if now else g[:m].copy(),
                     np.append(phi_g[0, :m], phi_e[0, :1]) if now else phi_g[0, :m].copy())
         return z, code, info
+
+    def _sample_window(self, ids, t, vel, phi_g, phi_now, valid_g, top):
+        """The sampling rule over the valid grid candidates and "now" (``phi_now``, (N,))."""
+        n, k = top.size, self.grid.size
+        cand = np.empty((n, k + 1))
+        cand[:, :k] = self.grid
+        cand[:, k] = top
+        phi = np.empty((n, k + 1))
+        phi[:, :k] = np.where(valid_g, phi_g, 0.0)
+        phi[:, k] = phi_now
+        valid = np.ones((n, k + 1), dtype=bool)
+        valid[:, :k] = valid_g
+        return self._sample(ids, t, vel, cand, phi, valid, top)
 
     def _refine(self, xy, z, top, held, pos, vel):
         """Redo the arg max near the bilinear choice ``z`` (N,) on the slices' quadratic

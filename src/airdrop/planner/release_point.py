@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import partial
 
 import numpy as np
 
@@ -425,6 +426,28 @@ def peak_of(distribution, *, resolution_m: float | None = None, refine_levels: i
     return float(best[0]), float(best[1])
 
 
+def _fixed_point(target, nominal, tol: float, max_iterations: int) -> tuple:
+    """``release <- release + (target - impact)`` from ``target`` (``nominal(release)``: the
+    impacts of :func:`_impacts`, whose first is the aim drop's) until the miss is
+    within ``tol``, ``max_iterations`` corrections or three without progress: ``(miss,
+    release, iterations)`` of the best release found (see :func:`carp`)."""
+    release = target.copy()
+    imp = nominal(release)[0][0]
+    miss = float(np.linalg.norm(target - imp))
+    best = (miss, release)
+    iterations, stalled = 0, 0
+    while miss > tol and iterations < max_iterations and stalled < 3:
+        release = release + (target - imp)
+        iterations += 1
+        imp = nominal(release)[0][0]
+        miss = float(np.linalg.norm(target - imp))
+        if miss < best[0]:
+            best, stalled = (miss, release), 0
+        else:
+            stalled += 1
+    return best[0], best[1], iterations
+
+
 def carp(distribution_or_point, wind: WindField, release_altitude_m: float, *,
          vehicle: Vehicle | None = None, atmosphere: Atmosphere | None = None,
          z_min_m: float = Z_T_MIN_M, z_max_m: float = Z_T_MAX_M, z_inf_m: float | None = None,
@@ -489,28 +512,11 @@ def carp(distribution_or_point, wind: WindField, release_altitude_m: float, *,
     if isinstance(max_iterations, bool) or not isinstance(max_iterations, (int, np.integer)) \
             or max_iterations < 1:
         raise InputError("max_iterations", max_iterations, "must be an integer >= 1")
-    if hasattr(distribution_or_point, "pdf"):
-        target = np.array(peak_of(distribution_or_point))
-    else:
-        target = _xy("target", distribution_or_point)
-
-    z_aim = np.array([aim])
-    release = target.copy()
-    imp, _ = _impacts(release, h, z_aim, z_inf, wind, vehicle, atmosphere, release_velocity_ms)
-    miss = float(np.linalg.norm(target - imp[0]))
-    best = (miss, release, 0)
-    iterations, stalled = 0, 0
-    while miss > tol and iterations < max_iterations and stalled < 3:
-        release = release + (target - imp[0])
-        iterations += 1
-        imp, _ = _impacts(release, h, z_aim, z_inf, wind, vehicle, atmosphere,
-                          release_velocity_ms)
-        miss = float(np.linalg.norm(target - imp[0]))
-        if miss < best[0]:
-            best, stalled = (miss, release, iterations), 0
-        else:
-            stalled += 1
-    miss, release, _ = best
+    target = (np.array(peak_of(distribution_or_point)) if hasattr(distribution_or_point, "pdf")
+              else _xy("target", distribution_or_point))
+    nominal = partial(_impacts, h=h, z_t=np.array([aim]), z_inf=z_inf, wind=wind,
+                      vehicle=vehicle, atmosphere=atmosphere, velocity=release_velocity_ms)
+    miss, release, iterations = _fixed_point(target, nominal, tol, max_iterations)
     converged = miss <= tol
     notes = []
     if not converged:
