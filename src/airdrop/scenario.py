@@ -147,7 +147,11 @@ class WindSpec(_Model):
             raise ValueError(f"wind.file is required for wind.kind = '{self.kind}'")
         return self
 
-    def build(self, base: Path, drop_altitude_m: float | None = None) -> WindField:
+    def build(self, base: Path, drop_altitude_m: float | None = None,
+              datum_m: float | None = None) -> WindField:
+        """The wind field; ``datum_m`` [m above sea level] puts a wrfout's or met_em's heights
+        above that datum instead of above each column's ground (a scenario with a terrain,
+        docs/terrain.md)."""
         if self.kind == "constant":
             return ConstantWind(self.velocity_ms)
         path = resolve_path(self.file, base)
@@ -164,6 +168,8 @@ class WindSpec(_Model):
                 fmt = detect_kind(path)
             if fmt not in ("wrfout", "met_em", "cf", "grib"):
                 gridded = {k: v for k, v in gridded.items() if k != "altitude_step_m"}
+            if datum_m is not None and fmt in ("wrfout", "met_em"):
+                gridded["datum_m"] = float(datum_m)
             return read_wind(path, fmt, qc=self.qc, vertical=self.vertical,
                              out_of_bounds=self.out_of_bounds,
                              drop_altitude_m=drop_altitude_m, **gridded)

@@ -150,8 +150,9 @@ def read_wind(path, kind: str = "auto", *, qc: str = "repair", vertical: bool | 
         With ``qc`` (:class:`~airdrop.quality.QCReport`) and ``source`` (``kind``, ``path``,
         ``altitude_reference``: the file's heights, ``"MSL"`` or ``"AGL"``;
         ``ground_elevation_m``: the ground above sea level [m], ``None`` where unknown;
-        ``ground_elevation_source``: how it was found).  The field's own altitudes are always
-        above the ground.
+        ``ground_elevation_source``: how it was found).  The field's own altitudes are above
+        the ground, except for a wrfout or met_em read with ``datum_m``: then they are above
+        that datum (``altitude_reference = "datum"``, ``datum_elevation_m``).
 
     Raises
     ------

@@ -104,7 +104,8 @@ def default_box(x, y, centre=(0.0, 0.0), fraction: float = 1.0):
 
 def columns_to_grid(name, x, y, height_m, wind, *, box, resolution_m: float,
                     altitude_step_m: float, top_m=None, out_of_bounds="error",
-                    drop_altitude_m=None, max_ground_gap_m=MAX_GROUND_GAP_M) -> GridWind:
+                    drop_altitude_m=None, max_ground_gap_m=MAX_GROUND_GAP_M,
+                    ground_m=None) -> GridWind:
     """Resample columns of wind to a :class:`~airdrop.wind.GridWind`.
 
     Parameters
@@ -115,7 +116,8 @@ def columns_to_grid(name, x, y, height_m, wind, *, box, resolution_m: float,
         Column positions of the (structured) model grid in the local frame (north, east) [m];
         ``ncol = nj * ni`` in row-major order.
     height_m : ndarray, shape (ncol, nlev)
-        Level heights above ground [m]; NaN marks a level not to use (below the terrain,
+        Level heights [m] above the columns' reference: the ground under each column, or a
+        datum when ``ground_m`` is given; NaN marks a level not to use (below the terrain,
         missing).
     wind : ndarray, shape (ncol, nlev, 3)
         ``(north, east, up)`` [m s-1] at the levels.
@@ -126,6 +128,12 @@ def columns_to_grid(name, x, y, height_m, wind, *, box, resolution_m: float,
     top_m : float, optional
         Highest altitude of the grid [m]; default the lowest column top (rounded down to the
         step).
+    ground_m : ndarray, shape (ncol,), optional
+        The ground under each column in the same reference as ``height_m`` [m]; default 0
+        (heights above the local ground).  With it the ground-gap and drop-altitude checks
+        are made above each column's ground, the altitude axis starts at the lowest ground
+        (rounded down to the step) when that is below 0, and below a column's lowest level
+        the wind is that level's (``numpy.interp`` holds the end value).
     """
     shape = np.shape(x)
     if len(shape) != 2:
@@ -134,16 +142,19 @@ def columns_to_grid(name, x, y, height_m, wind, *, box, resolution_m: float,
     ok = np.isfinite(height_m) & np.all(np.isfinite(wind), axis=-1)
     some_valid(name, ok)
     used = ok.any(axis=1)
+    g = np.zeros(x.size) if ground_m is None else np.asarray(ground_m, float).ravel()
     lowest = np.where(ok, height_m, np.inf).min(axis=1)[used]
     tops = np.where(ok, height_m, -np.inf).max(axis=1)[used]
     column_top = float(tops.min())
-    altitude_reach(name, float(lowest.max()), column_top, drop_altitude_m, max_ground_gap_m)
+    altitude_reach(name, float((lowest - g[used]).max()), float((tops - g[used]).min()),
+                   drop_altitude_m, max_ground_gap_m)
     if top_m is None:
         top_m = np.floor(column_top / altitude_step_m) * altitude_step_m
     elif top_m > column_top:
         raise InputError("top_m", float(top_m), f"must be <= {column_top:.0f} m, the lowest "
                          f"column top of {name}")
-    h_axis = axis(0.0, float(top_m), altitude_step_m)
+    bottom = min(0.0, float(np.floor(g[used].min() / altitude_step_m) * altitude_step_m))
+    h_axis = axis(bottom, float(top_m), altitude_step_m)
     if h_axis.size < 2:
         raise InputError("altitude_step_m", altitude_step_m, f"must be < the data's top "
                          f"({top_m:.0f} m)")

@@ -7,6 +7,10 @@ Level heights are the geopotential heights ``GHT`` [m above sea level] minus the
 the levels below the ground with extrapolated values (near 0.2-0.5 m s-1 in the bundled file).
 The first level of a met_em file is the surface (``GHT == HGT_M``); its winds are the 10 m winds,
 so they are placed 10 m above ground.
+
+With ``datum_m`` (a scenario with a terrain, docs/terrain.md) the heights are above that datum
+instead, ``GHT - datum_m`` per column (the surface level at ``HGT_M + 10 - datum_m``), so the
+wind is on the altitudes the kernels fly at; the levels used are the same.
 """
 
 from __future__ import annotations
@@ -26,11 +30,12 @@ SURFACE_WIND_HEIGHT_M = 10.0
 
 def read_met_em(path, *, origin=None, box_m=None, resolution_m=None,
                 altitude_step_m: float = 100.0, top_m=None, out_of_bounds: str = "error",
-                drop_altitude_m=None, max_ground_gap_m: float = MAX_GROUND_GAP_M):
+                drop_altitude_m=None, max_ground_gap_m: float = MAX_GROUND_GAP_M,
+                datum_m=None):
     """Read a WPS ``met_em`` file as a 3D wind grid in the local frame.
 
     Parameters are those of :func:`airdrop.weather.wrf.read_wrfout` (one time per file, so no
-    ``time``).  The vertical velocity is zero (met_em files carry none).
+    ``time``; ``datum_m`` as there).  The vertical velocity is zero (met_em files carry none).
     """
     path = Path(path)
     qc = QCReport(path.name, "AGL")
@@ -52,6 +57,10 @@ def read_met_em(path, *, origin=None, box_m=None, resolution_m=None,
     surface = np.abs(agl) < 1.0
     below = (agl < 1.0) & ~surface
     height = np.where(surface, SURFACE_WIND_HEIGHT_M, np.where(agl >= 1.0, agl, np.nan))
+    ground = None
+    if datum_m is not None:  # above the datum: the same levels, shifted by each column's ground
+        ground = (hgt - float(datum_m)).ravel()
+        height = height + (hgt - float(datum_m))[None]
     x, y, origin, box_m = local_grid(lat, lon, origin, box_m)
     resolution_m = float(attrs.get("DX", 1000.0)) if resolution_m is None else resolution_m
     nz = u.shape[0]
@@ -62,10 +71,11 @@ def read_met_em(path, *, origin=None, box_m=None, resolution_m=None,
                            box=box_m, resolution_m=float(resolution_m),
                            altitude_step_m=float(altitude_step_m), top_m=top_m,
                            out_of_bounds=out_of_bounds, drop_altitude_m=drop_altitude_m,
-                           max_ground_gap_m=max_ground_gap_m)
+                           max_ground_gap_m=max_ground_gap_m, ground_m=ground)
     used = np.isfinite(height).T
     grid.source = {"kind": "met_em", "path": str(path), "time": time, "origin": tuple(origin),
-                   "altitude_reference": "AGL",
+                   "altitude_reference": "AGL" if datum_m is None else "datum",
+                   "datum_elevation_m": None if datum_m is None else float(datum_m),
                    "ground_elevation_m": float(hgt.ravel()[np.argmin(x.ravel() ** 2
                                                                      + y.ravel() ** 2)]),
                    "box_m": tuple(float(b) for b in box_m), "pressure_levels": int(nz),

@@ -45,7 +45,8 @@ TIME_DIM = "Time"
 
 def read_wrfout(path, *, time=None, origin=None, box_m=None, resolution_m=None,
                 altitude_step_m: float = 100.0, top_m=None, out_of_bounds: str = "error",
-                drop_altitude_m=None, max_ground_gap_m: float = MAX_GROUND_GAP_M):
+                drop_altitude_m=None, max_ground_gap_m: float = MAX_GROUND_GAP_M,
+                datum_m=None):
     """Read one time of a ``wrfout`` file as a 3D wind grid in the local frame.
 
     Parameters
@@ -68,6 +69,12 @@ def read_wrfout(path, *, time=None, origin=None, box_m=None, resolution_m=None,
         top of the model (mass levels).
     out_of_bounds, drop_altitude_m, max_ground_gap_m
         See :func:`airdrop.weather.read_wind`.
+    datum_m : float, optional
+        Put the heights above this datum [m above sea level] instead of above each column's
+        ground: ``(PH + PHB) / g - datum_m`` (what the kernels fly over a terrain,
+        docs/terrain.md); the ground checks stay above each column's ground, and below a
+        column's lowest level its wind is that level's.  ``source["altitude_reference"]``
+        says which (``"AGL"`` or ``"datum"``).
 
     Returns
     -------
@@ -98,7 +105,11 @@ def read_wrfout(path, *, time=None, origin=None, box_m=None, resolution_m=None,
                   altitude_step_m=float(altitude_step_m), top_m=top_m,
                   out_of_bounds=out_of_bounds, drop_altitude_m=drop_altitude_m,
                   max_ground_gap_m=max_ground_gap_m)
-        grids.append(columns_to_grid(path.name, x, y, c["height"], c["wind"], **kw))
+        height, ground = c["height"], None
+        if datum_m is not None:
+            ground = (c["hgt"] - float(datum_m)).ravel()
+            height = height + ground[:, None]
+        grids.append(columns_to_grid(path.name, x, y, height, c["wind"], ground_m=ground, **kw))
         top_m = grids[0].altitude_m[-1]  # the second time on the first time's levels
     grid = grids[0]
     if len(grids) == 2:  # linear in time at fixed points (the nest may move between outputs)
@@ -107,7 +118,8 @@ def read_wrfout(path, *, time=None, origin=None, box_m=None, resolution_m=None,
                         blend[..., 2], out_of_bounds)
     grid.source = {"kind": "wrfout", "path": str(path), "time": _when(times, i0, i1, f),
                    "times_in_file": [str(t) for t in times], "origin": tuple(origin),
-                   "altitude_reference": "AGL",
+                   "altitude_reference": "AGL" if datum_m is None else "datum",
+                   "datum_elevation_m": None if datum_m is None else float(datum_m),
                    "box_m": tuple(float(b) for b in box_m),
                    "model_levels": int(cols[0]["height"].shape[1]),
                    "map_proj": int(attrs.get("MAP_PROJ", 0)),
