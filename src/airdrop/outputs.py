@@ -3,7 +3,8 @@
 :func:`write_study` writes, into one directory, every file atomically:
 
 ``metrics.json``
-    Metrics per policy, the target, the release centre, z_inf and the scenario.
+    Metrics per policy, the target, the release centre, z_inf, the datum and what each
+    altitude refers to (``altitude_reference``), and the scenario.
 ``impacts.csv``
     One row per policy and run (:func:`airdrop.montecarlo.impacts_to_csv`).
 ``impacts.geojson``
@@ -12,6 +13,8 @@
     Impacts over the desired distribution per policy (thesis Fig. 5.5, 5.8-5.13).
 ``phi_d.png``
     phi_d(z) seen by the optimizer at a few altitudes of the nominal descent (Fig. 5.4).
+``terrain_impacts.png``
+    The terrain with the impacts of every policy, when the scenario has a ``[terrain]``.
 ``altitude_downrange.png``
     Altitude against downrange of the nominal drop under each policy (Fig. 5.3).
 ``summary.md``
@@ -27,7 +30,7 @@ import numpy as np
 from .io import write_json, write_text
 from .montecarlo import impacts_to_csv, impacts_to_geojson, metric_rows
 from .onboard import OnboardOptimizer
-from .plotting import plot_altitude_downrange, plot_campaign, plot_phi_d
+from .plotting import plot_altitude_downrange, plot_campaign, plot_phi_d, plot_terrain_impacts
 from .policy_registry import REGISTRY, label as policy_label
 from .simulate import Release, simulate
 from .study import MonteCarloStudy
@@ -46,9 +49,12 @@ def _nominal_histories(study: MonteCarloStudy) -> dict:
         if entry is None or not entry.nominal:
             continue
         policy = entry.build(study.policy_context)
+        ground = study.ground
         r = simulate(Release(*study.release_centre_xy_m, sc.release.altitude_m), policy, wind,
                      vehicle, atmosphere=atmosphere, time_step_s=sc.simulation.time_step_s,
-                     sensor_rate_hz=sc.transition.sensor_rate_hz, record_history=True)
+                     sensor_rate_hz=sc.transition.sensor_rate_hz, record_history=True,
+                     terrain=None if ground is None else ground.terrain,
+                     min_deploy_height_m=sc.simulation.min_deploy_height_m)
         out[name] = r.history
     return out
 
@@ -83,6 +89,8 @@ def metrics_document(study: MonteCarloStudy) -> dict:
             "release_area_m": sc.montecarlo.release_area_m, "perturb": sc.montecarlo.perturb,
             "z_inf_m": study.z_inf_m, "inflation_time_s": study.inflation_time_s,
             "fixed_transition_altitude_m": sc.transition.altitude_m,
+            "altitude_reference": (None if study.ground is None
+                                   else study.ground.reference()),
             "metrics": camp.metrics, "seconds": {**study.seconds, **camp.seconds},
             "warnings": study.warnings, "scenario_toml": sc.to_toml()}
 
@@ -115,6 +123,11 @@ def write_study(study: MonteCarloStudy, out_dir, *, figures: bool = True) -> dic
             exclusions=study.distribution.exclusions, regions=study.regions,
             roads=study.roads, line_of_control=study.line_of_control,
             title=f"{sc.name}: {sc.montecarlo.runs} runs")
+        if study.ground is not None and study.ground.terrain is not None:
+            paths["terrain_impacts"] = plot_terrain_impacts(
+                study.ground.terrain, camp.impacts, out / "terrain_impacts.png",
+                target_xy=study.target_xy_m, datum_m=study.ground.datum_m,
+                title=f"{sc.name}: impacts on the terrain")
         hist = _nominal_histories(study)
         if hist:
             paths["altitude_downrange"] = plot_altitude_downrange(

@@ -23,7 +23,7 @@ from .errors import InputError
 from .montecarlo import ExpectedValuePolicy
 from .montecarlo.learning import learning_policy
 from .onboard import OnboardPolicy
-from .policy import FixedAltitude
+from .policy import FixedAltitude, FixedHeightAboveGround
 
 
 @dataclass(frozen=True)
@@ -44,6 +44,8 @@ class PolicyContext:
     onboard : dict
         Slices name (``"optimized"``, ``"no_uncertainty"``) -> its OnboardConfig.
     wind_error : WindErrorModel or None
+    terrain : TerrainTable or None
+        Ground heights above the datum the runs land on (``None``: flat at the datum).
     """
 
     scenario: object
@@ -56,6 +58,7 @@ class PolicyContext:
     window: dict
     onboard: dict
     wind_error: object = None
+    terrain: object = None
 
 
 @dataclass(frozen=True)
@@ -90,6 +93,13 @@ def _fixed(ctx: PolicyContext):
     return FixedAltitude(ctx.scenario.transition.altitude_m)
 
 
+def _fixed_agl(ctx: PolicyContext):
+    from .core.terrain import flat_table
+
+    table = ctx.terrain if ctx.terrain is not None else flat_table(0.0)
+    return FixedHeightAboveGround(ctx.scenario.transition.altitude_m, table)
+
+
 def _onboard(key: str):
     def build(ctx: PolicyContext):
         return OnboardPolicy(ctx.onboard[key])
@@ -119,6 +129,9 @@ def _learning(estimate: bool):
 REGISTRY: dict[str, PolicyEntry] = {e.name: e for e in (
     PolicyEntry("fixed", "fixed z_t", "deploy the main at transition.altitude_m", None, _fixed,
                 nominal=True),
+    PolicyEntry("fixed_agl", "fixed height above ground", "deploy the main at "
+                "transition.altitude_m above the ground under the package (the terrain's; "
+                "flat ground: the same as 'fixed')", None, _fixed_agl, nominal=True),
     PolicyEntry("optimized", "optimized", "the onboard optimizer on the planned slices "
                 "(thesis Ch. 3)", "optimized", _onboard("optimized"), nominal=True),
     PolicyEntry("reference", "brute-force expected value", "brute-force expected value over "

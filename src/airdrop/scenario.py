@@ -331,6 +331,10 @@ class SimulationSpec(_Model):
     seed: int = Field(0, ge=0, description="root seed of every random draw")
     perturb: bool = Field(False, description="draw uncertain parameters (else nominal)")
     max_time_s: float | None = Field(None, gt=0, le=86_400.0, description="time limit [s]")
+    min_deploy_height_m: float | None = Field(
+        None, ge=0, le=1e5, description="deployment floor [m above the ground under the "
+        "package]: the main opens at the first sensor update this low, whatever the policy "
+        "asked (the thesis's z_min + z_inf over a terrain; docs/terrain.md); default none")
 
 
 class SiteSpec(_Model):

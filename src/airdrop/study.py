@@ -64,6 +64,8 @@ class MonteCarloStudy:
         The built objects the campaign flew in.
     model : DropModel
         Vehicle, atmosphere, time step, sensor rate and the calibrated inflation compensation.
+    ground : Ground
+        The datum, the terrain the runs land on and what the altitudes refer to.
     seconds : dict
         Wall time per stage [s].
     warnings : list of str
@@ -91,6 +93,84 @@ class MonteCarloStudy:
     warnings: list = field(default_factory=list)
     policy_context: object = None
     model: DropModel | None = None
+    ground: Ground | None = None
+
+
+@dataclass(frozen=True)
+class Ground:
+    """A scenario's wind, atmosphere and terrain, all on one datum (docs/terrain.md).
+
+    Attributes
+    ----------
+    wind : WindField
+        On altitudes above the datum: a wrfout's or met_em's levels at geopotential height
+        minus the datum when the terrain comes from a file.
+    atmosphere : Atmosphere
+        Density taken at altitude plus ``datum_m``.
+    terrain : TerrainTable or None
+        Ground heights above the datum, ``None`` for a scenario without ``[terrain]`` (flat at
+        the datum, exactly the flat-ground model).
+    datum_m : float
+        The datum [m above sea level] (:func:`airdrop.terrain.scenario_datum`).
+    datum_source : str
+        Where the datum comes from.
+    notes : list of str
+        What was assumed (a wind profile's heights taken as above the datum, ...).
+    """
+
+    wind: object
+    atmosphere: object
+    terrain: object
+    datum_m: float
+    datum_source: str
+    notes: list = field(default_factory=list)
+
+    def reference(self) -> dict:
+        """What the outputs say about their altitudes (``metrics.json``, impacts attributes)."""
+        return {"datum_elevation_m": self.datum_m, "datum_source": self.datum_source,
+                "altitudes": "above the datum (release, transition, impact ground height); "
+                             "impact_ground_elevation_m above mean sea level; "
+                             "transition_height_agl_m above the ground under the package",
+                "terrain": "flat at the datum" if self.terrain is None else
+                           "[terrain] heights above the datum"}
+
+
+def scenario_ground(sc: Scenario, base: Path | None = None,
+                    drop_altitude_m: float | None = None) -> Ground:
+    """The scenario's wind, atmosphere and terrain on its datum.
+
+    Without ``[terrain]`` this is today's flat-ground model (wind and atmosphere as the
+    sections build them).  With ``[terrain]`` the datum is
+    :func:`~airdrop.terrain.scenario_datum`'s, the table is
+    :func:`~airdrop.terrain.scenario_terrain_table`'s on it, the atmosphere takes density at
+    altitude plus the datum, and a wrfout's or met_em's wind is read again with its levels
+    above the datum (its heights above each column's ground are wrong by that column's
+    ground height over a terrain).
+    """
+    from .atmosphere import ThesisAtmosphere
+    from .terrain import scenario_terrain_table
+
+    base = Path(".") if base is None else base
+    wind = sc.wind.build(base, drop_altitude_m)
+    if sc.terrain is None:
+        datum, where = sc.atmosphere.ground_for(wind)
+        return Ground(wind, sc.atmosphere.build(wind), None, datum, where)
+    from .terrain import scenario_datum
+
+    table, terrain, datum = scenario_terrain_table(sc, base, wind)
+    where = scenario_datum(sc, terrain if sc.terrain.kind != "flat" else None, wind)[1]
+    notes = []
+    src = getattr(wind, "source", {}) or {}
+    if sc.terrain.kind != "flat" and src.get("altitude_reference") == "AGL":
+        if src.get("kind") in ("wrfout", "met_em"):
+            wind = sc.wind.build(base, drop_altitude_m, datum_m=datum)
+        elif src.get("ground_elevation_m") is not None:
+            notes.append(f"the wind's heights are above its own ground "
+                         f"({float(src['ground_elevation_m']):.0f} m above sea level) and are "
+                         f"taken as above the datum ({datum:.0f} m)")
+    atmosphere = (ThesisAtmosphere(datum) if sc.atmosphere.model == "thesis"
+                  else sc.atmosphere.build(wind))
+    return Ground(wind, atmosphere, table, datum, where, notes)
 
 
 def _column(wind, x, y) -> WindColumn:
@@ -132,10 +212,12 @@ def run_study(sc: Scenario, base: Path | None = None, *, progress=None,
     mc, ob, ps = sc.montecarlo, sc.onboard, sc.planner
     t0 = time.perf_counter()
     seconds, warnings = {}, []
-    wind = sc.wind.build(base)
+    ground = scenario_ground(sc, base)
+    wind = ground.wind
+    warnings += ground.notes
     say("calibrating the inflation compensation")
     # the calibrating drop deploys where a mid-window transition deploys: z_t + the thesis's z_inf
-    model = calibrate_inflation(drop_model(sc, wind),
+    model = calibrate_inflation(drop_model(sc, wind, ground.atmosphere),
                                 0.5 * (ps.z_min_m + ps.z_max_m) + THESIS_Z_INF_M,
                                 z_inf_m=ob.z_inf_m, inflation_time_s=ob.inflation_time_s)
     vehicle, atmosphere = model.vehicle, model.atmosphere
@@ -173,7 +255,7 @@ def run_study(sc: Scenario, base: Path | None = None, *, progress=None,
             slices["optimized"] = open_slices(resolve_path(ob.slices, base))
         else:
             result = plan_scenario(sc, base, progress=lambda stage: say(f"planning: {stage}"),
-                                   executor=executor)
+                                   executor=executor, ground=ground)
             warnings += result.warnings
             slices["optimized"] = result.slices
         seconds["plan"] = time.perf_counter() - t1
@@ -190,18 +272,19 @@ def run_study(sc: Scenario, base: Path | None = None, *, progress=None,
         seconds["plan_no_uncertainty"] = time.perf_counter() - t1
 
     column = _column(wind, *centre)
-    ground = float(getattr(atmosphere, "ground_elevation_m", 0.0))
+    datum = float(getattr(atmosphere, "ground_elevation_m", 0.0))
     configs = {name: OnboardConfig(
         SliceTable.from_slices(s), column, _drogue(vehicle), z_inf_m=z_inf,
         inflation_time_s=t_inf, selection=ob.selection, default_altitude_m=ob.default_altitude_m,
         candidate_step_m=ob.candidate_step_m, hysteresis=ob.hysteresis,
         smoothing_m=ob.smoothing_m, refine_m=ob.refine_m, predictor=ob.predictor, seed=mc.seed,
-        update_interval_s=model.update_interval_s, ground_elevation_m=ground)
+        update_interval_s=model.update_interval_s, ground_elevation_m=datum,
+        terrain=ground.terrain if _file_terrain(sc) else None)
         for name, s in slices.items()}
 
     wind_error = mc.wind_error.build() if mc.wind_error is not None else None
     context = PolicyContext(sc, distribution, wind, vehicle, atmosphere, uncertainty, z_inf,
-                            window, configs, wind_error)
+                            window, configs, wind_error, ground.terrain)
     policies = build_policies(mc.policies, context)
 
     spec = campaign_spec(sc, centre)
@@ -213,22 +296,29 @@ def run_study(sc: Scenario, base: Path | None = None, *, progress=None,
         policies, wind, spec, target_xy=target, model=model, uncertainty=uncertainty,
         exclusions=distribution.exclusions, regions=regions or None,
         roads=roads or None, workers=mc.workers, executor=executor,
-        progress=lambda done, total: say("flying", done, total), wind_error=wind_error)
+        progress=lambda done, total: say("flying", done, total), wind_error=wind_error,
+        terrain=ground.terrain, min_deploy_height_m=sc.simulation.min_deploy_height_m)
     seconds["campaign"] = time.perf_counter() - t1
     seconds["total"] = time.perf_counter() - t0
     for name, ws in campaign.warnings.items():
         warnings += [f"{name}: {w}" for w in ws]
     return MonteCarloStudy(sc, campaign, target, centre, found, loc, distribution, regions,
                            roads, slices, configs, z_inf, t_inf, wind, vehicle, atmosphere,
-                           seconds, warnings, context, model)
+                           seconds, warnings, context, model, ground)
 
 
-def drop_model(sc: Scenario, wind) -> DropModel:
-    """The scenario's drop model: its vehicle, the atmosphere over ``wind``'s ground (density
-    above the wind file's ground if it has one), ``[simulation] time_step_s`` and ``[transition]
+def drop_model(sc: Scenario, wind, atmosphere=None) -> DropModel:
+    """The scenario's drop model: its vehicle, ``atmosphere`` (default the atmosphere over
+    ``wind``'s ground: density above the wind file's ground if it has one; a
+    :class:`Ground`'s over a terrain), ``[simulation] time_step_s`` and ``[transition]
     sensor_rate_hz``."""
-    return DropModel(sc.vehicle.build(), sc.atmosphere.build(wind), sc.simulation.time_step_s,
+    atmosphere = sc.atmosphere.build(wind) if atmosphere is None else atmosphere
+    return DropModel(sc.vehicle.build(), atmosphere, sc.simulation.time_step_s,
                      sc.transition.sensor_rate_hz)
+
+
+def _file_terrain(sc: Scenario) -> bool:
+    return sc.terrain is not None and sc.terrain.kind != "flat"
 
 
 def campaign_spec(sc: Scenario, centre) -> CampaignSpec:
@@ -252,7 +342,9 @@ def fly_on_study_draws(study: MonteCarloStudy, policies: dict, *, workers=None,
         target_xy=study.target_xy_m, model=study.model,
         uncertainty=sc.uncertainty.build(study.vehicle.main.drag_coefficient),
         ci=ci, workers=mc.workers if workers is None else workers,
-        wind_error=mc.wind_error.build() if mc.wind_error is not None else None)
+        wind_error=mc.wind_error.build() if mc.wind_error is not None else None,
+        terrain=None if study.ground is None else study.ground.terrain,
+        min_deploy_height_m=sc.simulation.min_deploy_height_m)
 
 
 def montecarlo_overrides(spec, policies=None, wind_error=None) -> dict:
@@ -276,11 +368,14 @@ def simulate_scenario(sc: Scenario, base: Path | None = None, record_history: bo
     """Build everything and fly the scenario's drops with its fixed ``[transition]`` altitude
     (:func:`airdrop.simulate.fly`); the impacts carry the scenario's TOML."""
     base = Path(".") if base is None else base
-    wind = sc.wind.build(base, sc.release.altitude_m)
-    model = drop_model(sc, wind)
-    result = fly(_release(sc), FixedAltitude(sc.transition.altitude_m), wind, model,
+    ground = scenario_ground(sc, base, sc.release.altitude_m)
+    model = drop_model(sc, ground.wind, ground.atmosphere)
+    result = fly(_release(sc), FixedAltitude(sc.transition.altitude_m), ground.wind, model,
                  _parameters(sc, model.vehicle), max_time_s=sc.simulation.max_time_s,
-                 record_history=record_history)
+                 record_history=record_history, terrain=ground.terrain,
+                 min_deploy_height_m=sc.simulation.min_deploy_height_m)
+    result.warnings[:0] = ground.notes
+    result.impacts.attrs.update({k: v for k, v in ground.reference().items()})
     result.impacts.attrs["scenario"] = sc.to_toml()
     result.impacts.attrs["scenario_name"] = sc.name
     return result
@@ -306,16 +401,18 @@ def _parameters(sc: Scenario, vehicle) -> Parameters:
     return sc.uncertainty.build(vehicle.main.drag_coefficient).sample(n, seed)
 
 
-def plan_scenario(sc: Scenario, base: Path | None = None, progress=None, executor=None):
+def plan_scenario(sc: Scenario, base: Path | None = None, progress=None, executor=None,
+                  ground: Ground | None = None):
     """Build everything and run the offline planner (:func:`airdrop.planner.plan`;
     ``executor``: where its chunks run, e.g. :class:`airdrop.cluster.DaskExecutor`); the slices
-    carry the scenario's TOML."""
+    carry the scenario's TOML.  The planner plans over flat ground at the datum (the
+    scenario's :class:`Ground`: with a ``[terrain]``, the wind and density on its datum)."""
     base = Path(".") if base is None else base
     vehicle = sc.vehicle.build()
-    wind = sc.wind.build(base)
-    result = plan(build_distribution(sc, base), wind,
+    ground = scenario_ground(sc, base) if ground is None else ground
+    result = plan(build_distribution(sc, base), ground.wind,
                   uncertainty=sc.uncertainty.build(vehicle.main.drag_coefficient),
-                  vehicle=vehicle, atmosphere=sc.atmosphere.build(wind),
+                  vehicle=vehicle, atmosphere=ground.atmosphere,
                   settings=planner_settings(sc), progress=progress, executor=executor)
     result.slices.attrs["scenario"] = sc.to_toml()
     result.slices.attrs["scenario_name"] = sc.name

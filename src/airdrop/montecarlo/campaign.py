@@ -135,6 +135,7 @@ class _Flight:
     wind_error: object = None
     seed: int = 0
     terrain: object = None
+    min_deploy_height_m: float | None = None
 
 
 def _fly(job: _Flight, policy, rows):
@@ -148,7 +149,8 @@ def _fly(job: _Flight, policy, rows):
     pol = _RunNumbers(policy, rows[0])
     wind_error = job.wind_error
     if wind_error is None or not wind_error.active:
-        r = fly(sub, pol, job.wind, job.model, p, terrain=job.terrain)
+        r = fly(sub, pol, job.wind, job.model, p, terrain=job.terrain,
+                min_deploy_height_m=job.min_deploy_height_m)
         return r.impacts, list(r.warnings) + list(getattr(policy, "warnings", []))
     from .wind_error import BandedPolicy, band_offsets, banded_wind
 
@@ -163,7 +165,7 @@ def _fly(job: _Flight, policy, rows):
     flat = Parameters(p.main_drag_coefficient, np.ones(n), np.zeros(n))
     r = fly(banded, BandedPolicy(pol, shift, wind_error, job.seed, rows[0],
                                  job.model.update_interval_s),
-            truth, job.model, flat)
+            truth, job.model, flat, min_deploy_height_m=job.min_deploy_height_m)
     ds = r.impacts
     ds["impact_x_m"] = ds.impact_x_m - shift
     ds["release_x_m"] = ds.release_x_m - shift
@@ -184,7 +186,8 @@ def run_campaign(policies: dict, wind, spec: CampaignSpec | None = None, *, targ
                  model: DropModel | None = None, uncertainty: Uncertainty | None = None,
                  exclusions=(), regions=None, roads=None, ci: bool = True,
                  workers: int | None = 1, chunk_runs: int = CHUNK_RUNS, progress=None,
-                 wind_error=None, executor=None, terrain=None) -> CampaignResult:
+                 wind_error=None, executor=None, terrain=None,
+                 min_deploy_height_m: float | None = None) -> CampaignResult:
     """Fly every policy of ``policies`` (name -> TransitionPolicy) on the same draws.
 
     Parameters
@@ -227,6 +230,9 @@ def run_campaign(policies: dict, wind, spec: CampaignSpec | None = None, *, targ
         datum).  Distances (CEPs, hits, roads) are horizontal, between impact points on the
         surface.  Not with an active ``wind_error``, which flies each run shifted north in its
         own band.
+    min_deploy_height_m : float, optional
+        Deployment floor [m above the ground under the package], passed to
+        :func:`airdrop.simulate.fly`; ``None``: none.
     """
     spec = spec or CampaignSpec()
     model = model or DropModel()
@@ -242,7 +248,7 @@ def run_campaign(policies: dict, wind, spec: CampaignSpec | None = None, *, targ
     items = [(name, rows) for name in policies for rows in chunks]
     local = local_executor(workers, len(items))
     job = _Flight(dict(policies), wind, model, release, params, wind_error, int(spec.seed),
-                  terrain)
+                  terrain, min_deploy_height_m)
     t0 = time.perf_counter()
     out, done, total = {}, 0, int(spec.runs) * len(policies)
     for (name, rows), result in zip(items, (executor or local).map(_fly_task, items, job)):

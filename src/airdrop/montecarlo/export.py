@@ -38,6 +38,8 @@ CSV_COLUMNS = (
     ("wind_direction_offset_rad", "wind_direction_offset_rad"),
     ("impact_x_m", "impact_x_m"), ("impact_y_m", "impact_y_m"),
     ("impact_time_s", "impact_time_s"),
+    ("impact_ground_height_m", "impact_ground_height_m"),
+    ("impact_ground_elevation_m", "impact_ground_elevation_m"),
     ("transition_altitude_m", "transition_altitude_m"),
     ("transition_time_s", "transition_time_s"),
     ("time_under_main_s", None),
@@ -87,9 +89,11 @@ def impacts_to_csv(result, path):
     Columns (:data:`CSV_COLUMNS`): ``policy``, ``run``, ``status`` (code of
     :data:`airdrop.simulate.STATUS_NAMES`) and ``status_name``, the release point
     ``release_x_m``, ``release_y_m`` (north, east [m]) and ``release_altitude_m`` [m above
-    ground], the drawn parameters ``main_drag_coefficient`` [-], ``wind_magnitude_scale`` [-] and
-    ``wind_direction_offset_rad`` [rad], the impact ``impact_x_m``, ``impact_y_m`` [m] and
-    ``impact_time_s`` [s after release], ``transition_altitude_m`` (main deployment) [m],
+    the datum], the drawn parameters ``main_drag_coefficient`` [-], ``wind_magnitude_scale`` [-]
+    and ``wind_direction_offset_rad`` [rad], the impact ``impact_x_m``, ``impact_y_m`` [m],
+    ``impact_time_s`` [s after release], the ground there ``impact_ground_height_m`` [m above
+    the datum] and ``impact_ground_elevation_m`` [m above sea level] (flat ground: 0 and the
+    datum), ``transition_altitude_m`` (main deployment) [m above the datum],
     ``transition_time_s`` [s] and ``time_under_main_s`` = impact time - transition time [s].
     Floats are written with ``repr`` (shortest text that reads back to the same float64);
     runs that did not land hold ``nan``.

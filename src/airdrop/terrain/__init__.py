@@ -8,10 +8,10 @@ and slopes at local points and, with :meth:`Terrain.table`, the
 """
 
 from .readers import KINDS, detect_kind, read_raster, read_terrain, read_wrf_terrain, wrf_proj4
-from .spec import (TerrainSpec, parse_terrain, scenario_terrain, scenario_terrain_table,
-                   toml_terrain)
+from .spec import (TerrainSpec, parse_terrain, scenario_datum, scenario_terrain,
+                   scenario_terrain_table, toml_terrain)
 from .surface import MAX_ELEVATION_M, MIN_ELEVATION_M, GridGeo, Terrain
 
 __all__ = ["KINDS", "MAX_ELEVATION_M", "MIN_ELEVATION_M", "GridGeo", "Terrain", "TerrainSpec",
            "detect_kind", "parse_terrain", "read_raster", "read_terrain", "read_wrf_terrain",
-           "scenario_terrain", "scenario_terrain_table", "toml_terrain", "wrf_proj4"]
+           "scenario_datum", "scenario_terrain", "scenario_terrain_table", "toml_terrain", "wrf_proj4"]

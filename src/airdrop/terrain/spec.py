@@ -14,6 +14,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Literal
 
+import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from ..errors import InputError
@@ -134,13 +135,35 @@ def scenario_terrain(scenario, base=None, wind=None) -> Terrain:
     return spec.build(base, origin=_origin(scenario, wind), datum_m=datum)
 
 
+def scenario_datum(scenario, terrain: Terrain | None = None, wind=None) -> tuple[float, str]:
+    """The datum of a scenario [m above sea level] and where it comes from.
+
+    The one rule (docs/terrain.md, "The datum"): ``[atmosphere] ground_elevation_m`` when
+    given; else, with a terrain read from a file (``kind = "raster"`` or ``"wrf"``), the
+    terrain's elevation at the frame origin (the drop zone's centre: heights in the tables stay
+    small and ground at the origin is at altitude 0), or the terrain's lowest elevation when the
+    origin lies outside it; else the wind file's ground elevation, else sea level
+    (:meth:`~airdrop.scenario.AtmosphereSpec.ground_for`), today's flat-ground model exactly.
+    """
+    spec = getattr(scenario, "terrain", None)
+    if (scenario.atmosphere.ground_elevation_m is None and terrain is not None
+            and spec is not None and spec.kind != "flat"):
+        x0, x1, y0, y1 = terrain.extent_m()
+        if x0 <= 0.0 <= x1 and y0 <= 0.0 <= y1:
+            return (float(terrain.elevation_m(0.0, 0.0)),
+                    "the terrain's elevation at the frame origin")
+        return (float(np.nanmin(terrain.elevation_grid_m)),
+                "the terrain's lowest elevation (the frame origin is outside it)")
+    return scenario.atmosphere.ground_for(wind)
+
+
 def scenario_terrain_table(scenario, base=None, wind=None, datum_m: float | None = None):
     """A scenario's terrain as the kernels take it: heights above the datum on ``[terrain]
     box_m`` at ``resolution_m``.
 
-    ``datum_m`` [m above sea level] defaults to the scenario's reference elevation,
-    ``scenario.atmosphere.ground_for(wind)`` (``[atmosphere] ground_elevation_m``, else the
-    wind file's ground, else 0).
+    ``datum_m`` [m above sea level] defaults to the scenario's datum (:func:`scenario_datum`:
+    ``[atmosphere] ground_elevation_m``, else a file terrain's elevation at the frame origin,
+    else the wind file's ground, else 0).
 
     Returns
     -------
@@ -149,8 +172,12 @@ def scenario_terrain_table(scenario, base=None, wind=None, datum_m: float | None
         scenario without ``[terrain]`` gives ``flat_table(0.0)``: today's model.
     """
     spec = getattr(scenario, "terrain", None) or TerrainSpec()
-    datum = scenario.atmosphere.ground_for(wind)[0] if datum_m is None else float(datum_m)
-    terrain = spec.build(base, origin=_origin(scenario, wind), datum_m=datum)
+    if spec.kind == "flat":
+        datum = scenario.atmosphere.ground_for(wind)[0] if datum_m is None else float(datum_m)
+        terrain = spec.build(base, origin=_origin(scenario, wind), datum_m=datum)
+    else:
+        terrain = spec.build(base, origin=_origin(scenario, wind))
+        datum = scenario_datum(scenario, terrain, wind)[0] if datum_m is None else float(datum_m)
     return terrain.table(datum, spec.box_m, spec.resolution_m), terrain, datum
 
 
