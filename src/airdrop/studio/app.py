@@ -16,6 +16,8 @@ Endpoints (JSON unless stated).  Every request passes the checks of :mod:`.secur
 ``GET /api/winds``              bundled winds and the uploads in ``winds/``
 ``POST /api/wind?name=FILE``    upload a wind file (raw body): kind, summary, QC, plot URL
 ``GET /api/wind/plot?file=F``   PNG of a wind file's profile (or a grid's slice)
+``GET /api/terrains``           the terrain uploads in ``terrain/``
+``POST /api/terrain?name=FILE`` upload a terrain file (raw body): kind, summary, [terrain] table
 ``POST /api/run``               ``{"scenario"}`` -> start plan + Monte Carlo; ``{"id"}``
 ``GET /api/runs``               this launch's and earlier runs, newest first; the running one
 ``GET /api/run/{id}``           progress, state, metrics, files, links
@@ -45,6 +47,7 @@ from starlette.concurrency import run_in_threadpool
 
 from ..errors import InputError, in_range
 from ..scenario import load_scenario, parse_scenario
+from . import terrains as terrain_store
 from . import winds as wind_store
 from .jobs import JobBusy, JobManager
 from .maps import MAP_SUFFIXES, MapStore, UploadTooLarge, safe_upload_name
@@ -112,13 +115,13 @@ def create_app(workdir: Path, *, tiles: str | None = None,
     ----------
     workdir : Path
         The working folder: scenarios are saved and loaded here, uploaded maps are kept in
-        ``maps/``, uploaded winds in ``winds/``, and runs write into ``studio-runs/<id>/``.
+        ``maps/``, uploaded winds in ``winds/``, terrains in ``terrain/``, and runs write into ``studio-runs/<id>/``.
         No path from the page leaves it.
     tiles : str, optional
         XYZ tile URL template (``https://.../{z}/{x}/{y}.png``) for a background layer; without
         it the page shows only the vector layers and works offline.
     max_upload_bytes : int
-        Largest map or wind upload [bytes] (HTTP 413 above it).
+        Largest map, wind or terrain upload [bytes] (HTTP 413 above it).
     default_map : str, optional
         Map shown first (``costmap.map`` syntax); default the bundled Kotka extract.
     port : int, optional
@@ -358,6 +361,30 @@ def create_app(workdir: Path, *, tiles: str | None = None,
                 raise InputError("wind.file", None, exc.allowed) from None
             png = target.read_bytes()
         return Response(png, media_type="image/png", headers={"Cache-Control": "no-store"})
+
+    # -- terrains ------------------------------------------------------------------------------
+    @app.get("/api/terrains")
+    def terrains():
+        return terrain_store.list_terrains(workdir)
+
+    @app.post("/api/terrain")
+    async def upload_terrain(request: Request, name: str = "terrain", overwrite: bool = False):
+        fname = terrain_store.safe_terrain_name(name)
+        ref = f"{terrain_store.TERRAIN_FOLDER}/{fname}"
+
+        def validate(part: Path):
+            try:
+                kind, terrain = terrain_store.read(part)
+            except InputError as exc:  # answered without the file's contents or its path
+                said = page_error(PageError("terrain.file", None, "", message=(
+                    f"{fname}: {exc.allowed}")), roots=roots + (part.parent,), files=(part,))
+                raise PageError("terrain.file", None, exc.allowed,
+                                message=said["detail"]) from None
+            return terrain_store.describe_terrain(kind, terrain, ref, workdir)
+
+        _, answer = await _upload(request, workdir / terrain_store.TERRAIN_FOLDER, fname,
+                                  "terrain upload", validate, overwrite=overwrite)
+        return answer
 
     # -- runs ----------------------------------------------------------------------------------
     @app.post("/api/run")

@@ -42,14 +42,14 @@ def bundled_path(name: str) -> Path:
     return Path(str(resources.files("airdrop") / "data" / base))
 
 
-def safe_wind_name(name) -> str:
-    """The base name of an uploaded wind file, reduced to ``[A-Za-z0-9._-]``."""
+def safe_wind_name(name, what: str = "wind") -> str:
+    """The base name of an uploaded wind (or ``what``) file, reduced to ``[A-Za-z0-9._-]``."""
     base = re.split(r"[\\/]", str(name or ""))[-1]
     clean = re.sub(r"[^A-Za-z0-9._-]", "_", base).lstrip(".")
     if not clean or clean.lower().endswith((".toml", ".py", ".sh")):
-        raise PageError("wind upload name", name, "a plain file name",
-                        message="Wind file name must be a plain file name (letters, digits, "
-                        "'.', '_', '-')")
+        raise PageError(f"{what} upload name", name, "a plain file name",
+                        message=f"{what.capitalize()} file name must be a plain file name "
+                        "(letters, digits, '.', '_', '-')")
     return clean
 
 
