@@ -5,6 +5,7 @@ without the file's contents or a server path, and passes the studio's token/orig
 
 from __future__ import annotations
 
+import json
 import warnings
 
 import numpy as np
@@ -81,3 +82,57 @@ def test_terrain_upload_needs_token_and_own_origin_and_fits_the_limit(tmp_path):
                         headers={"Origin": "http://evil.example"})
         assert r.status_code == 403
     assert not (work / "terrain" / "dem.tif").exists()
+
+
+@pytest.mark.slow  # ~40 s: a whole studio run (cost map, CARP, 16 flights, files)
+def test_studio_run_lands_on_the_uploaded_terrain(tmp_path, met_em):
+    """The page's run of a scenario naming uploaded files: the met_em as wind and terrain, a
+    drawn high zone round the drop zone (the example terrain_colorado.toml, 8 runs)."""
+    import time
+    import tomllib
+    from importlib import resources
+
+    work = tmp_path / "work"
+    work.mkdir()
+    example = resources.files("airdrop") / "examples" / "terrain_colorado.toml"
+    sc = tomllib.loads(example.read_text())
+    with _client(work) as client:
+        w = client.post("/api/wind", params={"name": met_em.name}, content=met_em.read_bytes())
+        t = client.post("/api/terrain", params={"name": met_em.name},
+                        content=met_em.read_bytes())
+        assert w.status_code == 200 and t.status_code == 200, (w.text, t.text)
+        sc["wind"]["file"] = w.json()["file"]
+        sc["terrain"] = t.json()["scenario"]
+        lat, lon, d = 39.7056, -107.2903, 0.004
+        sc["costmap"] = {"origin": [lat, lon], "mode": "zones", "shape": [40, 40],
+                         "zones": [{"polygon": [[lon - d, lat - d], [lon + d, lat - d],
+                                                [lon + d, lat + d], [lon - d, lat + d]],
+                                    "level": "high"}]}
+        sc["planner"]["distribution"] = {"purpose": "inverse_cost",
+                                         "components": [{"kind": "costmap"}]}
+        sc["montecarlo"].update(runs=8, workers=1)
+        r = client.post("/api/run", json={"scenario": sc})
+        assert r.status_code == 200, r.text
+        jid = r.json()["id"]
+        t0 = time.time()
+        while time.time() - t0 < 240:
+            s = client.get(f"/api/run/{jid}").json()
+            if s["state"] in ("done", "failed", "cancelled"):
+                break
+            time.sleep(0.25)
+        assert s["state"] == "done", s
+        assert "terrain_impacts" in s["files"]
+        doc = json.loads((work / "studio-runs" / jid / "metrics.json").read_text())
+    ref = doc["altitude_reference"]
+    assert ref["datum_source"] == "the terrain's elevation at the frame origin"
+    with xr.open_dataset(met_em) as ds:
+        hgt = ds.HGT_M.values
+    assert float(hgt.min()) < ref["datum_elevation_m"] < float(hgt.max())
+    import csv as _csv
+    import io
+
+    text = (work / "studio-runs" / jid / "impacts.csv").read_text()
+    rows = list(_csv.DictReader(io.StringIO(text)))
+    assert len(rows) == 16
+    elev = np.array([float(r["impact_ground_elevation_m"]) for r in rows])
+    assert np.all((elev >= float(hgt.min())) & (elev <= float(hgt.max())))
