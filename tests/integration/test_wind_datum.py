@@ -72,3 +72,30 @@ def test_datum_read_is_the_ground_read_shifted(met_em, column):
     # the AGL grid has its own 50 m nodes, offset from these by the ground height, and is
     # linear between them: the two agree to that re-interpolation (0.015 m/s here; 0.05 allowed)
     np.testing.assert_allclose(a[:, :2], b[:, :2], atol=0.05)
+
+
+def test_wrfout_levels_are_above_the_datum(wrf):
+    """The same on a wrfout the datum code was not developed on (Katrina, Mercator, 10 km; all
+    sea, HGT ~ 0): with the datum 150 m below sea level, the origin column's levels are at
+    ``(PH + PHB) / g - datum`` (WRF's g = 9.81), checked against xarray."""
+    j = i = 24
+    datum = -150.0
+    with xr.open_dataset(wrf) as ds:
+        ds = ds.isel(Time=0)
+        origin = (float(ds.XLAT[j, i]), float(ds.XLONG[j, i]))
+        ph = (ds.PH[:, j, i].values + ds.PHB[:, j, i].values).astype(float) / 9.81
+        z = 0.5 * (ph[:-1] + ph[1:]) - datum
+        u = 0.5 * (ds.U[:, j, i].values + ds.U[:, j, i + 1].values).astype(float)
+        v = 0.5 * (ds.V[:, j, i].values + ds.V[:, j + 1, i].values).astype(float)
+    grid = read_wind(wrf, "wrfout", time=0, origin=origin, resolution_m=10000.0,
+                     box_m=(-20000.0, 20000.0, -20000.0, 20000.0), altitude_step_m=100.0,
+                     datum_m=datum)
+    assert grid.source["altitude_reference"] == "datum"
+    ix, iy = int(np.argmin(np.abs(grid.x_m))), int(np.argmin(np.abs(grid.y_m)))
+    assert abs(grid.x_m[ix]) < 1e-6 and abs(grid.y_m[iy]) < 1e-6
+    h = np.asarray(grid.altitude_m)
+    got = np.hypot(grid.velocity_ms[ix, iy, :, 0], grid.velocity_ms[ix, iy, :, 1])
+    np.testing.assert_allclose(got, np.hypot(np.interp(h, z, u), np.interp(h, z, v)),
+                               atol=1e-4)
+    assert h[0] == 0.0 and z[0] > 150.0  # the lowest level ~150 m up: below it, held
+    np.testing.assert_allclose(got[h < z[0]], np.hypot(u[0], v[0]), atol=1e-4)
