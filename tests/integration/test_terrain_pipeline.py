@@ -10,7 +10,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import tomli_w
 import xarray as xr
 
 from airdrop.outputs import write_study

@@ -115,7 +115,8 @@ def create_app(workdir: Path, *, tiles: str | None = None,
     ----------
     workdir : Path
         The working folder: scenarios are saved and loaded here, uploaded maps are kept in
-        ``maps/``, uploaded winds in ``winds/``, terrains in ``terrain/``, and runs write into ``studio-runs/<id>/``.
+        ``maps/``, uploaded winds in ``winds/``, terrains in ``terrain/``, and runs write into
+        ``studio-runs/<id>/``.
         No path from the page leaves it.
     tiles : str, optional
         XYZ tile URL template (``https://.../{z}/{x}/{y}.png``) for a background layer; without

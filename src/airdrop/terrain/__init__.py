@@ -14,4 +14,5 @@ from .surface import MAX_ELEVATION_M, MIN_ELEVATION_M, GridGeo, Terrain
 
 __all__ = ["KINDS", "MAX_ELEVATION_M", "MIN_ELEVATION_M", "GridGeo", "Terrain", "TerrainSpec",
            "detect_kind", "parse_terrain", "read_raster", "read_terrain", "read_wrf_terrain",
-           "scenario_datum", "scenario_terrain", "scenario_terrain_table", "toml_terrain", "wrf_proj4"]
+           "scenario_datum", "scenario_terrain", "scenario_terrain_table", "toml_terrain",
+           "wrf_proj4"]
