@@ -131,8 +131,8 @@ class Ground:
                 "altitudes": "above the datum (release, transition, impact ground height); "
                              "impact_ground_elevation_m above mean sea level; "
                              "transition_height_agl_m above the ground under the package",
-                "terrain": "flat at the datum" if self.terrain is None else
-                           "[terrain] heights above the datum"}
+                "terrain_source": "flat at the datum" if self.terrain is None else
+                                  "[terrain] heights above the datum"}
 
 
 def scenario_ground(sc: Scenario, base: Path | None = None,
@@ -375,7 +375,7 @@ def simulate_scenario(sc: Scenario, base: Path | None = None, record_history: bo
                  record_history=record_history, terrain=ground.terrain,
                  min_deploy_height_m=sc.simulation.min_deploy_height_m)
     result.warnings[:0] = ground.notes
-    result.impacts.attrs.update({k: v for k, v in ground.reference().items()})
+    result.impacts.attrs.update(ground.reference())  # beside simulate's own "terrain" extent
     result.impacts.attrs["scenario"] = sc.to_toml()
     result.impacts.attrs["scenario_name"] = sc.name
     return result

@@ -69,6 +69,7 @@ def test_flat_terrain_is_todays_model(met_em):
     for v in ("impact_x_m", "impact_y_m", "impact_time_s", "transition_altitude_m"):
         np.testing.assert_array_equal(none.impacts[v].values, flat.impacts[v].values)
     assert none.impacts.attrs["terrain"] == "flat at the datum"
+    assert none.impacts.attrs["terrain_source"] == "flat at the datum"
 
 
 def test_simulate_scenario_lands_on_the_terrain(met_em, hgt):
@@ -83,6 +84,8 @@ def test_simulate_scenario_lands_on_the_terrain(met_em, hgt):
     # the fixed 600 m: nobody deploys at the floor, every height AGL is 600 m minus the ground
     assert not ds.transition_by_floor.values.any()
     assert "above the datum" in ds.attrs["altitudes"]
+    assert ds.attrs["terrain_source"] == "[terrain] heights above the datum"
+    assert ds.attrs["terrain"] != "flat at the datum"  # simulate's extent of the table
 
 
 def test_min_deploy_height_floor_and_fixed_agl_policy(met_em):
