@@ -151,18 +151,26 @@ def scenario_ground(sc: Scenario, base: Path | None = None,
     from .terrain import scenario_terrain_table
 
     base = Path(".") if base is None else base
-    wind = sc.wind.build(base, drop_altitude_m)
     if sc.terrain is None:
+        wind = sc.wind.build(base, drop_altitude_m)
         datum, where = sc.atmosphere.ground_for(wind)
         return Ground(wind, sc.atmosphere.build(wind), None, datum, where)
     from .terrain import scenario_datum
 
-    table, terrain, datum = scenario_terrain_table(sc, base, wind)
-    where = scenario_datum(sc, terrain if sc.terrain.kind != "flat" else None, wind)[1]
+    on_file = sc.terrain.kind != "flat"
+    placed = (sc.site.latitude_deg is not None and sc.site.longitude_deg is not None) or (
+        sc.wind.origin is not None)
+    if on_file and placed:  # the frame is known without the wind: read it once, on the datum
+        table, terrain, datum = scenario_terrain_table(sc, base, None)
+        wind = sc.wind.build(base, drop_altitude_m, datum_m=datum)
+    else:
+        wind = sc.wind.build(base, drop_altitude_m)
+        table, terrain, datum = scenario_terrain_table(sc, base, wind)
+    where = scenario_datum(sc, terrain if on_file else None, wind)[1]
     notes = []
     src = getattr(wind, "source", {}) or {}
-    if sc.terrain.kind != "flat" and src.get("altitude_reference") == "AGL":
-        if src.get("kind") in ("wrfout", "met_em"):
+    if on_file and src.get("altitude_reference") == "AGL":
+        if src.get("kind") in ("wrfout", "met_em"):  # the frame came from the wind file
             wind = sc.wind.build(base, drop_altitude_m, datum_m=datum)
         elif src.get("ground_elevation_m") is not None:
             notes.append(f"the wind's heights are above its own ground "
