@@ -180,12 +180,37 @@ def read_dfile(path, *, altitude_column: str = "auto", ground_elevation_m=None,
         entries ``altitude_reference`` ("MSL", the file's heights), ``ground_elevation_m`` and
         ``ground_elevation_source``.
     """
-    from ..quality import MAX_PLAUSIBLE_WIND_MS, QCReport
+    from ..quality import QCReport
 
     path = existing_file(path, "AVAPS D-file")
     if altitude_column not in ("auto", "geopotential", "gps"):
         raise InputError("altitude_column", altitude_column,
                          "must be 'auto', 'gps' or 'geopotential'")
+    rows, launch = _dfile_records(path)
+    qc = QCReport(path.name, "MSL")
+    t, cols, flagged = _dfile_columns(rows, launch)
+    z = _dfile_altitude(t, cols, flagged, launch, altitude_column, qc)
+    u_east, v_north, falling = _dfile_winds(t, z, cols, flagged, wind_settle_s, qc)
+    alive = ~flagged & (np.isfinite(cols["wspd_ms"]) | np.isfinite(cols["pressure_hpa"]))
+    t_end = float(t[alive][-1]) if alive.any() else float(t[-1])
+    ground, ground_source = _dfile_ground(t, z, falling, t_end, ground_elevation_m, qc)
+    qc = qc.rebased(ground, "AGL")  # the profile's (and the rest of the report's) reference
+    h = z - ground
+    north, east = frame.from_meteo_uv(u_east, v_north)
+    source = {"kind": "dropsonde_dfile", "path": str(path),
+              "launch": _stamp(launch[3], launch[4]), "altitude_column": altitude_column,
+              "wind_settle_s": float(wind_settle_s), "altitude_reference": "MSL",
+              "ground_elevation_m": float(ground), "ground_elevation_source": ground_source,
+              "sonde_id": launch[2]}
+    return profile_from_samples(path.name, h, north, east, None, source=source,
+                                track=_track(t, cols["lat_deg"], cols["lon_deg"], h),
+                                out_of_bounds=out_of_bounds, drop_altitude_m=drop_altitude_m,
+                                max_ground_gap_m=max_ground_gap_m, bin_m=bin_m, qc=qc)
+
+
+def _dfile_records(path):
+    """The sonde (``S..``) records and the ``A00`` launch record of a D-file, split into fields;
+    :class:`InputError` when either is missing."""
     rows, launch = [], None
     with path.open("r", encoding="ascii", errors="replace") as fh:
         for line in fh:
@@ -206,7 +231,12 @@ def read_dfile(path, *, altitude_column: str = "auto", ground_elevation_m=None,
     if not rows:
         raise InputError(f"{path.name}: records", "no S records after A00",
                          "the D-file holds no sonde data after launch")
-    qc = QCReport(path.name, "MSL")
+    return rows, launch
+
+
+def _dfile_columns(rows, launch):
+    """Time since launch [s], the numeric columns (missing values as NaN) and the
+    received-with-errors flags (``S01``/``S11``) of the records, in time order."""
     cols = {}
     for name, i in _D_COLUMNS.items():
         if name in ("date", "time"):
@@ -219,6 +249,13 @@ def read_dfile(path, *, altitude_column: str = "auto", ground_elevation_m=None,
     t = t[order]
     cols = {k: v[order] for k, v in cols.items()}
     flagged = np.array([r[1][2:3] == "1" for r in rows])[order]
+    return t, cols, flagged
+
+
+def _dfile_altitude(t, cols, flagged, launch, altitude_column, qc):
+    """Altitude of each sample [m MSL]: drops GPS altitudes above the launch, flagged records
+    (their GPS, geopotential and position set to NaN in ``cols``) and GPS spikes, noting each in
+    ``qc``; then the chosen column (or GPS then geopotential), filled in time."""
     gps, geo = cols["gps_alt_m"], cols["geo_alt_m"]
     top = max(_float_or(launch[_D_COLUMNS["geo_alt_m"]], np.nan),
               _float_or(launch[_D_COLUMNS["gps_alt_m"]], np.nan))
@@ -246,8 +283,15 @@ def read_dfile(path, *, altitude_column: str = "auto", ground_elevation_m=None,
         z = geo
     else:
         z = _gps_then_geopotential(t, gps, geo, qc)
-    z = _altitude_in_time(t, z)
-    # winds
+    return _altitude_in_time(t, z)
+
+
+def _dfile_winds(t, z, cols, flagged, wind_settle_s, qc):
+    """East and north wind components [m/s] (NaN east where the sample is dropped: settling,
+    not falling, implausible speed or a Hampel spike, each noted in ``qc``) and the falling
+    mask of the samples."""
+    from ..quality import MAX_PLAUSIBLE_WIND_MS
+
     spd, d = cols["wspd_ms"], np.deg2rad(cols["wdir_deg"])
     u_east, v_north = -spd * np.sin(d), -spd * np.cos(d)
     wind = np.isfinite(u_east) & np.isfinite(v_north) & ~flagged
@@ -270,21 +314,7 @@ def read_dfile(path, *, altitude_column: str = "auto", ground_elevation_m=None,
     qc.add("wind_spike", "dropped", z[spiky], detail="wind (Hampel filter)")
     wind &= ~spiky
     u_east[~wind] = np.nan
-    alive = ~flagged & (np.isfinite(spd) | np.isfinite(cols["pressure_hpa"]))
-    t_end = float(t[alive][-1]) if alive.any() else float(t[-1])
-    ground, ground_source = _dfile_ground(t, z, falling, t_end, ground_elevation_m, qc)
-    qc = qc.rebased(ground, "AGL")  # the profile's (and the rest of the report's) reference
-    h = z - ground
-    north, east = frame.from_meteo_uv(u_east, v_north)
-    source = {"kind": "dropsonde_dfile", "path": str(path),
-              "launch": _stamp(launch[3], launch[4]), "altitude_column": altitude_column,
-              "wind_settle_s": float(wind_settle_s), "altitude_reference": "MSL",
-              "ground_elevation_m": float(ground), "ground_elevation_source": ground_source,
-              "sonde_id": launch[2]}
-    return profile_from_samples(path.name, h, north, east, None, source=source,
-                                track=_track(t, cols["lat_deg"], cols["lon_deg"], h),
-                                out_of_bounds=out_of_bounds, drop_altitude_m=drop_altitude_m,
-                                max_ground_gap_m=max_ground_gap_m, bin_m=bin_m, qc=qc)
+    return u_east, v_north, falling
 
 
 def _gps_then_geopotential(t, gps, geo, qc):
