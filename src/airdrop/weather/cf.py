@@ -122,36 +122,11 @@ def read_grib(path, *, type_of_level: str = "isobaricInhPa", **options):
                          "eccodes (pip install 'airdrop[grib]')") from None
     import xarray as xr
 
-    import tempfile
-
-    fields = {}
-    with _quiet("cfgrib"), tempfile.TemporaryDirectory(prefix="airdrop-grib-") as tmp:
-        index = str(Path(tmp) / "{short_hash}.idx")   # one scan of the file, not one per field
-        for role, names in GRIB_FIELDS.items():
-            fields[role] = next((da for da in (_open_field(path, type_of_level, n, index)
-                                               for n in names) if da is not None), None)
-        orog = (None if options.get("ground_elevation_m") is not None
-                else _open_field(path, "surface", "orog", index))
-        near_ground = [_open_field(path, "heightAboveGround", n, index) for n in ("10u", "10v")]
+    fields, orog, near_ground = _open_grib_fields(path, type_of_level,
+                                                  options.get("ground_elevation_m"))
     u, v = fields["u"], fields["v"]
-    if u is None or v is None:
-        held = _wind_level_types(path)
-        raise InputError(f"{path.name}: u/v", f"typeOfLevel {type_of_level}",
-                         f"the file holds no {'u' if u is None else 'v'} wind on that level "
-                         "type (option type_of_level; its u/v level types: "
-                         f"{', '.join(held) if held else 'none'})")
-    lev = next((d for d in u.dims if d == type_of_level), None)
-    if lev is not None:
-        lu, lv = u[lev].values, v[lev].values
-        if lu.shape != lv.shape or not np.array_equal(np.sort(lu), np.sort(lv)):
-            raise InputError(f"{path.name}: u/v levels", f"u on {_levels(lu)}, v on "
-                             f"{_levels(lv)}", "u and v must sit on the same levels")
+    lev = _grib_level_dim(path, fields, type_of_level)
     parts = [u, v] + [fields[r] for r in ("height", "w") if fields[r] is not None]
-    if lev is not None and fields["height"] is not None:
-        missing = np.setdiff1d(u[lev].values, fields["height"][lev].values)
-        if missing.size:
-            raise InputError(f"{path.name}: {fields['height'].name} levels", _levels(missing),
-                             f"the level heights must cover every wind level ({type_of_level})")
     ds = xr.merge([p.to_dataset() for p in parts], join="left", compat="override")
     if orog is not None:
         ds["orog"] = _bare(orog)
@@ -179,6 +154,50 @@ def read_grib(path, *, type_of_level: str = "isobaricInhPa", **options):
         grid.source["rotation_deg"] = (float(np.degrees(alpha).min()),
                                        float(np.degrees(alpha).max()))
     return grid
+
+
+def _open_grib_fields(path, type_of_level, ground_elevation_m):
+    """The :data:`GRIB_FIELDS` of ``path`` on ``type_of_level`` (role -> DataArray or None), the
+    ground ``orog`` (None where ``ground_elevation_m`` is given or the file has none) and the
+    10 m winds ``[10u, 10v]`` (each None where absent), each opened on its own by cfgrib with
+    one shared index in a temporary folder and cfgrib's log kept off the terminal."""
+    import tempfile
+
+    fields = {}
+    with _quiet("cfgrib"), tempfile.TemporaryDirectory(prefix="airdrop-grib-") as tmp:
+        index = str(Path(tmp) / "{short_hash}.idx")   # one scan of the file, not one per field
+        for role, names in GRIB_FIELDS.items():
+            fields[role] = next((da for da in (_open_field(path, type_of_level, n, index)
+                                               for n in names) if da is not None), None)
+        orog = (None if ground_elevation_m is not None
+                else _open_field(path, "surface", "orog", index))
+        near_ground = [_open_field(path, "heightAboveGround", n, index) for n in ("10u", "10v")]
+    return fields, orog, near_ground
+
+
+def _grib_level_dim(path, fields, type_of_level):
+    """The level dimension of the GRIB winds (``type_of_level`` or None for a single level);
+    :class:`InputError` where u or v is missing, u and v sit on different levels or the level
+    heights do not cover every wind level."""
+    u, v = fields["u"], fields["v"]
+    if u is None or v is None:
+        held = _wind_level_types(path)
+        raise InputError(f"{path.name}: u/v", f"typeOfLevel {type_of_level}",
+                         f"the file holds no {'u' if u is None else 'v'} wind on that level "
+                         "type (option type_of_level; its u/v level types: "
+                         f"{', '.join(held) if held else 'none'})")
+    lev = next((d for d in u.dims if d == type_of_level), None)
+    if lev is not None:
+        lu, lv = u[lev].values, v[lev].values
+        if lu.shape != lv.shape or not np.array_equal(np.sort(lu), np.sort(lv)):
+            raise InputError(f"{path.name}: u/v levels", f"u on {_levels(lu)}, v on "
+                             f"{_levels(lv)}", "u and v must sit on the same levels")
+    if lev is not None and fields["height"] is not None:
+        missing = np.setdiff1d(u[lev].values, fields["height"][lev].values)
+        if missing.size:
+            raise InputError(f"{path.name}: {fields['height'].name} levels", _levels(missing),
+                             f"the level heights must cover every wind level ({type_of_level})")
+    return lev
 
 
 def _with_10m_winds(ds, lev, height_name, u10, v10, ground_elevation_m):
@@ -328,6 +347,56 @@ def from_dataset(ds, name, path, kind, *, time=None, origin=None, box_m=None,
     """Grid an xarray Dataset holding CF u/v (the common part of :func:`read_cf` and
     :func:`read_grib`).  ``grid_shape`` ``(nj, ni)`` reshapes a flat point dimension (cfgrib's
     ``values`` for projected grids) into the model grid."""
+    ds, u, v, lat, lon, w = _cf_winds(ds, name)
+    horiz = tuple(dict.fromkeys(lat.dims + lon.dims))
+    at_time, when = _time_slicer(ds, u, time)
+    u, v, w = at_time(u), at_time(v), at_time(w)
+    vdims = [d for d in u.dims if d not in horiz]
+    if len(vdims) != 1:
+        raise InputError(f"{name}: eastward_wind dims", list(u.dims),
+                         "must be (level, latitude, longitude) plus an optional time")
+    vdim = vdims[0]
+    order = (vdim,) + horiz
+    height_msl, height_agl = _heights(ds, at_time, vdim, order, name)
+    ground = np.zeros(tuple(ds.sizes[d] for d in horiz))
+    if height_agl is None:
+        ground = _ground(ds, at_time, horiz, name, ground_elevation_m)
+        height_agl = height_msl - ground[None]
+    below = height_agl < 0.0
+    height_agl = np.where(height_agl >= 0.0, height_agl, np.nan)  # only levels above ground
+    U = u.transpose(*order).values.astype(float)
+    V = v.transpose(*order).values.astype(float)
+    Wv = np.zeros_like(U) if w is None else w.transpose(*order).values.astype(float)
+    LAT, LON, U, V, Wv, height_agl, below, ground = _horizontal_grid(
+        lat, lon, horiz, grid_shape, name, U, V, Wv, height_agl, below, ground)
+    LON = (LON + 180.0) % 360.0 - 180.0
+    x, y, origin, box_m = local_grid(LAT, LON, origin, box_m)
+    if resolution_m is None:
+        resolution_m = float(np.median(np.abs(np.diff(x, axis=0))))
+    nz = U.shape[0]
+    wind = np.stack([V, U, Wv], axis=-1).reshape(nz, -1, 3).transpose(1, 0, 2)
+    qc = QCReport(name, "AGL")
+    height = screen_columns(qc, height_agl.reshape(nz, -1).T, wind,
+                            below_ground=below.reshape(nz, -1).T)
+    grid = columns_to_grid(name, x, y, height, wind,
+                           box=box_m, resolution_m=float(resolution_m),
+                           altitude_step_m=float(altitude_step_m), top_m=top_m,
+                           out_of_bounds=out_of_bounds, drop_altitude_m=drop_altitude_m,
+                           max_ground_gap_m=max_ground_gap_m)
+    grid.qc = qc
+    grid.source = {"kind": kind, "path": path, "time": when, "origin": tuple(origin),
+                   "altitude_reference": "AGL",
+                   "ground_elevation_m": float(np.ravel(ground)[np.argmin(x.ravel() ** 2
+                                                                          + y.ravel() ** 2)]),
+                   "box_m": tuple(float(b) for b in box_m), "levels": int(nz),
+                   "level_dim": vdim}
+    return grid
+
+
+def _cf_winds(ds, name):
+    """``ds`` sorted to ascending latitude and longitude (regular grids) and its CF winds
+    ``u``, ``v``, ``latitude``, ``longitude`` and ``upward_air_velocity`` (None where absent or
+    in Pa s-1, omega); :class:`InputError` where u/v or latitude/longitude are missing."""
     u, v = find(ds, "eastward_wind"), find(ds, "northward_wind")
     if u is None or v is None:
         raise InputError(f"{name}: variables", sorted(map(str, ds.data_vars))[:12],
@@ -347,7 +416,14 @@ def from_dataset(ds, name, path, kind, *, time=None, origin=None, box_m=None,
     w = find(ds, "upward_air_velocity")
     if w is not None and "Pa" in str(w.attrs.get("units", "")):
         w = None   # omega (pressure tendency), not a vertical wind: taken as zero
-    horiz = tuple(dict.fromkeys(lat.dims + lon.dims))
+    return ds, u, v, lat, lon, w
+
+
+def _time_slicer(ds, u, time):
+    """``(at_time, when)``: a function that takes a variable at the requested ``time``
+    (linear between the two nearest steps of ``u``'s time dimension; variables without it
+    unchanged, None stays None) and the chosen time as text (or the dataset's scalar
+    ``valid_time``/``time``; None where neither is known)."""
     time_dim = next((d for d in u.dims if d in ("time", "valid_time", "Time", "t")), None)
     when = None
     sel = {}
@@ -374,23 +450,13 @@ def from_dataset(ds, name, path, kind, *, time=None, origin=None, box_m=None,
             if c in ds.coords and ds[c].ndim == 0 and np.issubdtype(ds[c].dtype, np.datetime64):
                 when = str(np.datetime64(ds[c].values, "s"))
                 break
-    u, v, w = at_time(u), at_time(v), at_time(w)
-    vdims = [d for d in u.dims if d not in horiz]
-    if len(vdims) != 1:
-        raise InputError(f"{name}: eastward_wind dims", list(u.dims),
-                         "must be (level, latitude, longitude) plus an optional time")
-    vdim = vdims[0]
-    order = (vdim,) + horiz
-    height_msl, height_agl = _heights(ds, at_time, vdim, order, name)
-    ground = np.zeros(tuple(ds.sizes[d] for d in horiz))
-    if height_agl is None:
-        ground = _ground(ds, at_time, horiz, name, ground_elevation_m)
-        height_agl = height_msl - ground[None]
-    below = height_agl < 0.0
-    height_agl = np.where(height_agl >= 0.0, height_agl, np.nan)  # only levels above ground
-    U = u.transpose(*order).values.astype(float)
-    V = v.transpose(*order).values.astype(float)
-    Wv = np.zeros_like(U) if w is None else w.transpose(*order).values.astype(float)
+    return at_time, when
+
+
+def _horizontal_grid(lat, lon, horiz, grid_shape, name, U, V, Wv, height_agl, below, ground):
+    """Latitude and longitude on the model grid [deg] and the level arrays on it: a flat point
+    dimension (a projected grid stored flat) is reshaped to ``grid_shape``, 1-D axes are
+    meshed, 2-D grids kept; :class:`InputError` for a flat grid of unknown shape."""
     flat = lat.ndim == 1 and lat.dims == lon.dims
     if flat:  # one point dimension: a projected grid stored flat
         npts = lat.size
@@ -406,28 +472,7 @@ def from_dataset(ds, name, path, kind, *, time=None, origin=None, box_m=None,
         LAT, LON = np.meshgrid(lat.values, lon.values, indexing="ij")
     else:
         LAT, LON = lat.transpose(*horiz).values, lon.transpose(*horiz).values
-    LON = (LON + 180.0) % 360.0 - 180.0
-    x, y, origin, box_m = local_grid(LAT, LON, origin, box_m)
-    if resolution_m is None:
-        resolution_m = float(np.median(np.abs(np.diff(x, axis=0))))
-    nz = U.shape[0]
-    wind = np.stack([V, U, Wv], axis=-1).reshape(nz, -1, 3).transpose(1, 0, 2)
-    qc = QCReport(name, "AGL")
-    height = screen_columns(qc, height_agl.reshape(nz, -1).T, wind,
-                            below_ground=below.reshape(nz, -1).T)
-    grid = columns_to_grid(name, x, y, height, wind,
-                           box=box_m, resolution_m=float(resolution_m),
-                           altitude_step_m=float(altitude_step_m), top_m=top_m,
-                           out_of_bounds=out_of_bounds, drop_altitude_m=drop_altitude_m,
-                           max_ground_gap_m=max_ground_gap_m)
-    grid.qc = qc
-    grid.source = {"kind": kind, "path": path, "time": when, "origin": tuple(origin),
-                   "altitude_reference": "AGL",
-                   "ground_elevation_m": float(np.ravel(ground)[np.argmin(x.ravel() ** 2
-                                                                          + y.ravel() ** 2)]),
-                   "box_m": tuple(float(b) for b in box_m), "levels": int(nz),
-                   "level_dim": vdim}
-    return grid
+    return LAT, LON, U, V, Wv, height_agl, below, ground
 
 
 def _heights(ds, at_time, vdim, order, name):
