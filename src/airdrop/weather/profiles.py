@@ -96,28 +96,10 @@ def profile_from_samples(name, altitude_m, north_ms, east_ms, up_ms=None, *, sou
     h = np.asarray(altitude_m, float).ravel()
     n = np.asarray(north_ms, float).ravel()
     e = np.asarray(east_ms, float).ravel()
-    if up_ms is None:
-        u = np.zeros_like(h)
-    else:
-        u = np.asarray(up_ms, float).ravel()
-        if np.isfinite(u).any():
-            qc.add("non_finite", "repaired", h[~np.isfinite(u) & np.isfinite(h)],
-                   detail="vertical wind missing: taken as zero")
-        u = np.nan_to_num(u, nan=0.0, posinf=0.0, neginf=0.0)
+    u = _vertical_wind(qc, h, up_ms)
     wind = np.isfinite(n) & np.isfinite(e)
     if listed_levels:  # a table's levels: a half-missing wind or an out-of-order level is news
-        half = np.isfinite(h) & (np.isfinite(n) != np.isfinite(e))
-        qc.add("non_finite", "dropped", h[half], detail="level with one wind component missing")
-        if report_windless:
-            none = np.isfinite(h) & ~np.isfinite(n) & ~np.isfinite(e)
-            qc.add("non_finite", "dropped", h[none], detail="level without a wind")
-        hl = h[np.isfinite(h)]
-        if hl.size > 2:
-            step = np.sign(np.diff(hl))
-            main = 1.0 if (step > 0).sum() >= (step < 0).sum() else -1.0
-            back = np.flatnonzero(step == -main) + 1
-            qc.add("unordered", "repaired", hl[back],
-                   detail="levels out of altitude order: sorted")
+        _check_listed_levels(qc, h, n, e, report_windless)
     no_alt = wind & ~np.isfinite(h)
     qc.add("non_finite", "dropped", count=int(no_alt.sum()),
            detail="wind without an altitude")
@@ -136,15 +118,7 @@ def profile_from_samples(name, altitude_m, north_ms, east_ms, up_ms=None, *, sou
     u = np.where(updraft, 0.0, u)
     _explained(qc, some_valid, name, ok)
     h, n, e, u = h[ok], n[ok], e[ok], u[ok]
-    key = np.round(h / bin_m) * bin_m if bin_m > 0 else h
-    levels, inverse, counts = np.unique(key, return_inverse=True, return_counts=True)
-    if bin_m > 0:  # the level is the mean altitude of the bin's samples
-        levels = np.bincount(inverse, h) / counts
-    elif (counts > 1).any():
-        qc.add("duplicate_level", "repaired", levels[counts > 1],
-               count=int((counts[counts > 1] - 1).sum()),
-               detail="samples at the same altitude averaged")
-    mean = [np.bincount(inverse, c) / counts for c in (n, e, u)]
+    levels, mean = _merge_levels(qc, h, n, e, u, bin_m)
     limit = MAX_GAP_LEVELS_M if listed_levels else MAX_GAP_SAMPLES_M
     wide = np.flatnonzero(np.diff(levels) > limit)
     for i in wide:
@@ -157,6 +131,51 @@ def profile_from_samples(name, altitude_m, north_ms, east_ms, up_ms=None, *, sou
     prof = MeasuredProfile(levels, *mean, out_of_bounds=out_of_bounds, source=src, track=track)
     prof.qc = qc
     return prof
+
+
+def _vertical_wind(qc, h, up_ms):
+    """The vertical wind samples [m s-1], zero where missing (noted in ``qc`` when some are
+    given) or not given at all."""
+    if up_ms is None:
+        return np.zeros_like(h)
+    u = np.asarray(up_ms, float).ravel()
+    if np.isfinite(u).any():
+        qc.add("non_finite", "repaired", h[~np.isfinite(u) & np.isfinite(h)],
+               detail="vertical wind missing: taken as zero")
+    return np.nan_to_num(u, nan=0.0, posinf=0.0, neginf=0.0)
+
+
+def _check_listed_levels(qc, h, n, e, report_windless):
+    """Note in ``qc`` a table's levels with one wind component missing, without a wind (with
+    ``report_windless``) and out of altitude order."""
+    half = np.isfinite(h) & (np.isfinite(n) != np.isfinite(e))
+    qc.add("non_finite", "dropped", h[half], detail="level with one wind component missing")
+    if report_windless:
+        none = np.isfinite(h) & ~np.isfinite(n) & ~np.isfinite(e)
+        qc.add("non_finite", "dropped", h[none], detail="level without a wind")
+    hl = h[np.isfinite(h)]
+    if hl.size > 2:
+        step = np.sign(np.diff(hl))
+        main = 1.0 if (step > 0).sum() >= (step < 0).sum() else -1.0
+        back = np.flatnonzero(step == -main) + 1
+        qc.add("unordered", "repaired", hl[back],
+               detail="levels out of altitude order: sorted")
+
+
+def _merge_levels(qc, h, n, e, u, bin_m):
+    """The profile's levels [m] and the mean north, east and up wind at each [m s-1]: samples
+    at one altitude (or in one ``bin_m`` bin, at the bin's mean altitude) averaged, repeats
+    noted in ``qc``."""
+    key = np.round(h / bin_m) * bin_m if bin_m > 0 else h
+    levels, inverse, counts = np.unique(key, return_inverse=True, return_counts=True)
+    if bin_m > 0:  # the level is the mean altitude of the bin's samples
+        levels = np.bincount(inverse, h) / counts
+    elif (counts > 1).any():
+        qc.add("duplicate_level", "repaired", levels[counts > 1],
+               count=int((counts[counts > 1] - 1).sum()),
+               detail="samples at the same altitude averaged")
+    mean = [np.bincount(inverse, c) / counts for c in (n, e, u)]
+    return levels, mean
 
 
 def _explained(qc, check, *args):
