@@ -492,22 +492,7 @@ class Engine:
         # elsewhere, and needed: predicted and averaged with the window's grid around them
         need = ~on & np.stack([now_in, has_held], axis=1)
         if need.any():
-            rr, cc = np.nonzero(need)
-            zq = ze[rr, cc][:, None]
-            xe, ye = self._positions(pos[rr], vel[rr], zq, c.smoothing_m > 0)
-            pq = c.table.density_spline(xe, ye, zq)[:, 0]
-            okq = np.isfinite(pq) & np.isfinite(xe[:, 0]) & np.isfinite(ye[:, 0])
-            pq = np.where(okq, pq, 0.0)
-            if r > 0:
-                # the kernel average of the window's grid about it: the smoothed curve there
-                # (adding its own value, as the bilinear stage does, would favour an off-grid
-                # "now" over the grid near a concave peak, where a point tops its average)
-                w = np.exp(-0.5 * ((zq - g[jc[rr]]) / c.smoothing_m) ** 2) * okf[rr]
-                den = w.sum(axis=1)
-                pq = np.where(okq & (den > 0), (w * phi[rr]).sum(axis=1)
-                              / np.where(den > 0, den, 1.0), 0.0)
-            pe[rr, cc] = pq
-            oke[rr, cc] = okq
+            self._refine_off_grid(need, ze, pos, vel, jc, phi, okf, r > 0, pe, oke)
         score = np.concatenate([np.where(valid, sm, -1.0),
                                 np.where(now_in & oke[:, 0], pe[:, 0], -1.0)[:, None]], axis=1)
         best_phi = score.max(axis=1)
@@ -519,6 +504,30 @@ class Engine:
         out = np.where(switch, best_z, held)
         good = np.where(switch, best_phi, held_phi) > 0.0
         return np.where(good, out, z)
+
+    def _refine_off_grid(self, need, ze, pos, vel, jc, phi, okf, smooth, pe, oke):
+        """Fill ``pe`` and ``oke`` (N, 2) where ``need``: the spline density at the off-grid
+        candidates ``ze`` (N, 2) ("now", held), at their own predicted positions, and with
+        ``smooth`` its kernel average over the window's grid entries ``jc`` (N, W) whose
+        densities are ``phi`` and validity ``okf`` (for :meth:`_refine`)."""
+        c = self.cfg
+        g = self.grid
+        rr, cc = np.nonzero(need)
+        zq = ze[rr, cc][:, None]
+        xe, ye = self._positions(pos[rr], vel[rr], zq, c.smoothing_m > 0)
+        pq = c.table.density_spline(xe, ye, zq)[:, 0]
+        okq = np.isfinite(pq) & np.isfinite(xe[:, 0]) & np.isfinite(ye[:, 0])
+        pq = np.where(okq, pq, 0.0)
+        if smooth:
+            # the kernel average of the window's grid about it: the smoothed curve there
+            # (adding its own value, as the bilinear stage does, would favour an off-grid
+            # "now" over the grid near a concave peak, where a point tops its average)
+            w = np.exp(-0.5 * ((zq - g[jc[rr]]) / c.smoothing_m) ** 2) * okf[rr]
+            den = w.sum(axis=1)
+            pq = np.where(okq & (den > 0), (w * phi[rr]).sum(axis=1)
+                          / np.where(den > 0, den, 1.0), 0.0)
+        pe[rr, cc] = pq
+        oke[rr, cc] = okq
 
     def _valid_count(self, top):
         """Number of grid candidates at or below ``top`` (float): the window's."""
