@@ -283,36 +283,11 @@ def plan(distribution: ImpactDistribution, wind, *, uncertainty: Uncertainty | N
     spans = chunk_spans(design.count, settings.chunk_samples)
     t = {"discretize": time.perf_counter() - t0, "bvp": 0.0, "slices": 0.0}
     job = _Job(design, levels, wind, vehicle, atmosphere, settings)
-    solved, handles = [], []
-    try:
-        for i, (part, handle) in enumerate(run(_solve_chunk, spans, job, keep=True)):
-            say(f"solving the boundary-value problems (chunk {i + 1} of {len(spans)})")
-            solved.append(part)
-            handles.append(handle)
-            for k in ("discretize", "bvp", "slices"):
-                t[k] += part.seconds[k]
-    except InputError as exc:
-        if exc.field != "step_m":   # the descent's RK4 stability limit, named as set here
-            raise
-        raise InputError("planner.step_m", settings.step_m, exc.allowed) from None
+    solved, handles = _solve_chunks(run, spans, job, say, settings.step_m, t)
     bvp = _join_bvp([c.bvp for c in solved])
     n = design.count
-    if bvp.left_wind.any():
-        i = int(bvp.left_wind.nonzero()[0][0])
-        target = np.concatenate([c.impact_xy for c in solved])[i]
-        raise InputError(f"wind (sample {i}, target {target.round(1).tolist()} m)",
-                         f"{int(bvp.left_wind.sum())} of {n} samples",
-                         "their trajectories leave the wind data; enlarge the wind grid or set "
-                         "wind.out_of_bounds = 'clamp'")
-    total = 0.0
-    for c in solved:                     # in chunk order: the same sum wherever chunks ran
-        total += float(c.weight.sum())
-    cat = lambda name: np.concatenate([getattr(c, name) for c in solved])  # noqa: E731
-    samples = design.samples(_Draw(0, cat("impact_xy"),
-                                   Parameters(*(np.concatenate(
-                                       [getattr(c.parameters, k) for c in solved])
-                                       for k in Parameters.names())),
-                                   cat("log_density"), cat("weight")), total)
+    _refuse_left_wind(bvp, solved, n)
+    samples, total = _joined_samples(design, solved)
     warnings = []
     bad = ~bvp.converged
     if bad.any():
@@ -321,14 +296,8 @@ def plan(distribution: ImpactDistribution, wind, *, uncertainty: Uncertainty | N
                         f"(probability {lost:.2e}); they are left out of the slices")
     if not bvp.converged.any() or not np.isfinite(np.stack([c.phi_ref for c in solved])).any():
         raise InputError("planner", "no converged sample", "every BVP failed; nothing to bin")
-    check = verify_starts(bvp, samples.impact_xy, samples.parameters, wind, settings.z_max_m,
-                          vehicle=vehicle, atmosphere=atmosphere, step_m=levels.step_m)
-    check_miss = float(check.max()) if check.size else 0.0
-    if check_miss > VERIFY_MISS_M:
-        raise InputError("planner.step_m", settings.step_m,
-                         f"the BVP starts miss their targets by up to {check_miss:.3g} m when "
-                         f"re-flown at a {VERIFY_REFINE}x finer step (allowed "
-                         f"{VERIFY_MISS_M:g} m): use a smaller step")
+    check_miss = _verified_miss(bvp, samples, wind, settings, vehicle, atmosphere,
+                                levels.step_m)
     say("back-propagating and binning the slices")
     t2 = time.perf_counter()
     bounds = np.stack([c.bounds for c in solved])
@@ -337,22 +306,9 @@ def plan(distribution: ImpactDistribution, wind, *, uncertainty: Uncertainty | N
     edges = bin_edges(levels, bounds)
     phi_ref = np.max(np.stack([c.phi_ref for c in solved]), axis=0)
     del solved
-    hist, total_mass = None, 0.0
     bin_job = _BinJob(levels, edges, phi_ref, total, wind, vehicle, atmosphere)
-    for i, (h, m) in enumerate(run(_bin_chunk, handles, bin_job)):
-        say(f"back-propagating and binning the slices (chunk {i + 1} of {len(spans)})")
-        # added in chunk order, whatever order the tasks finished in
-        hist = h if hist is None else tuple(None if x is None else x + y
-                                            for x, y in zip(hist, h))
-        total_mass += m
+    hist, total_mass = _bin_chunks(run, handles, bin_job, say, len(spans), levels)
     del handles
-    # lose nothing: every converged sample's mass lies in the bins of every level
-    lost = total_mass - hist[0].sum(axis=(1, 2))
-    if np.max(np.abs(lost)) > 1e-9 * max(total_mass, 1e-300):
-        k = int(np.argmax(np.abs(lost)))
-        raise RuntimeError(f"planner: probability {lost[k]:.3g} of {total_mass:.3g} fell outside "
-                           f"the bins of the slice at {levels.altitudes_m[k]:g} m (a bounding "
-                           "box that misses a converged trajectory)")
     slices = finish_slices(levels, edges, hist, total_mass, smooth_bins=settings.smooth_bins,
                            attrs={"samples": n, "converged": int(bvp.converged.sum()),
                                   "sampling": design.method})
@@ -365,3 +321,85 @@ def plan(distribution: ImpactDistribution, wind, *, uncertainty: Uncertainty | N
     descents = bvp.evaluations + n           # the BVPs' descents and the binning pass
     slices.attrs["descents_per_sample"] = descents / n
     return PlanResult(slices, samples, bvp, t, warnings, descents)
+
+
+def _solve_chunks(run, spans, job, say, step_m, t):
+    """Pass 1: the chunks' BVPs and slice bounds (in chunk order) and the handles of their
+    results where they ran; adds each chunk's stage times to ``t``.  The descent's RK4
+    stability limit is named ``planner.step_m`` (as set there, ``step_m``)."""
+    solved, handles = [], []
+    try:
+        for i, (part, handle) in enumerate(run(_solve_chunk, spans, job, keep=True)):
+            say(f"solving the boundary-value problems (chunk {i + 1} of {len(spans)})")
+            solved.append(part)
+            handles.append(handle)
+            for k in ("discretize", "bvp", "slices"):
+                t[k] += part.seconds[k]
+    except InputError as exc:
+        if exc.field != "step_m":   # the descent's RK4 stability limit, named as set here
+            raise
+        raise InputError("planner.step_m", step_m, exc.allowed) from None
+    return solved, handles
+
+
+def _refuse_left_wind(bvp, solved, n):
+    """:class:`InputError` naming the first of the ``n`` samples whose trajectory left the
+    wind data, if any did."""
+    if bvp.left_wind.any():
+        i = int(bvp.left_wind.nonzero()[0][0])
+        target = np.concatenate([c.impact_xy for c in solved])[i]
+        raise InputError(f"wind (sample {i}, target {target.round(1).tolist()} m)",
+                         f"{int(bvp.left_wind.sum())} of {n} samples",
+                         "their trajectories leave the wind data; enlarge the wind grid or set "
+                         "wind.out_of_bounds = 'clamp'")
+
+
+def _joined_samples(design, solved):
+    """The design's samples joined over the chunks (in chunk order) and their total weight
+    (summed in chunk order: the same sum wherever the chunks ran)."""
+    total = 0.0
+    for c in solved:                     # in chunk order: the same sum wherever chunks ran
+        total += float(c.weight.sum())
+    cat = lambda name: np.concatenate([getattr(c, name) for c in solved])  # noqa: E731
+    samples = design.samples(_Draw(0, cat("impact_xy"),
+                                   Parameters(*(np.concatenate(
+                                       [getattr(c.parameters, k) for c in solved])
+                                       for k in Parameters.names())),
+                                   cat("log_density"), cat("weight")), total)
+    return samples, total
+
+
+def _verified_miss(bvp, samples, wind, settings, vehicle, atmosphere, step_m):
+    """The largest miss [m] of the BVP starts re-flown at a finer step
+    (:func:`verify_starts`); :class:`InputError` on ``planner.step_m`` over
+    :data:`VERIFY_MISS_M`."""
+    check = verify_starts(bvp, samples.impact_xy, samples.parameters, wind, settings.z_max_m,
+                          vehicle=vehicle, atmosphere=atmosphere, step_m=step_m)
+    check_miss = float(check.max()) if check.size else 0.0
+    if check_miss > VERIFY_MISS_M:
+        raise InputError("planner.step_m", settings.step_m,
+                         f"the BVP starts miss their targets by up to {check_miss:.3g} m when "
+                         f"re-flown at a {VERIFY_REFINE}x finer step (allowed "
+                         f"{VERIFY_MISS_M:g} m): use a smaller step")
+    return check_miss
+
+
+def _bin_chunks(run, handles, bin_job, say, chunks, levels):
+    """Pass 2: the slices' histograms summed over the chunks (in chunk order, whatever order
+    the tasks finished in) and the total converged mass; :class:`RuntimeError` where mass fell
+    outside the bins of a level (lose nothing)."""
+    hist, total_mass = None, 0.0
+    for i, (h, m) in enumerate(run(_bin_chunk, handles, bin_job)):
+        say(f"back-propagating and binning the slices (chunk {i + 1} of {chunks})")
+        # added in chunk order, whatever order the tasks finished in
+        hist = h if hist is None else tuple(None if x is None else x + y
+                                            for x, y in zip(hist, h))
+        total_mass += m
+    # lose nothing: every converged sample's mass lies in the bins of every level
+    lost = total_mass - hist[0].sum(axis=(1, 2))
+    if np.max(np.abs(lost)) > 1e-9 * max(total_mass, 1e-300):
+        k = int(np.argmax(np.abs(lost)))
+        raise RuntimeError(f"planner: probability {lost[k]:.3g} of {total_mass:.3g} fell outside "
+                           f"the bins of the slice at {levels.altitudes_m[k]:g} m (a bounding "
+                           "box that misses a converged trajectory)")
+    return hist, total_mass
