@@ -89,6 +89,14 @@ class BVPResult:
                 "seconds_per_solve": self.seconds / max(n, 1)}
 
 
+def _rise_steps(top_altitude_m, step_m):
+    """The top altitude ``h0`` [m], the number of equal steps of at most ``step_m`` [m] that
+    rise to it from the ground and their height ``dh`` [m] (the guesses' upward march)."""
+    h0 = positive("top_altitude_m", top_altitude_m)
+    n_up = max(1, int(np.ceil(h0 / positive("guess_step_m", step_m) - 1e-9)))
+    return h0, n_up, h0 / n_up
+
+
 def quasi_steady_guess(targets_xy, parameters: Parameters, wind, top_altitude_m: float,
                        vehicle=None, *, atmosphere=None, step_m: float = 50.0,
                        local_rate: bool = True) -> np.ndarray:
@@ -102,9 +110,7 @@ def quasi_steady_guess(targets_xy, parameters: Parameters, wind, top_altitude_m:
     vehicle = vehicle or Vehicle()
     atmosphere = atmosphere or ThesisAtmosphere()
     tgt = np.asarray(targets_xy, float)
-    h0 = positive("top_altitude_m", top_altitude_m)
-    n_up = max(1, int(np.ceil(h0 / positive("guess_step_m", step_m) - 1e-9)))
-    dh = h0 / n_up
+    h0, n_up, dh = _rise_steps(top_altitude_m, step_m)
     cd = parameters.main_drag_coefficient
     grid = wind.kernel_grid()[:7] + (True,)  # clamp: a guess only needs a plausible wind
     cs = np.cos(parameters.wind_direction_offset_rad)
@@ -143,9 +149,7 @@ def drift_guess(targets_xy, parameters: Parameters, wind, top_altitude_m: float,
     vehicle = vehicle or Vehicle()
     atmosphere = atmosphere or ThesisAtmosphere()
     tgt = np.asarray(targets_xy, float)
-    h0 = positive("top_altitude_m", top_altitude_m)
-    n_up = max(1, int(np.ceil(h0 / positive("guess_step_m", step_m) - 1e-9)))
-    dh = h0 / n_up
+    h0, n_up, dh = _rise_steps(top_altitude_m, step_m)
     h_mid = (np.arange(n_up) + 0.5) * dh
 
     def unit_rate(h):            # Eq. (31) for C_d = 1 [m s-1]
@@ -241,113 +245,162 @@ def solve_fast(targets_xy, parameters: Parameters, wind, top_altitude_m: float, 
     else:
         s, g = drift_guess(tgt, parameters, wind, top_altitude_m, vehicle, atmosphere=atmosphere)
         jac = _inverse2(g)
-    bounds = None
-    if bounds_levels is not None:
-        stride, n_slices, mass = bounds_levels
-        mass = np.asarray(mass, float)
-        bounds = np.empty((kernel.NCHUNK, int(n_slices), 4))
-        bounds[..., 0::2] = np.inf
-        bounds[..., 1::2] = -np.inf
-        z1 = np.zeros(1)
-        dummy = np.zeros((1, 1, 1, 1))
-        limit = np.array([tol2])
-
-        def slices_of(idx):
-            # the converged-lanes bounds mode: targets in the x_lo / y_lo slots, tol^2 in inv_dx
-            return (kernel.MODE_BOUNDS_ACCEPTED, int(stride), int(n_slices),
-                    np.ascontiguousarray(mass[idx]), z1, z1,
-                    np.ascontiguousarray(tgt[idx, 0]), limit,
-                    np.ascontiguousarray(tgt[idx, 1]), z1, bounds, dummy, dummy, dummy)
-    else:
-        def slices_of(idx):
-            return None
-    iters = np.zeros(n, dtype=np.int64)
-    conv = np.zeros(n, dtype=bool)
-    miss = np.full(n, np.inf)
-    trace = np.full(n, np.nan)
-    left = np.zeros(n, dtype=bool)
-    # Safeguards, per sample: the last accepted point (s_ok: its miss, error and impact), the
-    # Jacobian estimate there, and whether that estimate is a fresh forward difference.
-    s_ok = s.copy()
-    miss_ok = np.full(n, np.inf)
-    err_ok = np.zeros((n, 2))
-    imp_ok = np.zeros((n, 2))
-    step_ok = np.zeros((n, 2))
-    fresh = np.zeros(n, dtype=bool)
+    bounds, slices_of = _bounds_collector(bounds_levels, tgt, tol2)
+    st = _Shots.start(s, jac)
     active = np.arange(n)
-    evals = 0
 
     def fd_newton(idx):
-        """Forward-difference Jacobian at s_ok[idx] and the Newton step from there."""
-        nonlocal evals
-        j = _fd_jacobian(s_ok, idx, imp_ok[idx], parameters, wind, top_altitude_m, fd_step_m, kw)
-        evals += 2 * idx.size
-        jac[idx] = j
-        fresh[idx] = True
-        return _solve2(j, err_ok[idx])
+        return _fd_newton(st, idx, parameters, wind, top_altitude_m, fd_step_m, kw)
 
     for it in range(1, max_iterations + 1):
         if active.size == 0:
             break
-        d = descend_main(s[active, 0], s[active, 1], top_altitude_m, wind,
+        d = descend_main(st.s[active, 0], st.s[active, 1], top_altitude_m, wind,
                          parameters=parameters.take(active), slices=slices_of(active), **kw)
-        evals += active.size
-        iters[active] += 1
-        out = d.status == 2
-        if it == 1:
-            left[active[out]] = True  # the start itself leaves the wind data: a real error
-        err = d.impact_xy - tgt[active]
-        m_new = np.where(out, np.inf, np.hypot(err[:, 0], err[:, 1]))
-        # converged: the kernel's test of MODE_BOUNDS_ACCEPTED, term by term (NaN fails it)
-        done = (err[:, 0] * err[:, 0] + err[:, 1] * err[:, 1] < tol2) & ~out
-        better = (m_new < miss_ok[active]) | done
-        if it == 1:
-            better &= ~out
-        acc = active[better]
-        if not translation_invariant and it > 1:
-            # Broyden's update of the Jacobian from the secant to the accepted shot
-            ds = s[acc] - s_ok[acc]
-            df = err[better] - err_ok[acc]
-            jd = np.einsum("nij,nj->ni", jac[acc], ds)
-            den = np.maximum((ds * ds).sum(axis=1), 1e-300)
-            jac[acc] += (df - jd)[:, :, None] * ds[:, None, :] / den[:, None, None]
-            fresh[acc] = False
-        s_ok[acc] = s[acc]
-        miss_ok[acc] = miss[acc] = m_new[better]
-        err_ok[acc] = err[better]
-        imp_ok[acc] = d.impact_xy[better]
-        trace[acc] = d.liouville_integral[better]
-        conv[active[done]] = True
+        st.evals += active.size
+        st.iters[active] += 1
+        acc, better = _accept_shots(st, active, d, tgt, tol2, it, translation_invariant)
         if it == max_iterations:
             break
-        go = acc[~conv[acc]]                      # accepted, not yet converged: next step
-        worse = active[~better & (it > 1)]        # rejected: retreat towards s_ok
-        if translation_invariant:
-            step = err_ok[go]
-        else:
-            step = _solve2(jac[go], err_ok[go])
-        # a quasi-Newton step that made things worse is replaced by a fresh Newton step; a
-        # fresh Newton step that did is halved (a descent direction for the squared miss)
-        redo = worse[~fresh[worse]] if worse.size else worse
-        halve = worse[fresh[worse]] if worse.size else worse
-        if redo.size:
-            step_redo = fd_newton(redo)
-        else:
-            step_redo = np.zeros((0, 2))
-        idx = np.concatenate([go, redo])
-        steps = np.concatenate([step, step_redo])
-        # a step much longer than the miss signals a poor Jacobian: cap it
-        norm = np.hypot(steps[:, 0], steps[:, 1])
-        cap = 4.0 * miss_ok[idx] + 10.0
-        steps *= np.minimum(1.0, cap / np.maximum(norm, 1e-300))[:, None]
-        step_ok[idx] = steps
-        step_ok[halve] *= 0.5
-        s[idx] = s_ok[idx] - step_ok[idx]
-        s[halve] = s_ok[halve] - step_ok[halve]
-        active = np.sort(np.concatenate([idx, halve]))
-    s = np.where(np.isfinite(miss_ok)[:, None], s_ok, s)
+        active = _next_starts(st, active, acc, better, it, translation_invariant, fd_newton)
+    s = np.where(np.isfinite(st.miss_ok)[:, None], st.s_ok, st.s)
     if bounds is not None:
         bounds = np.stack([bounds[..., 0].min(axis=0), bounds[..., 1].max(axis=0),
                            bounds[..., 2].min(axis=0), bounds[..., 3].max(axis=0)], axis=1)
-    return BVPResult(s, conv, iters, miss, trace, left, int(evals),
+    return BVPResult(s, st.conv, st.iters, st.miss, st.trace, st.left, int(st.evals),
                      time.perf_counter() - t0, "fast", bounds)
+
+
+def _bounds_collector(bounds_levels, tgt, tol2):
+    """``(bounds, slices_of)`` for :func:`solve_fast`: the per-chunk bounding boxes (NCHUNK,
+    n_slices, 4) the kernel fills (None without ``bounds_levels``) and the function giving the
+    kernel's ``slices`` argument for the lanes ``idx`` (the converged-lanes bounds mode)."""
+    if bounds_levels is None:
+        def slices_of(idx):
+            return None
+        return None, slices_of
+    stride, n_slices, mass = bounds_levels
+    mass = np.asarray(mass, float)
+    bounds = np.empty((kernel.NCHUNK, int(n_slices), 4))
+    bounds[..., 0::2] = np.inf
+    bounds[..., 1::2] = -np.inf
+    z1 = np.zeros(1)
+    dummy = np.zeros((1, 1, 1, 1))
+    limit = np.array([tol2])
+
+    def slices_of(idx):
+        # the converged-lanes bounds mode: targets in the x_lo / y_lo slots, tol^2 in inv_dx
+        return (kernel.MODE_BOUNDS_ACCEPTED, int(stride), int(n_slices),
+                np.ascontiguousarray(mass[idx]), z1, z1,
+                np.ascontiguousarray(tgt[idx, 0]), limit,
+                np.ascontiguousarray(tgt[idx, 1]), z1, bounds, dummy, dummy, dummy)
+    return bounds, slices_of
+
+
+@dataclass
+class _Shots:
+    """Per-sample state of :func:`solve_fast`'s safeguarded quasi-Newton iteration.
+
+    ``s`` (N, 2) the next starts to fly [m] and ``jac`` (N, 2, 2) the Jacobian estimates; the
+    safeguards: the last accepted point ``s_ok`` (its miss [m], error and impact [m]), the last
+    step taken from it and whether ``jac`` there is a fresh forward difference; the results:
+    iterations, converged, miss [m], Liouville trace, left the wind data, descents flown.
+    """
+
+    s: np.ndarray
+    jac: np.ndarray
+    s_ok: np.ndarray
+    miss_ok: np.ndarray
+    err_ok: np.ndarray
+    imp_ok: np.ndarray
+    step_ok: np.ndarray
+    fresh: np.ndarray
+    iters: np.ndarray
+    conv: np.ndarray
+    miss: np.ndarray
+    trace: np.ndarray
+    left: np.ndarray
+    evals: int = 0
+
+    @classmethod
+    def start(cls, s, jac):
+        """Nothing flown yet from the starts ``s`` (N, 2) with Jacobians ``jac``."""
+        n = s.shape[0]
+        return cls(s=s, jac=jac, s_ok=s.copy(), miss_ok=np.full(n, np.inf),
+                   err_ok=np.zeros((n, 2)), imp_ok=np.zeros((n, 2)), step_ok=np.zeros((n, 2)),
+                   fresh=np.zeros(n, dtype=bool), iters=np.zeros(n, dtype=np.int64),
+                   conv=np.zeros(n, dtype=bool), miss=np.full(n, np.inf),
+                   trace=np.full(n, np.nan), left=np.zeros(n, dtype=bool))
+
+
+def _fd_newton(st, idx, parameters, wind, top_altitude_m, fd_step_m, kw):
+    """Forward-difference Jacobian at s_ok[idx] and the Newton step from there."""
+    j = _fd_jacobian(st.s_ok, idx, st.imp_ok[idx], parameters, wind, top_altitude_m,
+                     fd_step_m, kw)
+    st.evals += 2 * idx.size
+    st.jac[idx] = j
+    st.fresh[idx] = True
+    return _solve2(j, st.err_ok[idx])
+
+
+def _accept_shots(st, active, d, tgt, tol2, it, translation_invariant):
+    """Judge iteration ``it``'s shots ``d`` of the lanes ``active``: accept those that miss
+    less than at their last accepted point (or converge), updating the Jacobian (Broyden) and
+    the safeguards there; returns the accepted lanes and the mask ``better`` over ``active``."""
+    out = d.status == 2
+    if it == 1:
+        st.left[active[out]] = True  # the start itself leaves the wind data: a real error
+    err = d.impact_xy - tgt[active]
+    m_new = np.where(out, np.inf, np.hypot(err[:, 0], err[:, 1]))
+    # converged: the kernel's test of MODE_BOUNDS_ACCEPTED, term by term (NaN fails it)
+    done = (err[:, 0] * err[:, 0] + err[:, 1] * err[:, 1] < tol2) & ~out
+    better = (m_new < st.miss_ok[active]) | done
+    if it == 1:
+        better &= ~out
+    acc = active[better]
+    if not translation_invariant and it > 1:
+        # Broyden's update of the Jacobian from the secant to the accepted shot
+        ds = st.s[acc] - st.s_ok[acc]
+        df = err[better] - st.err_ok[acc]
+        jd = np.einsum("nij,nj->ni", st.jac[acc], ds)
+        den = np.maximum((ds * ds).sum(axis=1), 1e-300)
+        st.jac[acc] += (df - jd)[:, :, None] * ds[:, None, :] / den[:, None, None]
+        st.fresh[acc] = False
+    st.s_ok[acc] = st.s[acc]
+    st.miss_ok[acc] = st.miss[acc] = m_new[better]
+    st.err_ok[acc] = err[better]
+    st.imp_ok[acc] = d.impact_xy[better]
+    st.trace[acc] = d.liouville_integral[better]
+    st.conv[active[done]] = True
+    return acc, better
+
+
+def _next_starts(st, active, acc, better, it, translation_invariant, fd_newton):
+    """Set the next starts ``st.s``: a (capped) quasi-Newton step from each accepted lane not
+    yet converged; for a rejected lane a fresh Newton step (``fd_newton``) in place of a
+    quasi-Newton one, or half of a fresh one.  Returns the lanes to fly next, sorted."""
+    go = acc[~st.conv[acc]]                   # accepted, not yet converged: next step
+    worse = active[~better & (it > 1)]        # rejected: retreat towards s_ok
+    if translation_invariant:
+        step = st.err_ok[go]
+    else:
+        step = _solve2(st.jac[go], st.err_ok[go])
+    # a quasi-Newton step that made things worse is replaced by a fresh Newton step; a
+    # fresh Newton step that did is halved (a descent direction for the squared miss)
+    redo = worse[~st.fresh[worse]] if worse.size else worse
+    halve = worse[st.fresh[worse]] if worse.size else worse
+    if redo.size:
+        step_redo = fd_newton(redo)
+    else:
+        step_redo = np.zeros((0, 2))
+    idx = np.concatenate([go, redo])
+    steps = np.concatenate([step, step_redo])
+    # a step much longer than the miss signals a poor Jacobian: cap it
+    norm = np.hypot(steps[:, 0], steps[:, 1])
+    cap = 4.0 * st.miss_ok[idx] + 10.0
+    steps *= np.minimum(1.0, cap / np.maximum(norm, 1e-300))[:, None]
+    st.step_ok[idx] = steps
+    st.step_ok[halve] *= 0.5
+    st.s[idx] = st.s_ok[idx] - st.step_ok[idx]
+    st.s[halve] = st.s_ok[halve] - st.step_ok[halve]
+    return np.sort(np.concatenate([idx, halve]))
