@@ -144,45 +144,16 @@ def descend_main(x_m, y_m, start_altitude_m: float, wind: WindField,
     if len(parameters) != n:
         raise InputError("parameters", f"{len(parameters)} samples", f"must match {n} positions")
     levels = altitude_levels(start_altitude_m, step_m)
-    dh = levels[0] - levels[1]
-    half = levels[0] - 0.5 * dh * np.arange(2 * (levels.size - 1) + 1)
-    rho = atmosphere.density(half)
-    ma = vehicle.main.apparent_mass_kg(rho)
-    mt = vehicle.mass_kg + ma
-    drag_coef = np.ascontiguousarray(rho * vehicle.main.area_m2 / (2.0 * mt))
-    grav = np.ascontiguousarray(vehicle.mass_kg * G0 / mt)
-    lvl_k, lvl_f = _levels_on_axis(wind, half)
-    grid = wind.kernel_grid()
-    if wind.x_m.size > 1 and wind.y_m.size > 1 and \
-            half.size * wind.x_m.size * wind.y_m.size * 24 <= PLANES_MAX_BYTES:
-        grid = grid[:3] + (_wind_planes(wind, half, lvl_k, lvl_f),) + grid[4:]
-        lvl_k, lvl_f = np.arange(half.size, dtype=np.int64), np.zeros(0)
+    dh, half, drag_coef, grav = _main_canopy_terms(vehicle, atmosphere, levels)
+    grid, lvl_k, lvl_f = _kernel_wind(wind, half)
 
     cd = parameters.main_drag_coefficient
-    limit = rk4_step_limit_m(drag_coef, cd)
-    if dh > limit:
-        raise InputError("step_m", step_m,
-                         f"must be <= {limit:.3g} m, the explicit RK4 stability limit "
-                         "2.785 (m + m_a) / (rho S C_d) of the main canopy's velocity relaxation "
-                         f"(densest air, C_d up to {float(np.max(cd)):.4g}); larger steps "
-                         "diverge")
+    _check_rk4_step(drag_coef, cd, dh, step_m)
     cosd = np.cos(parameters.wind_direction_offset_rad)
     sind = np.sin(parameters.wind_direction_offset_rad)
     scale = parameters.wind_magnitude_scale
-    inside = np.ones(n, dtype=bool)
-    if velocity_ms is None:
-        w, inside = wind.sample(x, y, np.full(n, levels[0]))
-        if on_outside == "raise" and not inside.all():
-            i = int(np.flatnonzero(~inside)[0])
-            wind.raise_outside(x[i], y[i], levels[0])
-        vx = scale * (cosd * w[:, 0] - sind * w[:, 1])
-        vy = scale * (sind * w[:, 0] + cosd * w[:, 1])
-        vh = -steady_descent_rate(vehicle.main, vehicle.mass_kg, levels[0], atmosphere, cd)
-    else:
-        v = np.broadcast_to(finite_array("velocity_ms", velocity_ms), (n, 3))
-        vx, vy, vh = (np.ascontiguousarray(v[:, c]) for c in range(3))
-    vx, vy, vh = (np.ascontiguousarray(np.broadcast_to(a, (n,)), dtype=float)
-                  for a in (vx, vy, vh))
+    vx, vy, vh, inside = _start_velocity(wind, x, y, levels[0], velocity_ms, on_outside,
+                                         vehicle, atmosphere, cd, cosd, sind, scale)
     out = np.empty((n, 8))
     path = np.empty((n, levels.size, 3)) if record_path else np.empty((1, 1, 3))
     # fresh writable float64 arrays: numba compiles one version per array type, and read-only
@@ -208,6 +179,69 @@ def descend_main(x_m, y_m, start_altitude_m: float, wind: WindField,
                          "or set wind.out_of_bounds = 'clamp'")
     return MainDescent(out[:, :2].copy(), out[:, 2].copy(), out[:, 3:6].copy(), levels,
                        path if record_path else None, status, out[:, 7].copy())
+
+
+def _main_canopy_terms(vehicle, atmosphere, levels):
+    """The altitude step ``dh`` [m], the half-step altitudes [m] and, at each, the main
+    canopy's drag term rho S / (2 (m + m_a)) [m-1] and gravity term m g / (m + m_a) [m s-2]
+    (Eq. 12) of the kernel."""
+    dh = levels[0] - levels[1]
+    half = levels[0] - 0.5 * dh * np.arange(2 * (levels.size - 1) + 1)
+    rho = atmosphere.density(half)
+    ma = vehicle.main.apparent_mass_kg(rho)
+    mt = vehicle.mass_kg + ma
+    drag_coef = np.ascontiguousarray(rho * vehicle.main.area_m2 / (2.0 * mt))
+    grav = np.ascontiguousarray(vehicle.mass_kg * G0 / mt)
+    return dh, half, drag_coef, grav
+
+
+def _kernel_wind(wind, half):
+    """The kernel's wind grid and the half-step altitudes' level indices and fractions on its
+    axis; a horizontal grid small enough (:data:`PLANES_MAX_BYTES`) gets its planes
+    interpolated to those altitudes once (then the indices are the planes')."""
+    lvl_k, lvl_f = _levels_on_axis(wind, half)
+    grid = wind.kernel_grid()
+    if wind.x_m.size > 1 and wind.y_m.size > 1 and \
+            half.size * wind.x_m.size * wind.y_m.size * 24 <= PLANES_MAX_BYTES:
+        grid = grid[:3] + (_wind_planes(wind, half, lvl_k, lvl_f),) + grid[4:]
+        lvl_k, lvl_f = np.arange(half.size, dtype=np.int64), np.zeros(0)
+    return grid, lvl_k, lvl_f
+
+
+def _check_rk4_step(drag_coef, cd, dh, step_m):
+    """:class:`InputError` on ``step_m`` where the altitude step ``dh`` [m] passes the
+    explicit RK4 stability limit (:func:`rk4_step_limit_m`)."""
+    limit = rk4_step_limit_m(drag_coef, cd)
+    if dh > limit:
+        raise InputError("step_m", step_m,
+                         f"must be <= {limit:.3g} m, the explicit RK4 stability limit "
+                         "2.785 (m + m_a) / (rho S C_d) of the main canopy's velocity relaxation "
+                         f"(densest air, C_d up to {float(np.max(cd)):.4g}); larger steps "
+                         "diverge")
+
+
+def _start_velocity(wind, x, y, top, velocity_ms, on_outside, vehicle, atmosphere, cd,
+                    cosd, sind, scale):
+    """Start velocity components ``vx, vy, vh`` (N,) [m s-1] and whether each start lies in
+    the wind data: the given ``velocity_ms``, or Eq. (30): the local perturbed wind at ``top``
+    [m] and the Eq. (31) quasi-steady descent rate (a start outside raises with
+    ``on_outside="raise"``)."""
+    n = x.size
+    inside = np.ones(n, dtype=bool)
+    if velocity_ms is None:
+        w, inside = wind.sample(x, y, np.full(n, top))
+        if on_outside == "raise" and not inside.all():
+            i = int(np.flatnonzero(~inside)[0])
+            wind.raise_outside(x[i], y[i], top)
+        vx = scale * (cosd * w[:, 0] - sind * w[:, 1])
+        vy = scale * (sind * w[:, 0] + cosd * w[:, 1])
+        vh = -steady_descent_rate(vehicle.main, vehicle.mass_kg, top, atmosphere, cd)
+    else:
+        v = np.broadcast_to(finite_array("velocity_ms", velocity_ms), (n, 3))
+        vx, vy, vh = (np.ascontiguousarray(v[:, c]) for c in range(3))
+    vx, vy, vh = (np.ascontiguousarray(np.broadcast_to(a, (n,)), dtype=float)
+                  for a in (vx, vy, vh))
+    return vx, vy, vh, inside
 
 
 #: Wind object -> {level set: planes}: the altitude-interpolated planes of the last two level
