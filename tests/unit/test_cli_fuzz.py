@@ -107,7 +107,7 @@ def _reached(*args, **kwargs):
     raise Reached
 
 
-STUBS = ["airdrop.scenario.Scenario.simulate", "airdrop.scenario.Scenario.plan",
+STUBS = ["airdrop.study.simulate_scenario", "airdrop.study.plan_scenario",
          "airdrop.study.run_study", "airdrop.benchmarks.run",
          "airdrop.planner.bvp_compare.compare", "airdrop.costmap.command.run_costmap",
          "airdrop.demo.run_demo", "airdrop.reproduce.run", "airdrop.weather.read_wind",
