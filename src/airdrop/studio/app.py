@@ -37,6 +37,7 @@ import html
 import os
 import tempfile
 from contextlib import asynccontextmanager
+from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 
@@ -140,7 +141,7 @@ def create_app(workdir: Path, *, tiles: str | None = None,
     """
     from fastapi.staticfiles import StaticFiles
 
-    from ..costmap import BUILTIN_KOTKA, DEFAULT_HIGHWAYS
+    from ..costmap import BUILTIN_KOTKA
 
     workdir = Path(workdir).resolve()
     if not workdir.is_dir():
@@ -153,6 +154,7 @@ def create_app(workdir: Path, *, tiles: str | None = None,
     maps = MapStore(workdir)
     roots = (workdir, Path(str(resources.files("airdrop"))).resolve())
     jobs = JobManager(workdir / "studio-runs", workdir, roots)
+    ctx = _Studio(workdir, roots, maps, jobs, token, tiles, default_map, max_upload_bytes)
 
     @asynccontextmanager
     async def lifespan(app):
@@ -164,59 +166,68 @@ def create_app(workdir: Path, *, tiles: str | None = None,
     app.state.workdir, app.state.maps, app.state.jobs = workdir, maps, jobs
     app.state.token, app.state.guard = token, guard
 
-    def _answer(exc: Exception, files=()) -> JSONResponse:
-        body = page_error(exc, roots=roots, files=files)
+    _guard_and_handlers(app, ctx, guard)
+    app.mount("/static", StaticFiles(directory=STATIC), name="static")
+    # Route order as before: page and config, maps, scenarios, winds, terrains, runs.
+    _page_routes(app, ctx)
+    _map_routes(app, ctx)
+    _scenario_routes(app, ctx)
+    _wind_routes(app, ctx)
+    _terrain_routes(app, ctx)
+    _run_routes(app, ctx)
+    return app
+
+
+class _NoSuchRun(PageError):
+    """An unknown run or run file (HTTP 404)."""
+
+
+@dataclass(frozen=True)
+class _Studio:
+    """What the route groups of one :func:`create_app` share.
+
+    Attributes
+    ----------
+    workdir : Path
+        The resolved working folder.
+    roots : tuple of Path
+        Folders whose paths an answer never shows (the working folder, the package).
+    maps : MapStore
+        The launch's map store.
+    jobs : JobManager
+        The launch's runs.
+    token : str
+        The token of state-changing requests (written into the page).
+    tiles : str or None
+        XYZ tile URL template of the background layer.
+    default_map : str
+        Map shown first (``costmap.map`` syntax).
+    max_upload_bytes : int
+        Largest map, wind or terrain upload [bytes].
+    """
+
+    workdir: Path
+    roots: tuple
+    maps: MapStore
+    jobs: JobManager
+    token: str
+    tiles: str | None
+    default_map: str
+    max_upload_bytes: int
+
+    def answer(self, exc: Exception, files=()) -> JSONResponse:
+        """The JSON error answer to ``exc`` (:func:`.messages.page_error`) and its status."""
+        body = page_error(exc, roots=self.roots, files=files)
         if isinstance(exc, SaveExists):
             body["code"] = "exists"
         return JSONResponse(body, status_code=_status(exc) if isinstance(exc, InputError)
                             else 500)
 
-    @app.middleware("http")
-    async def _guard(request: Request, call_next):
-        try:
-            guard.check(request.method, request.headers)
-        except RequestRefused as exc:
-            return _answer(exc)
-        response = await call_next(request)
-        response.headers.setdefault("X-Content-Type-Options", "nosniff")
-        response.headers.setdefault("Referrer-Policy", "no-referrer")
-        return response
-
-    @app.exception_handler(InputError)
-    async def _bad_input(request, exc: InputError):
-        return _answer(exc, getattr(request.state, "files", ()))
-
-    @app.exception_handler(RequestValidationError)
-    async def _bad_body(request, exc: RequestValidationError):
-        err = exc.errors()[0] if exc.errors() else {"loc": ("query",), "msg": "invalid"}
-        where = ".".join(str(p) for p in err.get("loc", ()))
-        return JSONResponse({"detail": f"{where}: {err.get('msg', 'invalid')}",
-                             "field": where}, status_code=400)
-
-    async def _json_object(request: Request, field: str) -> dict:
-        if not is_json(request.headers.get("content-type")):
-            raise UnsupportedMedia("Content-Type", None, "application/json", message=(
-                "Refused: this request must be sent as JSON (Content-Type: application/json)"))
-        length = request.headers.get("content-length")
-        if length is not None and length.isdigit() and int(length) > MAX_JSON_BYTES:
-            raise UploadTooLarge(field, f"{int(length)} bytes", f"must be at most "
-                                 f"{MAX_JSON_BYTES} bytes")
-        raw = bytearray()
-        async for chunk in request.stream():
-            raw += chunk
-            if len(raw) > MAX_JSON_BYTES:
-                raise UploadTooLarge(field, f"more than {MAX_JSON_BYTES} bytes",
-                                     f"must be at most {MAX_JSON_BYTES} bytes")
-        data = parse_json_body(bytes(raw), field)
-        if not isinstance(data, dict):
-            raise PageError(field, None, "a JSON object", message="The request must be a JSON "
-                            "object")
-        return data
-
-    async def _upload(request: Request, folder: Path, fname: str, what: str, validate,
-                      overwrite: bool = True):
+    async def upload(self, request: Request, folder: Path, fname: str, what: str, validate,
+                     overwrite: bool = True):
         """Stream a raw upload into ``folder/fname`` through a temporary folder; ``validate``
         (in a thread) raises InputError to keep nothing."""
+        workdir, max_upload_bytes = self.workdir, self.max_upload_bytes
         length = request.headers.get("content-length")
         if length is not None and length.isdigit() and int(length) > max_upload_bytes:
             raise UploadTooLarge(what, f"{int(length)} bytes",
@@ -250,12 +261,79 @@ def create_app(workdir: Path, *, tiles: str | None = None,
             os.replace(part, target)
         return target, result
 
-    app.mount("/static", StaticFiles(directory=STATIC), name="static")
+    def job(self, jid: str):
+        """The run ``jid``; :class:`_NoSuchRun` (HTTP 404) when there is none."""
+        job = self.jobs.get(jid)
+        if job is None:
+            raise _NoSuchRun("run", jid, "no such run", message=f"There is no run {jid!r}")
+        return job
+
+
+async def _json_object(request: Request, field: str) -> dict:
+    """The request's body as a JSON object (415 without the JSON Content-Type, 413 over
+    :data:`.security.MAX_JSON_BYTES`, 400 when not an object)."""
+    if not is_json(request.headers.get("content-type")):
+        raise UnsupportedMedia("Content-Type", None, "application/json", message=(
+            "Refused: this request must be sent as JSON (Content-Type: application/json)"))
+    length = request.headers.get("content-length")
+    if length is not None and length.isdigit() and int(length) > MAX_JSON_BYTES:
+        raise UploadTooLarge(field, f"{int(length)} bytes", f"must be at most "
+                             f"{MAX_JSON_BYTES} bytes")
+    raw = bytearray()
+    async for chunk in request.stream():
+        raw += chunk
+        if len(raw) > MAX_JSON_BYTES:
+            raise UploadTooLarge(field, f"more than {MAX_JSON_BYTES} bytes",
+                                 f"must be at most {MAX_JSON_BYTES} bytes")
+    data = parse_json_body(bytes(raw), field)
+    if not isinstance(data, dict):
+        raise PageError(field, None, "a JSON object", message="The request must be a JSON "
+                        "object")
+    return data
+
+
+def _scenario_of(body: dict) -> dict:
+    """The ``scenario`` member of a request body (a JSON object)."""
+    data = body.get("scenario")
+    if not isinstance(data, dict):
+        raise InputError("scenario", None, "must be a JSON object (the scenario's tables)")
+    return data
+
+
+def _guard_and_handlers(app: FastAPI, ctx: _Studio, guard: Guard) -> None:
+    """The :mod:`.security` middleware (before every route) and the error answers."""
+
+    @app.middleware("http")
+    async def _guard(request: Request, call_next):
+        try:
+            guard.check(request.method, request.headers)
+        except RequestRefused as exc:
+            return ctx.answer(exc)
+        response = await call_next(request)
+        response.headers.setdefault("X-Content-Type-Options", "nosniff")
+        response.headers.setdefault("Referrer-Policy", "no-referrer")
+        return response
+
+    @app.exception_handler(InputError)
+    async def _bad_input(request, exc: InputError):
+        return ctx.answer(exc, getattr(request.state, "files", ()))
+
+    @app.exception_handler(RequestValidationError)
+    async def _bad_body(request, exc: RequestValidationError):
+        err = exc.errors()[0] if exc.errors() else {"loc": ("query",), "msg": "invalid"}
+        where = ".".join(str(p) for p in err.get("loc", ()))
+        return JSONResponse({"detail": f"{where}: {err.get('msg', 'invalid')}",
+                             "field": where}, status_code=400)
+
+
+def _page_routes(app: FastAPI, ctx: _Studio) -> None:
+    """``GET /`` (the page with the token) and ``GET /api/config``."""
+    from ..costmap import DEFAULT_HIGHWAYS
 
     @app.get("/", include_in_schema=False)
     def page():
         text = (STATIC / "index.html").read_text(encoding="utf-8")
-        meta = f'<meta name="airdrop-token" content="{html.escape(token, quote=True)}">'
+        meta = f'<meta name="airdrop-token" content="{html.escape(ctx.token, quote=True)}">'
         if TOKEN_META in text:
             text = text.replace(TOKEN_META, meta)
         else:
@@ -264,24 +342,29 @@ def create_app(workdir: Path, *, tiles: str | None = None,
 
     @app.get("/api/config")
     def config():
-        sc = default_scenario(default_map, maps)
-        return {"tiles": tiles, "default_map": default_map, "credit": OSM_CREDIT,
-                "max_upload_bytes": max_upload_bytes, "map_suffixes": list(MAP_SUFFIXES),
+        sc = default_scenario(ctx.default_map, ctx.maps)
+        return {"tiles": ctx.tiles, "default_map": ctx.default_map, "credit": OSM_CREDIT,
+                "max_upload_bytes": ctx.max_upload_bytes, "map_suffixes": list(MAP_SUFFIXES),
                 "default_scenario": sc.model_dump(mode="json", exclude_none=True),
-                "default_costmap": default_costmap(default_map, maps),
+                "default_costmap": default_costmap(ctx.default_map, ctx.maps),
                 "default_highways": list(DEFAULT_HIGHWAYS)}
+
+
+def _map_routes(app: FastAPI, ctx: _Studio) -> None:
+    """``GET``/``POST /api/map`` and ``POST /api/preview``."""
+    maps = ctx.maps
 
     @app.get("/api/map")
     def get_map(map: str | None = None):
-        ref = map or default_map
+        ref = map or ctx.default_map
         return maps.describe(ref)
 
     @app.post("/api/map")
     async def upload_map(request: Request, name: str = "upload.geojson"):
         fname = safe_upload_name(name)
-        target, _ = await _upload(request, workdir / "maps", fname, "map upload",
-                                  maps.validate)
-        ref = relative_name(workdir, target)
+        target, _ = await ctx.upload(request, ctx.workdir / "maps", fname, "map upload",
+                                     maps.validate)
+        ref = relative_name(ctx.workdir, target)
         maps.forget(ref)
         return maps.describe(ref)
 
@@ -290,11 +373,10 @@ def create_app(workdir: Path, *, tiles: str | None = None,
         data = await _json_object(request, "costmap")
         return await run_in_threadpool(render_preview, data, maps)
 
-    def _scenario_of(body: dict) -> dict:
-        data = body.get("scenario")
-        if not isinstance(data, dict):
-            raise InputError("scenario", None, "must be a JSON object (the scenario's tables)")
-        return data
+
+def _scenario_routes(app: FastAPI, ctx: _Studio) -> None:
+    """``POST /api/scenario/save`` and ``GET /api/scenario/load``."""
+    workdir = ctx.workdir
 
     @app.post("/api/scenario/save")
     async def save_scenario(request: Request):
@@ -320,7 +402,11 @@ def create_app(workdir: Path, *, tiles: str | None = None,
         data = rebase_files(sc.model_dump(mode="json", exclude_none=True), full.parent, workdir)
         return {"path": relative_name(workdir, full), "scenario": data}
 
-    # -- winds ---------------------------------------------------------------------------------
+
+def _wind_routes(app: FastAPI, ctx: _Studio) -> None:
+    """``GET /api/winds``, ``POST /api/wind`` and ``GET /api/wind/plot``."""
+    workdir, roots = ctx.workdir, ctx.roots
+
     @app.get("/api/winds")
     def winds():
         return wind_store.list_winds(workdir)
@@ -341,8 +427,8 @@ def create_app(workdir: Path, *, tiles: str | None = None,
                                 message=said["detail"]) from None
             return wind_store.describe_wind(kind, field, ref, workdir)
 
-        _, answer = await _upload(request, workdir / wind_store.WIND_FOLDER, fname,
-                                  "wind upload", validate, overwrite=overwrite)
+        _, answer = await ctx.upload(request, workdir / wind_store.WIND_FOLDER, fname,
+                                     "wind upload", validate, overwrite=overwrite)
         return answer
 
     @app.get("/api/wind/plot")
@@ -363,7 +449,11 @@ def create_app(workdir: Path, *, tiles: str | None = None,
             png = target.read_bytes()
         return Response(png, media_type="image/png", headers={"Cache-Control": "no-store"})
 
-    # -- terrains ------------------------------------------------------------------------------
+
+def _terrain_routes(app: FastAPI, ctx: _Studio) -> None:
+    """``GET /api/terrains`` and ``POST /api/terrain``."""
+    workdir, roots = ctx.workdir, ctx.roots
+
     @app.get("/api/terrains")
     def terrains():
         return terrain_store.list_terrains(workdir)
@@ -383,11 +473,15 @@ def create_app(workdir: Path, *, tiles: str | None = None,
                                 message=said["detail"]) from None
             return terrain_store.describe_terrain(kind, terrain, ref, workdir)
 
-        _, answer = await _upload(request, workdir / terrain_store.TERRAIN_FOLDER, fname,
-                                  "terrain upload", validate, overwrite=overwrite)
+        _, answer = await ctx.upload(request, workdir / terrain_store.TERRAIN_FOLDER, fname,
+                                     "terrain upload", validate, overwrite=overwrite)
         return answer
 
-    # -- runs ----------------------------------------------------------------------------------
+
+def _run_routes(app: FastAPI, ctx: _Studio) -> None:
+    """``POST /api/run``, ``GET /api/runs`` and the ``/api/run/{id}...`` routes."""
+    workdir, jobs = ctx.workdir, ctx.jobs
+
     @app.post("/api/run")
     async def run(request: Request):
         body = await _json_object(request, "body")
@@ -403,25 +497,19 @@ def create_app(workdir: Path, *, tiles: str | None = None,
     def runs():
         return jobs.list()
 
-    def _job(jid: str):
-        job = jobs.get(jid)
-        if job is None:
-            raise _NoSuchRun("run", jid, "no such run", message=f"There is no run {jid!r}")
-        return job
-
     @app.get("/api/run/{jid}")
     def run_state(jid: str):
-        return _job(jid).report()
+        return ctx.job(jid).report()
 
     @app.post("/api/run/{jid}/cancel")
     async def cancel(jid: str):
-        _job(jid)
+        ctx.job(jid)
         job = await run_in_threadpool(jobs.cancel, jid)
         return {"id": job.id, "state": job.state}
 
     @app.get("/api/run/{jid}/layers")
     def run_layers(jid: str):
-        job = _job(jid)
+        job = ctx.job(jid)
         if job.state != "done" or "layers.geojson" not in job.files.values():
             raise _NoSuchRun("run", jid, "not finished", message=(
                 f"Run {jid} has no map layers: it has not finished ({job.state})"))
@@ -435,9 +523,3 @@ def create_app(workdir: Path, *, tiles: str | None = None,
             raise _NoSuchRun("file", name, "not written by this run", message=(
                 f"{name} was not written by run {jid}"))
         return FileResponse(confined(job.folder, name, suffixes=("",)))
-
-    return app
-
-
-class _NoSuchRun(PageError):
-    """An unknown run or run file (HTTP 404)."""
