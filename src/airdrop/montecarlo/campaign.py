@@ -239,10 +239,7 @@ def run_campaign(policies: dict, wind, spec: CampaignSpec | None = None, *, targ
     if int(chunk_runs) < 1:
         raise InputError("montecarlo.chunk_runs", chunk_runs, "must be >= 1")
     release, params = spec.draw(uncertainty)
-    if terrain is not None and wind_error is not None and wind_error.active:
-        raise InputError("montecarlo.terrain", "a terrain", "not with an active wind_error model "
-                         "(it flies each run shifted north in its own wind band, off the "
-                         "terrain): use wind_error None or 'uniform'")
+    _check_terrain_use(terrain, wind_error)
     chunks = _chunks(int(spec.runs), int(chunk_runs))
     items = [(name, rows) for name in policies for rows in chunks]
     local = local_executor(workers, len(items))
@@ -263,6 +260,15 @@ def run_campaign(policies: dict, wind, spec: CampaignSpec | None = None, *, targ
                                         exclusions, regions, roads, ci, spec.seed)
     seconds["total"] = time.perf_counter() - t0
     return CampaignResult(impacts, metrics, release, params, warns, seconds)
+
+
+def _check_terrain_use(terrain, wind_error) -> None:
+    """:class:`InputError` for a terrain with an active wind-error model, which flies each run
+    shifted north in its own wind band, off the terrain."""
+    if terrain is not None and wind_error is not None and wind_error.active:
+        raise InputError("montecarlo.terrain", "a terrain", "not with an active wind_error model "
+                         "(it flies each run shifted north in its own wind band, off the "
+                         "terrain): use wind_error None or 'uniform'")
 
 
 def _joined(parts: list, chunks: list) -> tuple:

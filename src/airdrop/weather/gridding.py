@@ -158,12 +158,7 @@ def columns_to_grid(name, x, y, height_m, wind, *, box, resolution_m: float,
     if h_axis.size < 2:
         raise InputError("altitude_step_m", altitude_step_m, f"must be < the data's top "
                          f"({top_m:.0f} m)")
-    prof = np.full((x.size, h_axis.size, 3), np.nan)
-    for i in np.flatnonzero(used):
-        z = height_m[i, ok[i]]
-        order = np.argsort(z)
-        for c in range(3):
-            prof[i, :, c] = np.interp(h_axis, z[order], wind[i, ok[i], c][order])
+    prof = _columns_on_axis(height_m, wind, ok, used, h_axis)
     x0, x1, y0, y1 = (float(b) for b in box)
     if not (x1 > x0 and y1 > y0):
         raise InputError("box_m", list(box), "must be [x_min, x_max, y_min, y_max] with "
@@ -182,6 +177,18 @@ def columns_to_grid(name, x, y, height_m, wind, *, box, resolution_m: float,
                          "origin); choose a smaller box or another origin")
     out = out.reshape(xa.size, ya.size, h_axis.size, 3)
     return GridWind(xa, ya, h_axis, out[..., 0], out[..., 1], out[..., 2], out_of_bounds)
+
+
+def _columns_on_axis(height_m, wind, ok, used, h_axis):
+    """Each used column's valid levels interpolated in height to ``h_axis`` (ncol, nh, 3);
+    ends held (``numpy.interp``), unused columns NaN."""
+    prof = np.full((height_m.shape[0], h_axis.size, 3), np.nan)
+    for i in np.flatnonzero(used):
+        z = height_m[i, ok[i]]
+        order = np.argsort(z)
+        for c in range(3):
+            prof[i, :, c] = np.interp(h_axis, z[order], wind[i, ok[i], c][order])
+    return prof
 
 
 def _structured_linear(X2, Y2, values, query):

@@ -89,15 +89,8 @@ def read_wrfout(path, *, time=None, origin=None, box_m=None, resolution_m=None,
         (i0, i1), f = select_time(times, time)
         attrs = {a: ds.getncattr(a) for a in ds.ncattrs()}
         cols = [_columns(ds, i, attrs, qc) for i in ((i0,) if f == 0.0 else (i0, i1))]
-    lat, lon, hgt = cols[0]["lat"], cols[0]["lon"], cols[0]["hgt"]
-    if origin is None:
-        j, i = lat.shape[0] // 2, lat.shape[1] // 2
-        origin = (float(lat[j, i]), float(lon[j, i]))
-    xy = [to_local(c["lat"], c["lon"], origin) for c in cols]
-    if box_m is None:
-        boxes = [default_box(x, y) for x, y in xy]   # a moving nest: the common part
-        box_m = (max(b[0] for b in boxes), min(b[1] for b in boxes),
-                 max(b[2] for b in boxes), min(b[3] for b in boxes))
+    hgt = cols[0]["hgt"]
+    origin, xy, box_m = _placed(cols, origin, box_m)
     resolution_m = float(attrs.get("DX", 10000.0)) if resolution_m is None else resolution_m
     grids = []
     for c, (x, y) in zip(cols, xy):
@@ -127,6 +120,22 @@ def read_wrfout(path, *, time=None, origin=None, box_m=None, resolution_m=None,
                    "ground_elevation_m": float(_nearest(hgt, *xy[0]))}
     grid.qc = qc
     return grid
+
+
+def _placed(cols, origin, box_m):
+    """``(origin, [(x, y) per time], box_m)``: the frame origin (default the first time's
+    centre point), each time's columns in the local frame [m] and the grid's box (default
+    the largest box inside every time's domain: a moving nest's common part)."""
+    if origin is None:
+        lat, lon = cols[0]["lat"], cols[0]["lon"]
+        j, i = lat.shape[0] // 2, lat.shape[1] // 2
+        origin = (float(lat[j, i]), float(lon[j, i]))
+    xy = [to_local(c["lat"], c["lon"], origin) for c in cols]
+    if box_m is None:
+        boxes = [default_box(x, y) for x, y in xy]
+        box_m = (max(b[0] for b in boxes), min(b[1] for b in boxes),
+                 max(b[2] for b in boxes), min(b[3] for b in boxes))
+    return origin, xy, box_m
 
 
 def field_at(ds, name: str, index: int, ndim: int) -> np.ndarray:
