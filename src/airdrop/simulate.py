@@ -193,7 +193,50 @@ def fly(release: Release, policy: TransitionPolicy, wind: WindField, model: Drop
     DropResult
     """
     vehicle, atmosphere = model.vehicle, model.atmosphere
-    dt, rate, sps = model.time_step_s, model.sensor_rate_hz, model.steps_per_update
+    dt = model.time_step_s
+    n, parameters, x, y, h = _batch(release, parameters, vehicle)
+    top = float(h.max())
+    datum_m = float(getattr(atmosphere, "ground_elevation_m", 0.0))
+    table = _checked_terrain(terrain, datum_m)
+    tt = ground.kernel_tuple(table)
+    floor = -math.inf if min_deploy_height_m is None else \
+        in_range("simulation.min_deploy_height_m", min_deploy_height_m, 0.0, 1e5)
+    _check_release_above_ground(tt, x, y, h)
+    bottom = min(0.0, float(table.height_m.min()))
+    max_time_s, kmax = _step_limit(max_time_s, model, top, bottom)
+
+    wgrid = wind.kernel_grid()
+    drops = _Drops.start(release, wind, parameters, x, y, h, kmax, vehicle, record_history)
+    atmos = atmosphere.table(top + 200.0, bottom_m=bottom)
+    args = (vehicle.kernel_tuple(), atmos, wgrid, tt, floor, dt)
+    _run_policy(drops, policy, args, dt, kmax, model.steps_per_update, h, record_history)
+    status, state = drops.status, drops.state
+    status[status == kernel.RUNNING] = kernel.TIME_LIMIT
+
+    if np.any(status == kernel.LEFT_WIND_DOMAIN):
+        i = int(np.flatnonzero(status == kernel.LEFT_WIND_DOMAIN)[0])
+        wind.raise_outside(*state[i, :3])
+    warnings = _run_warnings(drops, table, floor, max_time_s)
+    impacts = _impacts_dataset(drops, x, y, h, parameters, datum_m, model, {
+        "terrain": "flat at the datum" if terrain is None else _extent_text(table),
+        "min_deploy_height_m": "none" if min_deploy_height_m is None else floor})
+    history = _history_dataset(drops.hist, status, tt) if record_history else None
+    if history is not None:
+        history.attrs["datum_elevation_m"] = datum_m
+    return DropResult(impacts, history, warnings)
+
+
+def _batch(release: Release, parameters: Parameters | None, vehicle: Vehicle):
+    """The batch size, its parameters (nominal when None) and the release points broadcast to it.
+
+    Returns
+    -------
+    n : int
+        Number of drops (the release points', or the parameters' for a single release point).
+    parameters : Parameters
+    x, y, h : ndarray of shape (n,)
+        Release north, east [m] and altitude [m above the datum], as float copies.
+    """
     n = release.size()
     if parameters is None:
         parameters = Parameters.nominal(vehicle.main.drag_coefficient, n)
@@ -205,21 +248,28 @@ def fly(release: Release, policy: TransitionPolicy, wind: WindField, model: Drop
     x = np.broadcast_to(release.x_m, (n,)).astype(float)
     y = np.broadcast_to(release.y_m, (n,)).astype(float)
     h = np.broadcast_to(release.altitude_m, (n,)).astype(float)
-    top = float(h.max())
-    datum_m = float(getattr(atmosphere, "ground_elevation_m", 0.0))
-    table = _checked_terrain(terrain, datum_m)
-    tt = ground.kernel_tuple(table)
-    floor = -math.inf if min_deploy_height_m is None else \
-        in_range("simulation.min_deploy_height_m", min_deploy_height_m, 0.0, 1e5)
+    return n, parameters, x, y, h
+
+
+def _check_release_above_ground(tt, x, y, h):
+    """Raise :class:`~airdrop.errors.InputError` for the release point deepest at or below the
+    ground of the kernel terrain tuple ``tt`` (altitudes ``h`` [m above the datum])."""
     g_release = ground.heights(tt, x, y)[0]
     if np.any(h <= g_release):
         i = int(np.argmax(g_release - h))
         raise InputError("release.altitude_m", float(h[i]),
                          f"must be above the ground under the release point ({x[i]:.0f}, "
                          f"{y[i]:.0f}) m: {g_release[i]:.1f} m above the datum")
-    bottom = min(0.0, float(table.height_m.min()))
+
+
+def _step_limit(max_time_s: float | None, model: DropModel, top: float, bottom: float):
+    """The time limit [s] (by default three times the fall from ``top`` to ``bottom`` [m] at the
+    main's sea-level rate, Eq. 31, plus 60 s) and the number of steps it takes, checked against
+    :data:`MAX_STEPS`."""
+    dt = model.time_step_s
     if max_time_s is None:
-        v_main = float(steady_descent_rate(vehicle.main, vehicle.mass_kg, 0.0, atmosphere))
+        vehicle = model.vehicle
+        v_main = float(steady_descent_rate(vehicle.main, vehicle.mass_kg, 0.0, model.atmosphere))
         max_time_s = 3.0 * (top - bottom) / v_main + 60.0
     positive("simulation.max_time_s", max_time_s)
     kmax = int(math.ceil(max_time_s / dt))
@@ -228,79 +278,116 @@ def fly(release: Release, policy: TransitionPolicy, wind: WindField, model: Drop
                          f"with time_step_s = {dt:g} s it needs {kmax:.3g} steps per drop; must "
                          f"be <= {MAX_STEPS:.0e} steps (a longer step, a shorter limit, or a "
                          "package that descends faster)")
+    return max_time_s, kmax
 
-    wgrid = wind.kernel_grid()
-    cosd = np.cos(parameters.wind_direction_offset_rad)
-    sind = np.sin(parameters.wind_direction_offset_rad)
-    scale = parameters.wind_magnitude_scale.astype(float)
-    w0 = wind.velocity(x, y, h)  # raises for release points outside the wind field
-    wn = scale * (cosd * w0[:, 0] - sind * w0[:, 1])
-    we = scale * (sind * w0[:, 0] + cosd * w0[:, 1])
-    state = np.empty((n, 6))
-    state[:, 0], state[:, 1], state[:, 2] = x, y, h
-    if release.velocity_ms is None:
-        state[:, 3], state[:, 4], state[:, 5] = wn, we, w0[:, 2]
-    else:
-        state[:, 3:] = np.broadcast_to(release.velocity_ms, (n, 3))
 
-    phase = np.full(n, kernel.DROGUE, dtype=np.int64)
-    status = np.full(n, kernel.RUNNING, dtype=np.int64)
-    t_dep = np.full(n, np.nan)
-    t_open = np.full(n, np.nan)
-    dep_alt = np.full(n, np.nan)
-    dep_agl = np.full(n, np.nan)
-    floor_hit = np.zeros(n, dtype=np.int64)
-    impact = np.full((n, 7), np.nan)
-    if record_history:
-        hist = np.full((n, kmax + 1, 9), np.nan)
-        hist[:, 0, 0] = 0.0
-        hist[:, 0, 1:7] = state
-        hist[:, 0, 7] = kernel.DROGUE
-        hist[:, 0, 8] = vehicle.drogue.radius_m
-    else:
-        hist = kernel.empty_history()
-    atmos = atmosphere.table(top + 200.0, bottom_m=bottom)
-    args = (vehicle.kernel_tuple(), atmos, wgrid, tt, floor, dt)
-    cd = parameters.main_drag_coefficient.astype(float)
-    warnings: list[str] = []
+@dataclass
+class _Drops:
+    """The arrays that :func:`airdrop.core.drop.run_drops` updates in place, one row per drop
+    (state ``x, y, h, vx, vy, vh``, phase, status, transition and opening times, transition
+    altitude above the datum and above the ground, floor flag, impact row, history), and the
+    per-drop main drag coefficient and wind rotation/scale (Eq. 22-25)."""
 
-    def advance(z_dep, k0, k1):
+    state: np.ndarray
+    phase: np.ndarray
+    status: np.ndarray
+    t_dep: np.ndarray
+    t_open: np.ndarray
+    dep_alt: np.ndarray
+    dep_agl: np.ndarray
+    floor_hit: np.ndarray
+    impact: np.ndarray
+    hist: np.ndarray
+    cd: np.ndarray
+    cosd: np.ndarray
+    sind: np.ndarray
+    scale: np.ndarray
+
+    @classmethod
+    def start(cls, release, wind, parameters, x, y, h, kmax, vehicle, record_history):
+        """Drops at their release points under the drogue: velocity the release's, or the local
+        wind scaled and rotated by each drop's parameters (at rest relative to the air)."""
+        n = len(x)
+        cosd = np.cos(parameters.wind_direction_offset_rad)
+        sind = np.sin(parameters.wind_direction_offset_rad)
+        scale = parameters.wind_magnitude_scale.astype(float)
+        w0 = wind.velocity(x, y, h)  # raises for release points outside the wind field
+        wn = scale * (cosd * w0[:, 0] - sind * w0[:, 1])
+        we = scale * (sind * w0[:, 0] + cosd * w0[:, 1])
+        state = np.empty((n, 6))
+        state[:, 0], state[:, 1], state[:, 2] = x, y, h
+        if release.velocity_ms is None:
+            state[:, 3], state[:, 4], state[:, 5] = wn, we, w0[:, 2]
+        else:
+            state[:, 3:] = np.broadcast_to(release.velocity_ms, (n, 3))
+        if record_history:
+            hist = np.full((n, kmax + 1, 9), np.nan)
+            hist[:, 0, 0] = 0.0
+            hist[:, 0, 1:7] = state
+            hist[:, 0, 7] = kernel.DROGUE
+            hist[:, 0, 8] = vehicle.drogue.radius_m
+        else:
+            hist = kernel.empty_history()
+        return cls(state, np.full(n, kernel.DROGUE, dtype=np.int64),
+                   np.full(n, kernel.RUNNING, dtype=np.int64), np.full(n, np.nan),
+                   np.full(n, np.nan), np.full(n, np.nan), np.full(n, np.nan),
+                   np.zeros(n, dtype=np.int64), np.full((n, 7), np.nan), hist,
+                   parameters.main_drag_coefficient.astype(float), cosd, sind, scale)
+
+    def advance(self, z_dep, k0, k1, args, sps, record_history):
+        """Integrate the running drops from global step ``k0`` to ``k1``, in kernel calls of
+        about :data:`DROP_STEPS_PER_CALL` drop-steps (so Ctrl-C is seen between them)."""
+        status = self.status
         step = max(1, DROP_STEPS_PER_CALL // max(1, int(np.sum(status == kernel.RUNNING))))
         for a in range(k0, k1, step):
             if not np.any(status == kernel.RUNNING):
                 break
-            kernel.run_drops(state, phase, status, t_dep, t_open, dep_alt, dep_agl, floor_hit,
-                             impact, z_dep, cd, cosd, sind, scale, *args, a, min(a + step, k1),
-                             sps, hist, record_history)
+            kernel.run_drops(self.state, self.phase, status, self.t_dep, self.t_open,
+                             self.dep_alt, self.dep_agl, self.floor_hit, self.impact, z_dep,
+                             self.cd, self.cosd, self.sind, self.scale, *args, a,
+                             min(a + step, k1), sps, self.hist, record_history)
 
+
+def _run_policy(drops: _Drops, policy: TransitionPolicy, args, dt, kmax, sps, h,
+                record_history):
+    """Fly ``drops`` for up to ``kmax`` steps of ``dt`` [s] (``args``: the kernel's vehicle,
+    atmosphere, wind, terrain, floor and step), asking ``policy`` for the transition altitudes:
+    once for a static policy (checked within ``[0, h]``), else every ``sps`` steps for the drops
+    still under the drogue (a non-finite answer means not yet)."""
+    n = len(h)
+    state, phase, status = drops.state, drops.phase, drops.status
     z_dep = np.full(n, -np.inf)
     if policy.static:
         z_dep[:] = _checked_altitudes(policy.transition_altitude(0.0, state.copy(),
                                                                  np.arange(n)), n, h)
-        advance(z_dep, 0, kmax)
-    else:
-        k = 0
-        while k < kmax:
-            deciding = (phase == kernel.DROGUE) & (status == kernel.RUNNING)
-            if not deciding.any():
-                break
-            idx = np.flatnonzero(deciding)
-            z = policy.transition_altitude(k * dt, state[idx], idx)
-            z = np.asarray(z, float)
-            if z.shape != (int(deciding.sum()),):
-                raise InputError("policy.transition_altitude", z,
-                                 f"must return one altitude per drop ({int(deciding.sum())})")
-            z_dep[deciding] = np.where(np.isfinite(z), z, -np.inf)
-            advance(z_dep, k, min(k + sps, kmax))
-            k += sps
-        if k < kmax:
-            advance(z_dep, k, kmax)
-    status[status == kernel.RUNNING] = kernel.TIME_LIMIT
+        drops.advance(z_dep, 0, kmax, args, sps, record_history)
+        return
+    k = 0
+    while k < kmax:
+        deciding = (phase == kernel.DROGUE) & (status == kernel.RUNNING)
+        if not deciding.any():
+            break
+        idx = np.flatnonzero(deciding)
+        z = policy.transition_altitude(k * dt, state[idx], idx)
+        z = np.asarray(z, float)
+        if z.shape != (int(deciding.sum()),):
+            raise InputError("policy.transition_altitude", z,
+                             f"must return one altitude per drop ({int(deciding.sum())})")
+        z_dep[deciding] = np.where(np.isfinite(z), z, -np.inf)
+        drops.advance(z_dep, k, min(k + sps, kmax), args, sps, record_history)
+        k += sps
+    if k < kmax:
+        drops.advance(z_dep, k, kmax, args, sps, record_history)
 
-    if np.any(status == kernel.LEFT_WIND_DOMAIN):
-        i = int(np.flatnonzero(status == kernel.LEFT_WIND_DOMAIN)[0])
-        wind.raise_outside(*state[i, :3])
-    never = (status == kernel.LANDED) & np.isnan(dep_alt)
+
+def _run_warnings(drops: _Drops, table: ground.TerrainTable, floor: float,
+                  max_time_s: float) -> list[str]:
+    """The notes of :attr:`DropResult.warnings` for the flown ``drops``: never deployed, slow
+    opening (Eq. 14), diverged, off the terrain ``table``, deployed by the ``floor`` [m above
+    the ground], not landed within ``max_time_s`` [s]."""
+    status, state, t_open = drops.status, drops.state, drops.t_open
+    warnings: list[str] = []
+    never = (status == kernel.LANDED) & np.isnan(drops.dep_alt)
     if never.any():
         warnings.append(f"{int(never.sum())} drop(s) landed under the drogue: the main was "
                         "never deployed")
@@ -321,7 +408,7 @@ def fly(release: Release, policy: TransitionPolicy, wind: WindField, model: Drop
                         f"(first at x = {state[i, 0]:.0f} m, y = {state[i, 1]:.0f} m; the table "
                         f"covers {_extent_text(table)}): no impact is reported for them (NaN, "
                         "status 'off terrain')")
-    by_floor = floor_hit.astype(bool)
+    by_floor = drops.floor_hit.astype(bool)
     if by_floor.any():
         warnings.append(f"{int(by_floor.sum())} drop(s) deployed the main at the deployment floor "
                         f"({floor:g} m above the ground under the package), higher than "
@@ -329,11 +416,19 @@ def fly(release: Release, policy: TransitionPolicy, wind: WindField, model: Drop
     if np.any(status == kernel.TIME_LIMIT):
         warnings.append(f"{int(np.sum(status == kernel.TIME_LIMIT))} drop(s) had not landed "
                         f"after {max_time_s:g} s")
+    return warnings
 
+
+def _impacts_dataset(drops: _Drops, x, y, h, parameters: Parameters, datum_m: float,
+                     model: DropModel, ground_attrs: dict) -> xr.Dataset:
+    """:attr:`DropResult.impacts` for the flown ``drops`` released at ``x, y, h``; the datum is
+    ``datum_m`` [m above mean sea level]; ``ground_attrs`` are the ``terrain`` and
+    ``min_deploy_height_m`` attributes."""
     import xarray as xr
 
+    impact, floor_hit = drops.impact, drops.floor_hit
     ref = {"altitude_reference": DATUM}
-    impacts = xr.Dataset(
+    return xr.Dataset(
         {
             "impact_x_m": ("run", impact[:, 0], {"units": "m", "long_name": "impact north"}),
             "impact_y_m": ("run", impact[:, 1], {"units": "m", "long_name": "impact east"}),
@@ -344,38 +439,32 @@ def fly(release: Release, policy: TransitionPolicy, wind: WindField, model: Drop
             "impact_ground_elevation_m": ("run", impact[:, 6] + datum_m, {
                 "units": "m", "long_name": "ground elevation at the impact",
                 "altitude_reference": MSL}),
-            "transition_altitude_m": ("run", dep_alt, {"units": "m",
-                                                        "long_name": "main deployment altitude",
-                                                        **ref}),
-            "transition_height_agl_m": ("run", dep_agl, {
+            "transition_altitude_m": ("run", drops.dep_alt, {
+                "units": "m", "long_name": "main deployment altitude", **ref}),
+            "transition_height_agl_m": ("run", drops.dep_agl, {
                 "units": "m", "long_name": "main deployment height above the ground under "
                 "the package", "altitude_reference": GROUND_BELOW}),
             "transition_by_floor": ("run", floor_hit.astype(bool), {
                 "long_name": "the main was deployed by the deployment floor "
                 "(min_deploy_height_m), not the policy"}),
-            "transition_time_s": ("run", t_dep, {"units": "s"}),
-            "opening_time_s": ("run", t_open, {"units": "s", "long_name": "t0, Eq. (14)"}),
-            "status": ("run", status, {"flag_meanings": str(STATUS_NAMES)}),
+            "transition_time_s": ("run", drops.t_dep, {"units": "s"}),
+            "opening_time_s": ("run", drops.t_open, {"units": "s", "long_name": "t0, Eq. (14)"}),
+            "status": ("run", drops.status, {"flag_meanings": str(STATUS_NAMES)}),
             "release_x_m": ("run", x, {"units": "m"}),
             "release_y_m": ("run", y, {"units": "m"}),
             "release_altitude_m": ("run", h, {"units": "m", **ref}),
-            "main_drag_coefficient": ("run", cd),
-            "wind_magnitude_scale": ("run", scale),
+            "main_drag_coefficient": ("run", drops.cd),
+            "wind_magnitude_scale": ("run", drops.scale),
             "wind_direction_offset_rad": ("run", parameters.wind_direction_offset_rad),
         },
-        coords={"run": np.arange(n), "component": ["north", "east", "up"]},
+        coords={"run": np.arange(len(x)), "component": ["north", "east", "up"]},
         attrs={"frame": "x north, y east, altitude above the datum positive up (airdrop.frame)",
                "datum_elevation_m": datum_m,
                "datum": f"altitudes are above the datum, {datum_m:g} m above mean sea level "
                         "(the atmosphere's ground_elevation_m)",
-               "terrain": "flat at the datum" if terrain is None else _extent_text(table),
-               "min_deploy_height_m": "none" if min_deploy_height_m is None else floor,
-               "time_step_s": dt, "sensor_rate_hz": rate},
+               **ground_attrs,
+               "time_step_s": model.time_step_s, "sensor_rate_hz": model.sensor_rate_hz},
     )
-    history = _history_dataset(hist, status, tt) if record_history else None
-    if history is not None:
-        history.attrs["datum_elevation_m"] = datum_m
-    return DropResult(impacts, history, warnings)
 
 
 def _checked_altitudes(z, n, release_alt):
