@@ -14,6 +14,7 @@ import numpy as np
 
 from .atmosphere import Atmosphere, ThesisAtmosphere
 from .core import descent as kernel
+from .core.altitude_rk4 import MainLevels, MainSamples
 from .core.dynamics import G0
 from .errors import InputError, finite_array, positive
 from .uncertainty import Parameters
@@ -103,6 +104,47 @@ def altitude_levels(start_altitude_m: float, step_m: float) -> np.ndarray:
     return h0 - (h0 / n) * np.arange(n + 1)
 
 
+def main_tables(levels, wind: WindField, vehicle: Vehicle, atmosphere: Atmosphere):
+    """The per-half-level tables and the wind grid the altitude-stepped kernels take.
+
+    One home for what :func:`descend_main` and the shooting BVP solvers
+    (:mod:`airdrop.planner.bvp_thesis`) hand to :mod:`airdrop.core.descent` and
+    :mod:`airdrop.core.shooting`, so that both kernels integrate the same numbers.
+
+    Parameters
+    ----------
+    levels : ndarray, shape (n + 1,)
+        Altitude levels from the start altitude down to 0 (:func:`altitude_levels`) [m].
+    wind : WindField
+    vehicle : Vehicle
+    atmosphere : Atmosphere
+
+    Returns
+    -------
+    tables : airdrop.core.altitude_rk4.MainLevels
+        Step, ``rho S / (2 (m + m_a))`` and ``m g / (m + m_a)`` (Eq. 12) and the wind's altitude
+        cell per half-level.
+    grid : airdrop.core.wind_interp.WindGrid
+        The wind; for a 3D grid whose planes fit :data:`PLANES_MAX_BYTES`, its values
+        interpolated in altitude to one plane per half-level (cached, :func:`_wind_planes`),
+        with ``tables.wind_fraction`` empty.
+    """
+    dh = levels[0] - levels[1]
+    half = levels[0] - 0.5 * dh * np.arange(2 * (levels.size - 1) + 1)
+    rho = atmosphere.density(half)
+    ma = vehicle.main.apparent_mass_kg(rho)
+    mt = vehicle.mass_kg + ma
+    drag_coef = np.ascontiguousarray(rho * vehicle.main.area_m2 / (2.0 * mt))
+    grav = np.ascontiguousarray(vehicle.mass_kg * G0 / mt)
+    lvl_k, lvl_f = _levels_on_axis(wind, half)
+    grid = wind.kernel_grid()
+    if wind.x_m.size > 1 and wind.y_m.size > 1 and \
+            half.size * wind.x_m.size * wind.y_m.size * 24 <= PLANES_MAX_BYTES:
+        grid = grid._replace(velocity_ms=_wind_planes(wind, half, lvl_k, lvl_f))
+        lvl_k, lvl_f = np.arange(half.size, dtype=np.int64), np.zeros(0)
+    return MainLevels(float(dh), drag_coef, grav, lvl_k, lvl_f), grid
+
+
 def descend_main(x_m, y_m, start_altitude_m: float, wind: WindField,
                  vehicle: Vehicle | None = None, parameters: Parameters | None = None, *,
                  step_m: float = 4.0, atmosphere: Atmosphere | None = None,
@@ -127,8 +169,9 @@ def descend_main(x_m, y_m, start_altitude_m: float, wind: WindField,
         (perturbed) wind and vertical speed the quasi-steady rate of Eq. (31).
     record_path : bool
         Keep ``x, y, t`` at every level.
-    slices : tuple, optional
-        Slice accumulation arrays for the planner (see :mod:`airdrop.core.descent`).
+    slices : SliceAccumulators or tuple, optional
+        Slice accumulation arrays for the planner
+        (:class:`airdrop.core.descent.SliceAccumulators`, or a tuple of its fields in order).
     on_outside : {"raise", "flag"}
         A sample that leaves the wind data raises :class:`~airdrop.errors.InputError` naming
         it, or is only flagged in ``status``.
@@ -144,23 +187,10 @@ def descend_main(x_m, y_m, start_altitude_m: float, wind: WindField,
     if len(parameters) != n:
         raise InputError("parameters", f"{len(parameters)} samples", f"must match {n} positions")
     levels = altitude_levels(start_altitude_m, step_m)
-    dh = levels[0] - levels[1]
-    half = levels[0] - 0.5 * dh * np.arange(2 * (levels.size - 1) + 1)
-    rho = atmosphere.density(half)
-    ma = vehicle.main.apparent_mass_kg(rho)
-    mt = vehicle.mass_kg + ma
-    drag_coef = np.ascontiguousarray(rho * vehicle.main.area_m2 / (2.0 * mt))
-    grav = np.ascontiguousarray(vehicle.mass_kg * G0 / mt)
-    lvl_k, lvl_f = _levels_on_axis(wind, half)
-    grid = wind.kernel_grid()
-    if wind.x_m.size > 1 and wind.y_m.size > 1 and \
-            half.size * wind.x_m.size * wind.y_m.size * 24 <= PLANES_MAX_BYTES:
-        grid = grid[:3] + (_wind_planes(wind, half, lvl_k, lvl_f),) + grid[4:]
-        lvl_k, lvl_f = np.arange(half.size, dtype=np.int64), np.zeros(0)
-
+    tables, grid = main_tables(levels, wind, vehicle, atmosphere)
     cd = parameters.main_drag_coefficient
-    limit = rk4_step_limit_m(drag_coef, cd)
-    if dh > limit:
+    limit = rk4_step_limit_m(tables.drag_per_m, cd)
+    if tables.step_m > limit:
         raise InputError("step_m", step_m,
                          f"must be <= {limit:.3g} m, the explicit RK4 stability limit "
                          "2.785 (m + m_a) / (rho S C_d) of the main canopy's velocity relaxation "
@@ -187,16 +217,15 @@ def descend_main(x_m, y_m, start_altitude_m: float, wind: WindField,
     path = np.empty((n, levels.size, 3)) if record_path else np.empty((1, 1, 3))
     # fresh writable float64 arrays: numba compiles one version per array type, and read-only
     # inputs (broadcast views) would compile the whole kernel a second time (~50 s)
-    x, y, vx, vy, vh, cd, cosd, sind, scale = (np.array(a, dtype=float) for a in
-                                               (x, y, vx, vy, vh, cd, cosd, sind, scale))
-    slices = kernel.no_slices() if slices is None else slices
+    samples = MainSamples(*(np.array(a, dtype=float) for a in
+                            (x, y, vx, vy, vh, cd, cosd, sind, scale)))
+    slices = kernel.no_slices() if slices is None else kernel.SliceAccumulators._make(slices)
     # in parts of whole blocks per chunk, each chunk visiting its blocks in the same order: the
     # same numbers to the bit as one call, and Python sees an interrupt between the parts
     per_chunk = kernel.blocks_per_chunk(n)
     part = max(1, LANE_STEPS_PER_CALL // (kernel.BLOCK * (levels.size - 1)))
     for p0 in range(0, max(per_chunk, 1), part):
-        kernel.descend_main(x, y, vx, vy, vh, cd, cosd, sind, scale, float(dh), drag_coef, grav,
-                            lvl_k, lvl_f, grid, out, path, record_path, slices, p0, p0 + part)
+        kernel.descend_main(samples, tables, grid, out, path, record_path, slices, p0, p0 + part)
     status = out[:, 6].astype(int)
     diverged = status == kernel.DIVERGED
     out[diverged, :6] = np.nan

@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from . import frame
-from .core.wind_interp import wind_at_points
+from .core.wind_interp import WindGrid, wind_at_points
 from .errors import InputError, finite_array, increasing
 
 OUT_OF_BOUNDS = ("error", "clamp")
@@ -78,15 +78,15 @@ class WindField:
             for a in (x_m, y_m, altitude_m))
         return wind_at_points(self.kernel_grid(), x, y, h)
 
-    def kernel_grid(self) -> tuple:
-        """The tuple :mod:`airdrop.core.wind_interp` takes."""
+    def kernel_grid(self) -> WindGrid:
+        """The :class:`~airdrop.core.wind_interp.WindGrid` the kernels take."""
         if self._pack is None:
             axes = (self.x_m, self.y_m, self.altitude_m)
             uniform = np.array([_is_uniform(a) for a in axes], dtype=np.bool_)
             origin = np.array([a[0] for a in axes])
             inv = np.array([1.0 / (a[1] - a[0]) if a.size > 1 else 0.0 for a in axes])
-            self._pack = (self.x_m, self.y_m, self.altitude_m, self.velocity_ms, uniform, origin,
-                          inv, self.out_of_bounds == "clamp")
+            self._pack = WindGrid(self.x_m, self.y_m, self.altitude_m, self.velocity_ms, uniform,
+                                  origin, inv, self.out_of_bounds == "clamp")
         return self._pack
 
     def bounds(self) -> dict:

@@ -51,7 +51,10 @@ def _shooter(samples, wind):
 
 @pytest.mark.parametrize("wname", WINDS)
 def test_shooting_kernel_is_descend_main(samples, winds, wname):
-    """To the ground, the shooting kernel integrates exactly what descend_main integrates."""
+    """To the ground, the shooting kernel integrates exactly what descend_main integrates: both
+    take the tables and wind of airdrop.descent.main_tables and evaluate the same wind look-up
+    (core.wind_interp.winds_on_half_level) and RK4 stage (core.altitude_rk4), so the numbers are
+    equal to the bit (issue 17), not only close."""
     wind = winds[wname]
     start = bt.coarse_guess(samples.impact_xy, samples.parameters, wind, TOP)
     sh = _shooter(samples, wind)
@@ -59,9 +62,10 @@ def test_shooting_kernel_is_descend_main(samples, winds, wname):
     d = airdrop.descend_main(start[:, 0], start[:, 1], TOP, wind, parameters=samples.parameters,
                              on_outside="flag")
     assert (out[:, bt.kernel.STATUS] == 0).all() and (d.status == 0).all()
-    np.testing.assert_allclose(out[:, :2], d.impact_xy, rtol=0, atol=1e-6)
-    np.testing.assert_allclose(out[:, bt.kernel.SLE], d.liouville_integral, rtol=1e-9)
-    np.testing.assert_allclose(out[:, bt.kernel.T], d.impact_time_s, rtol=1e-9)
+    np.testing.assert_array_equal(out[:, :2], d.impact_xy)
+    np.testing.assert_array_equal(out[:, bt.kernel.SLE], d.liouville_integral)
+    np.testing.assert_array_equal(out[:, bt.kernel.T], d.impact_time_s)
+    np.testing.assert_array_equal(out[:, bt.kernel.VX:bt.kernel.VH + 1], d.impact_velocity_ms)
 
 
 def test_shooting_kernel_stops_at_levels_and_first_violation(samples, winds):
@@ -73,7 +77,7 @@ def test_shooting_kernel_stops_at_levels_and_first_violation(samples, winds):
     stop = np.arange(N) * 4 % (sh.nsteps + 1)
     out = sh.run(np.arange(N), start, stop, False)
     assert (out[:, bt.kernel.LEVEL] == stop).all()
-    np.testing.assert_allclose(out[:, :2], d.path[np.arange(N), stop, :2], atol=1e-6)
+    np.testing.assert_array_equal(out[:, :2], d.path[np.arange(N), stop, :2])
     # bounds around a reference 100 m off the impact: the first level (above the ground) where
     # the path leaves them is where the kernel stops
     ref = d.path[:, -1, :2] + 100.0

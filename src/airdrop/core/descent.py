@@ -13,7 +13,10 @@ density at altitude h is ``log phi(h) = log phi_0 - T(0) + T(h)``.
 
 Because all trajectories share the same altitudes, everything that depends on altitude only (air
 density, apparent mass, the wind grid's vertical cell) is computed once per half-step level by the
-caller and passed in as tables indexed by half-level ``2k``, ``2k+1``, ``2k+2``.
+caller and passed in as tables indexed by half-level ``2k``, ``2k+1``, ``2k+2``
+(:class:`~airdrop.core.altitude_rk4.MainLevels`).  The stages, their slopes and the wind look-up
+are those of :mod:`airdrop.core.altitude_rk4` and :mod:`airdrop.core.wind_interp`, which
+:mod:`airdrop.core.shooting` uses too.
 
 Samples are integrated in blocks of ``BLOCK`` lanes: each RK4 stage is evaluated for every lane
 of the block before the next stage, so the CPU overlaps the latency chains of independent
@@ -39,11 +42,14 @@ Slice modes (every ``stride`` steps, ``n_slices`` levels from the start altitude
 """
 
 import math
+from typing import NamedTuple
 
 import numba as nb
 import numpy as np
 
+from .altitude_rk4 import MIN_DESCENT_MS, NSTATE, STAGE_ADVANCE, STAGE_HALF_LEVEL, main_slope
 from .dynamics import DIVERGED, RUNAWAY_SPEED_MS
+from .wind_interp import winds_on_half_level
 
 OK = 0
 LEFT_WIND_DOMAIN = 2
@@ -59,41 +65,64 @@ BLOCK = 64
 NCHUNK = 4
 
 
+class SliceAccumulators(NamedTuple):
+    """What :func:`descend_main` accumulates on the slice levels, and how (module docstring)."""
+
+    #: ``MODE_NONE``, ``MODE_BOUNDS`` or ``MODE_BIN``.
+    mode: int
+    #: Altitude steps between slice levels.
+    stride: int
+    #: Number of slice levels, from the start altitude down.
+    n_slices: int
+    #: Probability mass of each sample [-], shape (N,).
+    mass: np.ndarray
+    #: ``log phi`` of each sample at the start altitude, shape (N,).
+    logphi_top: np.ndarray
+    #: Per slice level, the reference subtracted from ``log phi`` before ``exp``, (n_slices,).
+    phi_ref: np.ndarray
+    #: Per slice level, the north edge of the first bin [m] and the inverse bin width [m-1].
+    x_lo: np.ndarray
+    inv_dx: np.ndarray
+    #: Per slice level, the east edge of the first bin [m] and the inverse bin width [m-1].
+    y_lo: np.ndarray
+    inv_dy: np.ndarray
+    #: Per chunk and level, ``x_min, x_max, y_min, y_max`` [m], shape (NCHUNK, n_slices, 4).
+    bounds: np.ndarray
+    #: Per chunk and level, histograms (NCHUNK, n_slices, p, q) of the mass, of
+    #: ``exp(log phi - phi_ref)`` and of the count of samples with positive mass.
+    h_mass: np.ndarray
+    h_phi: np.ndarray
+    h_count: np.ndarray
+
+
 @nb.njit(cache=True, parallel=True)
-def descend_main(x0, y0, vx0, vy0, vh0, cd, wind_cos, wind_sin, wind_scale, dh, drag_coef, grav,
-                 lvl_k, lvl_f, wind, out, path, record, slices, part0=0, part1=1 << 62):
+def descend_main(samples, levels, wind, out, path, record, slices, part0=0, part1=1 << 62):
     """Integrate N main-canopy descents from a common altitude to the ground.
 
     Parameters
     ----------
-    x0, y0, vx0, vy0, vh0 : ndarray, shape (N,)
-        Initial position [m] and velocity [m s-1] at the start altitude (``vh0 < 0``).
-    cd, wind_cos, wind_sin, wind_scale : ndarray, shape (N,)
-        Main drag coefficient and wind perturbation per sample (Eq. 22-26).
-    dh : float
-        Altitude step [m], positive; the number of steps is ``(len(drag_coef) - 1) // 2``.
-    drag_coef, grav : ndarray, shape (2 n + 1,)
-        Per half-level ``rho S / (2 (m + m_a))`` [m-1] and ``m g / (m + m_a)`` [m s-2].
-    lvl_k, lvl_f : ndarray, shape (2 n + 1,)
-        Wind-grid altitude cell index and fraction per half-level.  An empty ``lvl_f`` means the
-        wind values are one horizontal plane per half-level, ``w[k, i, j, c]`` (``lvl_k`` is then
+    samples : MainSamples
+        Start state and perturbation of each sample
+        (:class:`~airdrop.core.altitude_rk4.MainSamples`, Eq. 22-26; ``vh < 0``).
+    levels : MainLevels
+        Per half-level tables (:class:`~airdrop.core.altitude_rk4.MainLevels`); the number of
+        steps is ``(len(levels.drag_per_m) - 1) // 2``.  An empty ``wind_fraction`` means the
+        wind values are one horizontal plane per half-level (``wind_level`` is then
         ``0 .. 2n``): the interpolation in altitude was done once by the caller and each
-        evaluation is bilinear (needs an x and a y axis of length > 1).
-    wind : tuple
+        evaluation is bilinear.
+    wind : WindGrid
         Wind grid, see :mod:`airdrop.core.wind_interp`.
     out : ndarray, shape (N, 8)
         Written: ``x, y, t, vx, vy, vh, status, T`` at the ground (``T`` the SLE integral).
     path : ndarray, shape (N, n + 1, 3)
         Written when ``record``: ``x, y, t`` at every level (row 0 is the start altitude).
-    slices : tuple
-        ``(mode, stride, n_slices, mass, logphi_top, phi_ref, x_lo, inv_dx, y_lo, inv_dy,
-        bounds, h_mass, h_phi, h_count)``, see the module docstring; ``bounds`` has shape
-        ``(NCHUNK, n_slices, 4)``, the histograms ``(NCHUNK, n_slices, p, q)``.
+    slices : SliceAccumulators
+        See the module docstring; ``bounds`` has shape ``(NCHUNK, n_slices, 4)``, the
+        histograms ``(NCHUNK, n_slices, p, q)``; :func:`no_slices` for a plain integration.
     part0, part1 : int
         Only the blocks ``part0 .. part1 - 1`` of each chunk (see :func:`blocks_per_chunk`).
     """
-    ax, ay, ah, w, uniform, origin, inv_spacing, clamp = wind
-    n = x0.shape[0]
+    n = samples.x_m.shape[0]
     nblocks = (n + BLOCK - 1) // BLOCK
     per_chunk = (nblocks + NCHUNK - 1) // NCHUNK
     for chunk in nb.prange(NCHUNK):
@@ -103,9 +132,7 @@ def descend_main(x0, y0, vx0, vy0, vh0, cd, wind_cos, wind_sin, wind_scale, dh, 
             # np.int64: a prange index is unsigned, and a second integer type would compile
             # _block twice
             _block(np.int64(blk * BLOCK), np.int64(min(n, (blk + 1) * BLOCK)), np.int64(chunk),
-                   x0, y0, vx0, vy0, vh0, cd, wind_cos, wind_sin, wind_scale, dh, drag_coef,
-                   grav, lvl_k, lvl_f, ax, ay, w, uniform[0], uniform[1], origin[0],
-                   origin[1], inv_spacing[0], inv_spacing[1], clamp, out, path, record, slices)
+                   samples, levels, wind, out, path, record, slices)
 
 
 def blocks_per_chunk(n):
@@ -115,80 +142,25 @@ def blocks_per_chunk(n):
 
 
 @nb.njit(cache=True)
-def _block(p0, p1, chunk, x0, y0, vx0, vy0, vh0, cd, wind_cos, wind_sin, wind_scale, dh,
-           drag_coef, grav, lvl_k, lvl_f, ax, ay, w, ux_uniform, uy_uniform, ox, oy, ix, iy,
-           clamp, out, path, record, slices):
+def _block(p0, p1, chunk, samples, levels, wind, out, path, record, slices):
+    x0, y0, vx0, vy0, vh0, cd, wind_cos, wind_sin, wind_scale = samples
+    dh = levels.step_m
+    drag_coef = levels.drag_per_m
+    grav = levels.gravity_ms2
+    lvl_k = levels.wind_level
+    lvl_f = levels.wind_fraction
     (mode, stride, n_slices, mass, logphi_top, phi_ref, x_lo, inv_dx, y_lo, inv_dy, bounds,
      h_mass, h_phi, h_count) = slices
+    ax = wind.x_m
+    ay = wind.y_m
+    w = wind.velocity_ms
+    clamp = wind.clamp
+    ux, uy = wind.uniform[0], wind.uniform[1]
+    ox, oy = wind.origin[0], wind.origin[1]
+    ix, iy = wind.inv_spacing[0], wind.inv_spacing[1]
     nx = ax.shape[0]
     ny = ay.shape[0]
-    nh = w.shape[2]
     nsteps = (drag_coef.shape[0] - 1) // 2
-
-    def cell(axis, n, uni, o, inv, v):
-        if n == 1:
-            return 0, 0.0, True
-        if v != v:  # NaN: no cell (int(NaN) would index anywhere)
-            return 0, 0.0, False
-        if uni:
-            s = (v - o) * inv
-            fi = math.floor(s)
-            i = 0 if fi < 0.0 else (n - 2 if fi > n - 2 else int(fi))
-            f = s - i
-        else:
-            i = np.searchsorted(axis, v, side="right") - 1
-            i = 0 if i < 0 else (n - 2 if i > n - 2 else i)
-            f = (v - axis[i]) / (axis[i + 1] - axis[i])
-        good = True
-        if f < 0.0:
-            good = clamp or f > -1e-9
-            f = 0.0
-        elif f > 1.0:
-            good = clamp or f < 1.0 + 1e-9
-            f = 1.0
-        return i, f, good
-
-    def wind_lane(x, y, k, fh):
-        i, fx, okx = cell(ax, nx, ux_uniform, ox, ix, x)
-        j, fy, oky = cell(ay, ny, uy_uniform, oy, iy, y)
-        i1 = i + 1 if nx > 1 else i
-        j1 = j + 1 if ny > 1 else j
-        k1 = k + 1 if nh > 1 else k
-        gx, gy, gh = 1.0 - fx, 1.0 - fy, 1.0 - fh
-        c00 = gx * gy
-        c01 = gx * fy
-        c10 = fx * gy
-        c11 = fx * fy
-        wn = (c00 * (gh * w[i, j, k, 0] + fh * w[i, j, k1, 0])
-              + c01 * (gh * w[i, j1, k, 0] + fh * w[i, j1, k1, 0])
-              + c10 * (gh * w[i1, j, k, 0] + fh * w[i1, j, k1, 0])
-              + c11 * (gh * w[i1, j1, k, 0] + fh * w[i1, j1, k1, 0]))
-        we = (c00 * (gh * w[i, j, k, 1] + fh * w[i, j, k1, 1])
-              + c01 * (gh * w[i, j1, k, 1] + fh * w[i, j1, k1, 1])
-              + c10 * (gh * w[i1, j, k, 1] + fh * w[i1, j, k1, 1])
-              + c11 * (gh * w[i1, j1, k, 1] + fh * w[i1, j1, k1, 1]))
-        wu = (c00 * (gh * w[i, j, k, 2] + fh * w[i, j, k1, 2])
-              + c01 * (gh * w[i, j1, k, 2] + fh * w[i, j1, k1, 2])
-              + c10 * (gh * w[i1, j, k, 2] + fh * w[i1, j, k1, 2])
-              + c11 * (gh * w[i1, j1, k, 2] + fh * w[i1, j1, k1, 2]))
-        return wn, we, wu, okx and oky
-
-    def wind_plane(x, y, k):
-        # bilinear on the wind plane of half-level k, already interpolated in altitude; the
-        # planes are level-major (w[k, i, j, c]) so a block's lanes share one plane in cache
-        i, fx, okx = cell(ax, nx, ux_uniform, ox, ix, x)
-        j, fy, oky = cell(ay, ny, uy_uniform, oy, iy, y)
-        c00 = (1.0 - fx) * (1.0 - fy)
-        c01 = (1.0 - fx) * fy
-        c10 = fx * (1.0 - fy)
-        c11 = fx * fy
-        wn = (c00 * w[k, i, j, 0] + c01 * w[k, i, j + 1, 0] + c10 * w[k, i + 1, j, 0]
-              + c11 * w[k, i + 1, j + 1, 0])
-        we = (c00 * w[k, i, j, 1] + c01 * w[k, i, j + 1, 1] + c10 * w[k, i + 1, j, 1]
-              + c11 * w[k, i + 1, j + 1, 1])
-        wu = (c00 * w[k, i, j, 2] + c01 * w[k, i, j + 1, 2] + c10 * w[k, i + 1, j, 2]
-              + c11 * w[k, i + 1, j + 1, 2])
-        return wn, we, wu, okx and oky
 
     def visit(level, st, m, dead):
         if mode == MODE_BOUNDS:
@@ -225,14 +197,15 @@ def _block(p0, p1, chunk, x0, y0, vx0, vy0, vh0, cd, wind_cos, wind_sin, wind_sc
                                                               - phi_ref[level])
 
     m = p1 - p0
-    st = np.empty((7, m))
-    kk = np.empty((4, 7, m))
-    tmp = np.empty((7, m))
+    st = np.empty((NSTATE, m))
+    tmp = np.empty((NSTATE, m))
+    kk = np.empty((4, NSTATE, m))  # the slopes of the four stages
     ok = np.ones(m, dtype=np.bool_)
     descending = np.ones(m, dtype=np.bool_)
     dead = np.zeros(m, dtype=np.bool_)
-    last = np.empty((7, m))
+    last = np.empty((NSTATE, m))
     wbuf = np.empty((3, m))
+    good = np.empty(m, dtype=np.bool_)
     cdl = cd[p0:p1]
     cs = wind_cos[p0:p1]
     sn = wind_sin[p0:p1]
@@ -256,61 +229,43 @@ def _block(p0, p1, chunk, x0, y0, vx0, vy0, vh0, cd, wind_cos, wind_sin, wind_sc
     if mode != MODE_NONE and n_slices > 0:
         visit(0, st, m, dead)
     hs = -dh
-    q = 0.5 * hs
     g = hs / 6.0
+
     for k in range(nsteps):
-        lev = 2 * k
         for stage in range(4):
             src = st if stage == 0 else tmp
-            lv = lev if stage == 0 else (lev + 1 if stage < 3 else lev + 2)
+            lv = 2 * k + STAGE_HALF_LEVEL[stage]
+            f = hs * STAGE_ADVANCE[stage] if stage < 3 else 0.0
             kz = lvl_k[lv]
             fz = lvl_f[lv] if not planes else 0.0
-            if planes:
-                for b in range(m):
-                    wn, we, wu, good = wind_plane(src[0, b], src[1, b], kz)
-                    wbuf[0, b] = wn
-                    wbuf[1, b] = we
-                    wbuf[2, b] = wu
-                    if not good:
-                        ok[b] = False
-            elif not constant_levels:
-                for b in range(m):
-                    wn, we, wu, good = wind_lane(src[0, b], src[1, b], kz, fz)
-                    wbuf[0, b] = wn
-                    wbuf[1, b] = we
-                    wbuf[2, b] = wu
-                    if not good:
-                        ok[b] = False
-            else:
-                wn, we, wu, good = wind_lane(0.0, 0.0, kz, fz)
-                for b in range(m):
-                    wbuf[0, b] = wn
-                    wbuf[1, b] = we
-                    wbuf[2, b] = wu
             dcl = drag_coef[lv]
             gl = grav[lv]
+            winds_on_half_level(ax, ay, w, ux, uy, ox, oy, ix, iy, clamp, planes, src[0], src[1],
+                                1 if constant_levels else m, kz, fz, wbuf, good)
+            if constant_levels:  # one wind for every lane
+                for c in range(3):
+                    for b in range(1, m):
+                        wbuf[c, b] = wbuf[c, 0]
+            else:
+                for b in range(m):
+                    if not good[b]:
+                        ok[b] = False
             for b in range(m):
-                vx = src[2, b]
-                vy = src[3, b]
-                vh = min(src[4, b], -0.1)  # a stalled lane stays finite; flagged below
-                rx = vx - sc[b] * (cs[b] * wbuf[0, b] - sn[b] * wbuf[1, b])
-                ry = vy - sc[b] * (sn[b] * wbuf[0, b] + cs[b] * wbuf[1, b])
-                rh = vh - wbuf[2, b]
-                c = dcl * cdl[b] * math.sqrt(rx * rx + ry * ry + rh * rh)
-                inv = 1.0 / vh
-                kk[stage, 0, b] = vx * inv
-                kk[stage, 1, b] = vy * inv
-                kk[stage, 2, b] = -c * rx * inv
-                kk[stage, 3, b] = -c * ry * inv
-                kk[stage, 4, b] = (-c * rh - gl) * inv
-                kk[stage, 5, b] = inv
-                kk[stage, 6, b] = 4.0 * c * inv
+                d0, d1, d2, d3, d4, d5, d6 = main_slope(
+                    src[2, b], src[3, b], src[4, b], wbuf[0, b], wbuf[1, b], wbuf[2, b], sc[b],
+                    cs[b], sn[b], dcl, cdl[b], gl)
+                kk[stage, 0, b] = d0
+                kk[stage, 1, b] = d1
+                kk[stage, 2, b] = d2
+                kk[stage, 3, b] = d3
+                kk[stage, 4, b] = d4
+                kk[stage, 5, b] = d5
+                kk[stage, 6, b] = d6
             if stage < 3:
-                f = q if stage < 2 else hs
-                for cc in range(7):
+                for cc in range(NSTATE):
                     for b in range(m):
                         tmp[cc, b] = st[cc, b] + f * kk[stage, cc, b]
-        for cc in range(7):
+        for cc in range(NSTATE):
             for b in range(m):
                 last[cc, b] = st[cc, b]
                 st[cc, b] += g * (kk[0, cc, b] + 2.0 * kk[1, cc, b] + 2.0 * kk[2, cc, b]
@@ -324,9 +279,9 @@ def _block(p0, p1, chunk, x0, y0, vx0, vy0, vh0, cd, wind_cos, wind_sin, wind_sc
                 # frozen at its last sound state (which the stages of a step start from, so
                 # the wind look-ups stay finite)
                 dead[b] = True
-                for cc in range(7):
+                for cc in range(NSTATE):
                     st[cc, b] = last[cc, b]
-            elif not st[4, b] < -0.1:
+            elif not st[4, b] < MIN_DESCENT_MS:
                 descending[b] = False
         if record:
             for b in range(m):
@@ -356,4 +311,4 @@ def no_slices():
     z1 = np.zeros(1)
     z3 = np.zeros((1, 1, 4))
     z4 = np.zeros((1, 1, 1, 1))
-    return (MODE_NONE, 1, 0, z1, z1, z1, z1, z1, z1, z1, z3, z4, z4, z4)
+    return SliceAccumulators(MODE_NONE, 1, 0, z1, z1, z1, z1, z1, z1, z1, z3, z4, z4, z4)

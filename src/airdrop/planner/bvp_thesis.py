@@ -66,9 +66,9 @@ import numpy as np
 
 from ..atmosphere import ThesisAtmosphere
 from ..core import shooting as kernel
-from ..core.dynamics import G0
+from ..core.altitude_rk4 import MainSamples
 from ..core.wind_interp import wind_at_points
-from ..descent import _levels_on_axis, altitude_levels, descend_main, rk4_step_limit_m
+from ..descent import altitude_levels, descend_main, main_tables, rk4_step_limit_m
 from ..errors import InputError, positive
 from ..uncertainty import Parameters
 from ..vehicle import Vehicle, steady_descent_rate
@@ -100,20 +100,16 @@ class _Shooter:
         self.levels = altitude_levels(top_altitude_m, step_m)
         levels = self.levels
         self.nsteps = levels.size - 1
-        self.dh = float(levels[0] - levels[1])
-        half = levels[0] - 0.5 * self.dh * np.arange(2 * self.nsteps + 1)
-        rho = atmosphere.density(half)
-        mt = vehicle.mass_kg + vehicle.main.apparent_mass_kg(rho)
-        self.drag_coef = np.ascontiguousarray(rho * vehicle.main.area_m2 / (2.0 * mt))
-        self.grav = np.ascontiguousarray(vehicle.mass_kg * G0 / mt)
-        self.lvl_k, self.lvl_f = _levels_on_axis(wind, half)
-        self.grid = wind.kernel_grid()
+        # the tables and wind (planes for a 3D grid) descend_main takes: the same numbers
+        self.tables, self.grid = main_tables(levels, wind, vehicle, atmosphere)
+        self.point_grid = wind.kernel_grid()  # the start wind, at points
+        self.dh = self.tables.step_m
         self.tgt = targets
         self.cd = parameters.main_drag_coefficient
         self.cos = np.cos(parameters.wind_direction_offset_rad)
         self.sin = np.sin(parameters.wind_direction_offset_rad)
         self.scale = parameters.wind_magnitude_scale
-        limit = rk4_step_limit_m(self.drag_coef, self.cd)
+        limit = rk4_step_limit_m(self.tables.drag_per_m, self.cd)
         if self.dh > limit:
             raise InputError("step_m", step_m, f"must be <= {limit:.3g} m, the explicit RK4 "
                              "stability limit of the main canopy's velocity relaxation (see "
@@ -133,7 +129,7 @@ class _Shooter:
         self.evaluations += m
         x = _lane(xy[:, 0])
         y = _lane(xy[:, 1])
-        w, inside = wind_at_points(self.grid, x, y, np.full(m, self.levels[0]))
+        w, inside = wind_at_points(self.point_grid, x, y, np.full(m, self.levels[0]))
         sc, cs, sn = self.scale[idx], self.cos[idx], self.sin[idx]
         vx = _lane(sc * (cs * w[:, 0] - sn * w[:, 1]))
         vy = _lane(sc * (sn * w[:, 0] + cs * w[:, 1]))
@@ -146,10 +142,10 @@ class _Shooter:
         part = max(1, SAMPLE_STEPS_PER_CALL // max(1, self.nsteps))
         for a in range(0, m, part):
             b = min(m, a + part)
-            kernel.shoot(x[a:b], y[a:b], vx[a:b], vy[a:b], vh0[a:b], cd[a:b], cs[a:b], sn[a:b],
-                         sc[a:b], self.dh, self.drag_coef, self.grav, self.lvl_k, self.lvl_f,
-                         self.grid, stop[a:b], check[a:b], rx[a:b], ry[a:b], self.bound_half,
-                         out[a:b])
+            kernel.shoot(MainSamples(x[a:b], y[a:b], vx[a:b], vy[a:b], vh0[a:b], cd[a:b],
+                                     cs[a:b], sn[a:b], sc[a:b]), self.tables, self.grid,
+                         kernel.ShootingStops(stop[a:b], check[a:b], rx[a:b], ry[a:b],
+                                              self.bound_half), out[a:b])
         out[~inside, kernel.STATUS] = kernel.LEFT_WIND_DOMAIN
         # a runaway's last state is no position: NaN, so no solver step trusts it
         out[out[:, kernel.STATUS] == kernel.DIVERGED, :kernel.STATUS] = np.nan
