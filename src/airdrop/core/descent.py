@@ -240,27 +240,36 @@ def _block(p0, p1, chunk, samples, levels, wind, out, path, record, slices):
             fz = lvl_f[lv] if not planes else 0.0
             dcl = drag_coef[lv]
             gl = grav[lv]
-            winds_on_half_level(ax, ay, w, ux, uy, ox, oy, ix, iy, clamp, planes, src[0], src[1],
+            winds_on_half_level(ax, ay, w, ux, uy, ox, oy, ix, iy, clamp, planes, src,
                                 1 if constant_levels else m, kz, fz, wbuf, good)
             if constant_levels:  # one wind for every lane
-                for c in range(3):
-                    for b in range(1, m):
-                        wbuf[c, b] = wbuf[c, 0]
+                wn, we, wu = wbuf[0, 0], wbuf[1, 0], wbuf[2, 0]
+                for b in range(m):
+                    d0, d1, d2, d3, d4, d5, d6 = main_slope(
+                        src[2, b], src[3, b], src[4, b], wn, we, wu, sc[b], cs[b], sn[b], dcl,
+                        cdl[b], gl)
+                    kk[stage, 0, b] = d0
+                    kk[stage, 1, b] = d1
+                    kk[stage, 2, b] = d2
+                    kk[stage, 3, b] = d3
+                    kk[stage, 4, b] = d4
+                    kk[stage, 5, b] = d5
+                    kk[stage, 6, b] = d6
             else:
                 for b in range(m):
                     if not good[b]:
                         ok[b] = False
-            for b in range(m):
-                d0, d1, d2, d3, d4, d5, d6 = main_slope(
-                    src[2, b], src[3, b], src[4, b], wbuf[0, b], wbuf[1, b], wbuf[2, b], sc[b],
-                    cs[b], sn[b], dcl, cdl[b], gl)
-                kk[stage, 0, b] = d0
-                kk[stage, 1, b] = d1
-                kk[stage, 2, b] = d2
-                kk[stage, 3, b] = d3
-                kk[stage, 4, b] = d4
-                kk[stage, 5, b] = d5
-                kk[stage, 6, b] = d6
+                for b in range(m):
+                    d0, d1, d2, d3, d4, d5, d6 = main_slope(
+                        src[2, b], src[3, b], src[4, b], wbuf[0, b], wbuf[1, b], wbuf[2, b],
+                        sc[b], cs[b], sn[b], dcl, cdl[b], gl)
+                    kk[stage, 0, b] = d0
+                    kk[stage, 1, b] = d1
+                    kk[stage, 2, b] = d2
+                    kk[stage, 3, b] = d3
+                    kk[stage, 4, b] = d4
+                    kk[stage, 5, b] = d5
+                    kk[stage, 6, b] = d6
             if stage < 3:
                 for cc in range(NSTATE):
                     for b in range(m):

@@ -100,6 +100,7 @@ def _one(p, samples, levels, wind, stops, out):
     st = np.empty(NSTATE)
     tmp = np.empty(NSTATE)
     acc = np.empty(NSTATE)
+    pos = np.empty((2, 1))
     wbuf = np.empty((3, 1))
     good = np.empty(1, dtype=np.bool_)
     st[0] = x0[p]
@@ -139,9 +140,10 @@ def _one(p, samples, levels, wind, stops, out):
         for stage in range(4):
             # stage 0 starts from st (equal to tmp here), the others from tmp
             lv = 2 * level + STAGE_HALF_LEVEL[stage]
-            winds_on_half_level(ax, ay, w, ux, uy, ox, oy, ix, iy, clamp, planes, tmp[0:1],
-                                tmp[1:2], 1, lvl_k[lv], 0.0 if planes else lvl_f[lv], wbuf,
-                                good)
+            pos[0, 0] = tmp[0]
+            pos[1, 0] = tmp[1]
+            winds_on_half_level(ax, ay, w, ux, uy, ox, oy, ix, iy, clamp, planes, pos, 1,
+                                lvl_k[lv], 0.0 if planes else lvl_f[lv], wbuf, good)
             wn, we, wu = wbuf[0, 0], wbuf[1, 0], wbuf[2, 0]
             if not good[0]:
                 ok = False

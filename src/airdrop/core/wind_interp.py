@@ -138,10 +138,10 @@ def blend(w, i, j, k, fx, fy, fh):
 # references of the wind arrays, which every thread shares, at each call cost more than the
 # look-ups themselves
 @nb.njit(cache=True, _nrt=False)
-def winds_on_half_level(ax, ay, w, ux, uy, ox, oy, ix, iy, clamp, planes, xs, ys, m, k, fh,
-                        wind_out, good):
-    """Wind at the positions ``(xs[b], ys[b])``, ``b < m``, of lanes on one half-level of an
-    altitude-stepped kernel.
+def winds_on_half_level(ax, ay, w, ux, uy, ox, oy, ix, iy, clamp, planes, pos, m, k, fh, wind_out,
+                        good):
+    """Wind at the positions ``(pos[0, b], pos[1, b])``, ``b < m``, of lanes on one half-level of
+    an altitude-stepped kernel.
 
     The one wind look-up of :mod:`.descent` and :mod:`.shooting` (so both integrate the same
     numbers): the cell look-up of :func:`locate` (on x and y) and a bilinear blend on a plane or
@@ -158,8 +158,8 @@ def winds_on_half_level(ax, ay, w, ux, uy, ox, oy, ix, iy, clamp, planes, xs, ys
         half-level: bilinear.  Otherwise ``w`` is the grid
         (nx, ny, nh, 3) and ``k, fh`` are the altitude cell and fraction of the half-level:
         trilinear (:func:`blend`).
-    xs, ys : ndarray, shape (>= m,)
-        Positions [m].
+    pos : ndarray, shape (>= 2, >= m)
+        Positions: north x and east y [m] in the first two rows (the kernels' state arrays).
     m : int
     k : int
     fh : float
@@ -197,23 +197,31 @@ def winds_on_half_level(ax, ay, w, ux, uy, ox, oy, ix, iy, clamp, planes, xs, ys
             f = 1.0
         return i, f, ok
 
-    for b in range(m):
-        i, fx, okx = cell(ax, nx, ux, ox, ix, xs[b])
-        j, fy, oky = cell(ay, ny, uy, oy, iy, ys[b])
-        good[b] = okx and oky
-        if planes:
+    if planes:
+        for b in range(m):
+            i, fx, okx = cell(ax, nx, ux, ox, ix, pos[0, b])
+            j, fy, oky = cell(ay, ny, uy, oy, iy, pos[1, b])
+            good[b] = okx and oky
             c00 = (1.0 - fx) * (1.0 - fy)
             c01 = (1.0 - fx) * fy
             c10 = fx * (1.0 - fy)
             c11 = fx * fy
-            for c in range(3):
-                wind_out[c, b] = (c00 * w[k, i, j, c] + c01 * w[k, i, j + 1, c]
-                                  + c10 * w[k, i + 1, j, c] + c11 * w[k, i + 1, j + 1, c])
-        else:
+            wind_out[0, b] = (c00 * w[k, i, j, 0] + c01 * w[k, i, j + 1, 0]
+                              + c10 * w[k, i + 1, j, 0] + c11 * w[k, i + 1, j + 1, 0])
+            wind_out[1, b] = (c00 * w[k, i, j, 1] + c01 * w[k, i, j + 1, 1]
+                              + c10 * w[k, i + 1, j, 1] + c11 * w[k, i + 1, j + 1, 1])
+            wind_out[2, b] = (c00 * w[k, i, j, 2] + c01 * w[k, i, j + 1, 2]
+                              + c10 * w[k, i + 1, j, 2] + c11 * w[k, i + 1, j + 1, 2])
+    else:
+        k1 = k + 1 if nh > 1 else k
+        gh = 1.0 - fh
+        for b in range(m):
+            i, fx, okx = cell(ax, nx, ux, ox, ix, pos[0, b])
+            j, fy, oky = cell(ay, ny, uy, oy, iy, pos[1, b])
+            good[b] = okx and oky
             i1 = i + 1 if nx > 1 else i
             j1 = j + 1 if ny > 1 else j
-            k1 = k + 1 if nh > 1 else k
-            gx, gy, gh = 1.0 - fx, 1.0 - fy, 1.0 - fh
+            gx, gy = 1.0 - fx, 1.0 - fy
             for c in range(3):
                 wind_out[c, b] = (
                     gx * (gy * (gh * w[i, j, k, c] + fh * w[i, j, k1, c])
