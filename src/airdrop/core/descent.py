@@ -128,11 +128,19 @@ def descend_main(samples, levels, wind, out, path, record, slices, part0=0, part
     for chunk in nb.prange(NCHUNK):
         first = chunk * per_chunk
         end = min(nblocks, first + min(per_chunk, part1))
+        # a block's work arrays, allocated here so that _block runs without reference counting
+        st = np.empty((NSTATE, BLOCK))
+        tmp = np.empty((NSTATE, BLOCK))
+        kk = np.empty((4, NSTATE, BLOCK))  # the slopes of the four stages
+        last = np.empty((NSTATE, BLOCK))
+        wbuf = np.empty((3, BLOCK))
+        flags = np.empty((4, BLOCK), dtype=np.bool_)
         for blk in range(first + part0, end):
             # np.int64: a prange index is unsigned, and a second integer type would compile
             # _block twice
             _block(np.int64(blk * BLOCK), np.int64(min(n, (blk + 1) * BLOCK)), np.int64(chunk),
-                   samples, levels, wind, out, path, record, slices)
+                   samples, levels, wind, out, path, record, slices, st, tmp, kk, last, wbuf,
+                   flags)
 
 
 def blocks_per_chunk(n):
@@ -141,8 +149,11 @@ def blocks_per_chunk(n):
     return (nblocks + NCHUNK - 1) // NCHUNK
 
 
-@nb.njit(cache=True)
-def _block(p0, p1, chunk, samples, levels, wind, out, path, record, slices):
+# _nrt=False: no reference counting (the work arrays come from the caller), so no atomic
+# increments of the arrays every thread shares at each call of the wind look-up
+@nb.njit(cache=True, _nrt=False)
+def _block(p0, p1, chunk, samples, levels, wind, out, path, record, slices, st, tmp, kk, last,
+           wbuf, flags):
     x0, y0, vx0, vy0, vh0, cd, wind_cos, wind_sin, wind_scale = samples
     dh = levels.step_m
     drag_coef = levels.drag_per_m
@@ -197,15 +208,14 @@ def _block(p0, p1, chunk, samples, levels, wind, out, path, record, slices):
                                                               - phi_ref[level])
 
     m = p1 - p0
-    st = np.empty((NSTATE, m))
-    tmp = np.empty((NSTATE, m))
-    kk = np.empty((4, NSTATE, m))  # the slopes of the four stages
-    ok = np.ones(m, dtype=np.bool_)
-    descending = np.ones(m, dtype=np.bool_)
-    dead = np.zeros(m, dtype=np.bool_)
-    last = np.empty((NSTATE, m))
-    wbuf = np.empty((3, m))
-    good = np.empty(m, dtype=np.bool_)
+    ok = flags[0]
+    descending = flags[1]
+    dead = flags[2]
+    good = flags[3]
+    for b in range(m):
+        ok[b] = True
+        descending[b] = True
+        dead[b] = False
     cdl = cd[p0:p1]
     cs = wind_cos[p0:p1]
     sn = wind_sin[p0:p1]

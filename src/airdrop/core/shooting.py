@@ -74,11 +74,17 @@ def shoot(samples, levels, wind, stops, out):
     """
     n = samples.x_m.shape[0]
     for p in nb.prange(n):
-        _one(p, samples, levels, wind, stops, out)
+        # a sample's work arrays, allocated here so that _one runs without reference counting
+        work = np.empty((3, NSTATE))
+        wbuf = np.empty((5, 1))
+        good = np.empty(1, dtype=np.bool_)
+        _one(p, samples, levels, wind, stops, out, work, wbuf, good)
 
 
-@nb.njit(cache=True)
-def _one(p, samples, levels, wind, stops, out):
+# _nrt=False: no reference counting (the work arrays come from the caller), so no atomic
+# increments of the arrays every thread shares at each call of the wind look-up
+@nb.njit(cache=True, _nrt=False)
+def _one(p, samples, levels, wind, stops, out, work, wbuf, good):
     x0, y0, vx0, vy0, vh0, cd, wind_cos, wind_sin, wind_scale = samples
     dh = levels.step_m
     drag_coef = levels.drag_per_m
@@ -97,12 +103,10 @@ def _one(p, samples, levels, wind, stops, out):
     planes = ax.shape[0] > 1 and ay.shape[0] > 1 and lvl_f.shape[0] == 0
     nsteps = (drag_coef.shape[0] - 1) // 2
 
-    st = np.empty(NSTATE)
-    tmp = np.empty(NSTATE)
-    acc = np.empty(NSTATE)
-    pos = np.empty((2, 1))
-    wbuf = np.empty((3, 1))
-    good = np.empty(1, dtype=np.bool_)
+    st = work[0]
+    tmp = work[1]
+    acc = work[2]
+    pos = wbuf[3:]
     st[0] = x0[p]
     st[1] = y0[p]
     st[2] = vx0[p]
