@@ -142,12 +142,15 @@ def descend_main(samples, levels, wind, out, path, record, slices, part0=0, part
         last = np.empty((NSTATE, BLOCK))
         wbuf = np.empty((3, BLOCK))
         flags = np.empty((4, BLOCK), dtype=np.bool_)
+        # MODE_BOUNDS_ACCEPTED: every lane's level positions until its end is known
+        held = np.empty((slices.n_slices if slices.mode == MODE_BOUNDS_ACCEPTED else 0, 2,
+                         BLOCK))
         for blk in range(first + part0, end):
             # np.int64: a prange index is unsigned, and a second integer type would compile
             # _block twice
             _block(np.int64(blk * BLOCK), np.int64(min(n, (blk + 1) * BLOCK)), np.int64(chunk),
                    samples, levels, wind, out, path, record, slices, st, tmp, kk, last, wbuf,
-                   flags)
+                   flags, held)
 
 
 def blocks_per_chunk(n):
@@ -160,7 +163,7 @@ def blocks_per_chunk(n):
 # increments of the arrays every thread shares at each call of the wind look-up
 @nb.njit(cache=True, _nrt=False)
 def _block(p0, p1, chunk, samples, levels, wind, out, path, record, slices, st, tmp, kk, last,
-           wbuf, flags):
+           wbuf, flags, held):
     x0, y0, vx0, vy0, vh0, cd, wind_cos, wind_sin, wind_scale = samples
     dh = levels.step_m
     drag_coef = levels.drag_per_m
@@ -179,9 +182,6 @@ def _block(p0, p1, chunk, samples, levels, wind, out, path, record, slices, st, 
     nx = ax.shape[0]
     ny = ay.shape[0]
     nsteps = (drag_coef.shape[0] - 1) // 2
-    # MODE_BOUNDS_ACCEPTED: every lane's level positions until its end is known
-    held = np.empty((n_slices if mode == MODE_BOUNDS_ACCEPTED else 0, 2, p1 - p0))
-
     def visit(level, st, m, dead):
         if mode == MODE_BOUNDS_ACCEPTED:
             for b in range(m):
