@@ -112,7 +112,7 @@ def quasi_steady_guess(targets_xy, parameters: Parameters, wind, top_altitude_m:
     tgt = np.asarray(targets_xy, float)
     h0, n_up, dh = _rise_steps(top_altitude_m, step_m)
     cd = parameters.main_drag_coefficient
-    grid = wind.kernel_grid()[:7] + (True,)  # clamp: a guess only needs a plausible wind
+    grid = wind.kernel_grid()._replace(clamp=True)  # a guess only needs a plausible wind
     cs = np.cos(parameters.wind_direction_offset_rad)
     sn = np.sin(parameters.wind_direction_offset_rad)
     sc = parameters.wind_magnitude_scale
@@ -161,7 +161,7 @@ def drift_guess(targets_xy, parameters: Parameters, wind, top_altitude_m: float,
     tau = np.ascontiguousarray((vehicle.mass_kg + m_a) / (vehicle.mass_kg * G0), dtype=float)
     d_rate = (unit_rate(h_mid + 1.0) - unit_rate(h_mid - 1.0)) / 2.0     # per metre
     lag = np.ascontiguousarray(0.5 * tau * rate * d_rate)
-    grid = wind.kernel_grid()[:7] + (True,)  # clamp: a guess only needs a plausible wind
+    grid = wind.kernel_grid()._replace(clamp=True)  # a guess only needs a plausible wind
     lane = lambda a: np.array(a, dtype=float, order="C")  # noqa: E731 - one numba signature
     out = np.empty((tgt.shape[0], 6))
     drift_up(lane(tgt[:, 0]), lane(tgt[:, 1]), lane(parameters.main_drag_coefficient),
