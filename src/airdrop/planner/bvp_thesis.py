@@ -275,6 +275,165 @@ def solve_ssm(targets_xy, parameters: Parameters, wind, top_altitude_m: float, v
                    vehicle, atmosphere, step_m, t0, "ssm")
 
 
+class _MssmState:
+    """Per-sample state of the MSSM (the listing's variables, one lane per sample).
+
+    Parameters
+    ----------
+    tgt : ndarray (N, 2)
+        Targets [m].
+    ground : int
+        Level index of the ground (``_Shooter.nsteps``).
+    lam0 : float
+        Damping factor at the start of every correction routine.
+    tol_m : float
+        Distance [m] that ends a correction routine.
+    """
+
+    def __init__(self, tgt, ground, lam0, tol_m):
+        n = tgt.shape[0]
+        self.tgt, self.lam0, self.tol_m = tgt, lam0, tol_m
+        self.phase = np.full(n, _SHOOT)
+        self.stop = np.full(n, ground, dtype=np.int64)  # z_violate's level while correcting
+        self.xf = np.zeros((n, 2))                      # position there for the current guess
+        self.lam = np.full(n, float(lam0))
+        self.eprev = np.zeros(n)
+        self.cnt = np.zeros(n, dtype=np.int64)          # mNMCount of the correction routine
+        self.dojac = np.ones(n, dtype=bool)
+        self.first_order_phase = np.ones(n, dtype=bool)  # the listing's haveNotHitCheck
+        self.total = np.zeros(n, dtype=np.int64)
+        self.conv = np.zeros(n, dtype=bool)
+        self.left = np.zeros(n, dtype=bool)
+
+    def enter_correction(self, i, out_xy, level, final):
+        """Start a correction routine at ``level`` (the final one at the ground where
+        ``final``) for samples ``i`` whose shot reached ``out_xy`` there."""
+        self.phase[i] = np.where(final, _FINAL, _CORRECT)
+        self.stop[i] = level
+        self.xf[i] = out_xy
+        self.lam[i] = self.lam0
+        self.cnt[i] = 0
+        self.dojac[i] = True
+        self.first_order_phase[i] = True
+        # the routine's while test, before any step
+        ok = np.hypot(*(out_xy - self.tgt[i]).T) <= self.tol_m
+        self.conv[i[ok & final]] = True
+        self.phase[i[ok & final]] = _DONE
+        self.phase[i[ok & ~final]] = _SHOOT
+
+    def drop_left(self, i, gone):
+        """Samples ``i[gone]`` left the wind data: flag them and stop them."""
+        self.left[i[gone]] = True
+        self.phase[i[gone]] = _DONE
+
+
+def _mssm_select(st, cap):
+    """This round's samples: count the correction routines (give up / drop the Jacobian after
+    10), stop those at ``cap`` iterations; returns the shooting and the correcting indices."""
+    phase, total, cnt = st.phase, st.total, st.cnt
+    cor = np.flatnonzero((phase == _CORRECT) | (phase == _FINAL))
+    capped = cor[total[cor] >= cap]
+    phase[capped] = _DONE
+    cor = cor[total[cor] < cap]
+    cnt[cor] += 1
+    hit = cor[(cnt[cor] > NEWTON_FIRST_ORDER) & st.first_order_phase[cor]]
+    st.first_order_phase[hit] = False
+    st.dojac[hit[phase[hit] == _FINAL]] = False
+    back = hit[phase[hit] == _CORRECT]
+    cnt[back] = NEWTON_FIRST_ORDER
+    phase[back] = _SHOOT
+    cor = cor[phase[cor] != _SHOOT]
+    sho = np.flatnonzero(phase == _SHOOT)
+    capped = sho[total[sho] >= cap]
+    phase[capped] = _DONE
+    sho = sho[total[sho] < cap]
+    return sho, cor
+
+
+def _mssm_shoot(sh, st, s, sho, jac, offsets, bounds):
+    """One kernel call: the shots ``sho`` (bounded, to the ground) and the four Jacobian
+    integrations (start point +- ``offsets``, to z_violate) of ``jac``; returns their ends,
+    (len(sho), 9) and (len(jac), 4, 9)."""
+    ground = sh.nsteps
+    lanes = np.concatenate([sho, np.repeat(jac, 4)])
+    start = np.concatenate([s[sho], (s[jac][:, None, :] + offsets[None]).reshape(-1, 2)])
+    stops = np.concatenate([np.full(sho.size, ground), np.repeat(st.stop[jac], 4)])
+    checks = np.concatenate([np.full(sho.size, bounds), np.zeros(4 * jac.size, bool)])
+    out = sh.run(lanes, start, stops, checks)
+    return out[:sho.size], out[sho.size:].reshape(jac.size, 4, 9)
+
+
+def _mssm_after_shots(st, sho, osh, ground):
+    """Shots ``sho`` ended at ``osh``: a violation starts a correction routine at z_violate,
+    the ground the final one."""
+    st.total[sho] += 1
+    gone = osh[:, kernel.STATUS] == kernel.LEFT_WIND_DOMAIN
+    st.drop_left(sho, gone)
+    viol = ~gone & (osh[:, kernel.STATUS] == kernel.OUT_OF_BOUNDS)
+    if viol.any():
+        st.enter_correction(sho[viol], osh[viol, :2],
+                            osh[viol, kernel.LEVEL].astype(np.int64), np.zeros(viol.sum(), bool))
+    landed = ~gone & ~viol
+    if landed.any():
+        st.enter_correction(sho[landed], osh[landed, :2], np.full(landed.sum(), ground),
+                            np.ones(landed.sum(), bool))
+
+
+def _jacobian(n, jac, ojac, h):
+    """Central-difference DF (entries j11, j12, j21, j22, each (N,)) of samples ``jac`` from
+    their four integrations ``ojac`` at +-``h`` [m]; the identity for every other sample."""
+    j11 = np.ones(n)
+    j12 = np.zeros(n)
+    j21 = np.zeros(n)
+    j22 = np.ones(n)
+    inv2h = 1.0 / (2.0 * h)
+    j11[jac] = (ojac[:, 0, 0] - ojac[:, 1, 0]) * inv2h
+    j12[jac] = (ojac[:, 2, 0] - ojac[:, 3, 0]) * inv2h
+    j21[jac] = (ojac[:, 0, 1] - ojac[:, 1, 1]) * inv2h
+    j22[jac] = (ojac[:, 2, 1] - ojac[:, 3, 1]) * inv2h
+    return j11, j12, j21, j22
+
+
+def _newton_update(st, s, cor, jmat):
+    """Adapt lambda from the second correction on and apply ``s <- s - lambda DF^-1 F`` to the
+    samples ``cor`` (the zeroth-order step where ``|det DF| <= 1e-6``)."""
+    lam, eprev = st.lam, st.eprev
+    f = st.xf[cor] - st.tgt[cor]
+    err = f[:, 0] ** 2 + f[:, 1] ** 2
+    later = st.cnt[cor] != 1
+    new_lam = np.where(err > eprev[cor], lam[cor] / LAMBDA_DOWN,
+                       np.where(err < eprev[cor], lam[cor] * LAMBDA_UP, lam[cor]))
+    lam[cor] = np.where(later, np.minimum(new_lam, LAMBDA_MAX), lam[cor])
+    eprev[cor] = err
+    a, b, c, d = (j[cor] for j in jmat)
+    det = a * d - b * c
+    singular = ~(np.abs(det) > 1e-6)
+    det = np.where(singular, 1.0, det)
+    step = np.column_stack([(d * f[:, 0] - b * f[:, 1]) / det,
+                            (a * f[:, 1] - c * f[:, 0]) / det])
+    step[singular] = f[singular]
+    s[cor] -= lam[cor, None] * step
+
+
+def _mssm_correct(sh, st, s, cor, jac, ojac, h):
+    """One correction of the samples ``cor`` (Jacobians of ``jac`` in ``ojac``): the Newton
+    step, then the integration to z_violate and the routine's end test."""
+    jgone = np.any(ojac[:, :, kernel.STATUS] == kernel.LEFT_WIND_DOMAIN, axis=1)
+    st.drop_left(jac, jgone)
+    cor = cor[st.phase[cor] != _DONE]
+    _newton_update(st, s, cor, _jacobian(s.shape[0], jac, ojac, h))
+    out = sh.run(cor, s[cor], st.stop[cor], False)
+    st.total[cor] += 1
+    gone = out[:, kernel.STATUS] == kernel.LEFT_WIND_DOMAIN
+    st.drop_left(cor, gone)
+    st.xf[cor] = out[:, :2]
+    ok = ~gone & (np.hypot(*(out[:, :2] - st.tgt[cor]).T) <= st.tol_m)
+    fin = ok & (st.phase[cor] == _FINAL)
+    st.conv[cor[fin]] = True
+    st.phase[cor[fin]] = _DONE
+    st.phase[cor[ok & (st.phase[cor] == _CORRECT)]] = _SHOOT
+
+
 def solve_mssm(targets_xy, parameters: Parameters, wind, top_altitude_m: float, vehicle=None, *,
                step_m: float = 4.0, atmosphere=None, tol_m: float = 1.0,
                max_iterations: int = 50, lam0: float = 1.0, bounds: bool = True,
@@ -308,116 +467,17 @@ def solve_mssm(targets_xy, parameters: Parameters, wind, top_altitude_m: float, 
     cap = int(max_iterations)
     sh = _Shooter(tgt, parameters, wind, top_altitude_m, vehicle, atmosphere, step_m,
                   positive("bound_top_m", bound_top_m), positive("bound_ground_m", bound_ground_m))
-    ground = sh.nsteps
-    phase = np.full(n, _SHOOT)
-    stop = np.full(n, ground, dtype=np.int64)  # z_violate's level while correcting
-    xf = np.zeros((n, 2))                       # position at that level for the current guess
-    lam = np.full(n, float(lam0))
-    eprev = np.zeros(n)
-    cnt = np.zeros(n, dtype=np.int64)           # mNMCount of the current correction routine
-    dojac = np.ones(n, dtype=bool)
-    first_order_phase = np.ones(n, dtype=bool)  # the listing's haveNotHitCheck
-    total = np.zeros(n, dtype=np.int64)
-    conv = np.zeros(n, dtype=bool)
-    left = np.zeros(n, dtype=bool)
+    st = _MssmState(tgt, sh.nsteps, lam0, tol_m)
     offsets = np.array([[h, 0.0], [-h, 0.0], [0.0, h], [0.0, -h]])
-
-    def enter_correction(i, out_xy, level, final):
-        phase[i] = np.where(final, _FINAL, _CORRECT)
-        stop[i] = level
-        xf[i] = out_xy
-        lam[i] = lam0
-        cnt[i] = 0
-        dojac[i] = True
-        first_order_phase[i] = True
-        ok = np.hypot(*(out_xy - tgt[i]).T) <= tol_m  # the routine's while test, before any step
-        conv[i[ok & final]] = True
-        phase[i[ok & final]] = _DONE
-        phase[i[ok & ~final]] = _SHOOT
-
     while True:
-        # -- correction routines: count, give up / drop the Jacobian after 10 -----------------
-        cor = np.flatnonzero((phase == _CORRECT) | (phase == _FINAL))
-        capped = cor[total[cor] >= cap]
-        phase[capped] = _DONE
-        cor = cor[total[cor] < cap]
-        cnt[cor] += 1
-        hit = cor[(cnt[cor] > NEWTON_FIRST_ORDER) & first_order_phase[cor]]
-        first_order_phase[hit] = False
-        dojac[hit[phase[hit] == _FINAL]] = False
-        back = hit[phase[hit] == _CORRECT]
-        cnt[back] = NEWTON_FIRST_ORDER
-        phase[back] = _SHOOT
-        cor = cor[phase[cor] != _SHOOT]
-        # -- shots ----------------------------------------------------------------------------
-        sho = np.flatnonzero(phase == _SHOOT)
-        capped = sho[total[sho] >= cap]
-        phase[capped] = _DONE
-        sho = sho[total[sho] < cap]
+        sho, cor = _mssm_select(st, cap)
         if sho.size == 0 and cor.size == 0:
             break
-        # one kernel call: the shots (bounded, to the ground) and the Jacobians (to z_violate)
-        jac = cor[dojac[cor]]
-        lanes = np.concatenate([sho, np.repeat(jac, 4)])
-        start = np.concatenate([s[sho], (s[jac][:, None, :] + offsets[None]).reshape(-1, 2)])
-        stops = np.concatenate([np.full(sho.size, ground), np.repeat(stop[jac], 4)])
-        checks = np.concatenate([np.full(sho.size, bounds), np.zeros(4 * jac.size, bool)])
-        out = sh.run(lanes, start, stops, checks)
-        osh, ojac = out[:sho.size], out[sho.size:].reshape(jac.size, 4, 9)
-        # shots: a violation starts a correction routine at z_violate, the ground the final one
-        total[sho] += 1
-        gone = osh[:, kernel.STATUS] == kernel.LEFT_WIND_DOMAIN
-        left[sho[gone]] = True
-        phase[sho[gone]] = _DONE
-        viol = ~gone & (osh[:, kernel.STATUS] == kernel.OUT_OF_BOUNDS)
-        if viol.any():
-            enter_correction(sho[viol], osh[viol, :2],
-                             osh[viol, kernel.LEVEL].astype(np.int64), np.zeros(viol.sum(), bool))
-        landed = ~gone & ~viol
-        if landed.any():
-            enter_correction(sho[landed], osh[landed, :2], np.full(landed.sum(), ground),
-                             np.ones(landed.sum(), bool))
-        # corrections: s <- s - lambda DF^-1 F, then integrate to z_violate
-        if cor.size == 0:
-            continue
-        jgone = np.any(ojac[:, :, kernel.STATUS] == kernel.LEFT_WIND_DOMAIN, axis=1)
-        left[jac[jgone]] = True
-        phase[jac[jgone]] = _DONE
-        cor = cor[phase[cor] != _DONE]
-        j11 = np.ones(n)
-        j12 = np.zeros(n)
-        j21 = np.zeros(n)
-        j22 = np.ones(n)
-        inv2h = 1.0 / (2.0 * h)
-        j11[jac] = (ojac[:, 0, 0] - ojac[:, 1, 0]) * inv2h
-        j12[jac] = (ojac[:, 2, 0] - ojac[:, 3, 0]) * inv2h
-        j21[jac] = (ojac[:, 0, 1] - ojac[:, 1, 1]) * inv2h
-        j22[jac] = (ojac[:, 2, 1] - ojac[:, 3, 1]) * inv2h
-        f = xf[cor] - tgt[cor]
-        err = f[:, 0] ** 2 + f[:, 1] ** 2
-        later = cnt[cor] != 1
-        new_lam = np.where(err > eprev[cor], lam[cor] / LAMBDA_DOWN,
-                           np.where(err < eprev[cor], lam[cor] * LAMBDA_UP, lam[cor]))
-        lam[cor] = np.where(later, np.minimum(new_lam, LAMBDA_MAX), lam[cor])
-        eprev[cor] = err
-        a, b, c, d = j11[cor], j12[cor], j21[cor], j22[cor]
-        det = a * d - b * c
-        singular = ~(np.abs(det) > 1e-6)
-        det = np.where(singular, 1.0, det)
-        step = np.column_stack([(d * f[:, 0] - b * f[:, 1]) / det,
-                                (a * f[:, 1] - c * f[:, 0]) / det])
-        step[singular] = f[singular]
-        s[cor] -= lam[cor, None] * step
-        out = sh.run(cor, s[cor], stop[cor], False)
-        total[cor] += 1
-        gone = out[:, kernel.STATUS] == kernel.LEFT_WIND_DOMAIN
-        left[cor[gone]] = True
-        phase[cor[gone]] = _DONE
-        xf[cor] = out[:, :2]
-        ok = ~gone & (np.hypot(*(out[:, :2] - tgt[cor]).T) <= tol_m)
-        fin = ok & (phase[cor] == _FINAL)
-        conv[cor[fin]] = True
-        phase[cor[fin]] = _DONE
-        phase[cor[ok & (phase[cor] == _CORRECT)]] = _SHOOT
-    return _finish(s, tgt, conv, total, left, sh.evaluations, parameters, wind, top_altitude_m,
-                   vehicle, atmosphere, step_m, t0, "mssm" if bounds else "mssm-nobounds")
+        jac = cor[st.dojac[cor]]
+        osh, ojac = _mssm_shoot(sh, st, s, sho, jac, offsets, bounds)
+        _mssm_after_shots(st, sho, osh, sh.nsteps)
+        if cor.size:
+            _mssm_correct(sh, st, s, cor, jac, ojac, h)
+    return _finish(s, tgt, st.conv, st.total, st.left, sh.evaluations, parameters, wind,
+                   top_altitude_m, vehicle, atmosphere, step_m, t0,
+                   "mssm" if bounds else "mssm-nobounds")
