@@ -51,3 +51,18 @@ def from_speed_direction(speed, direction_from_deg):
 def wind_direction(w_north, w_east):
     """Thesis wind azimuth ``atan2(w_east, w_north)`` [rad], Eq. (19) (direction blown towards)."""
     return np.arctan2(w_east, w_north)
+
+
+def parse_origin(text, field: str = "--origin"):
+    """``(latitude, longitude)`` [deg] from ``"LAT,LON"`` (a command-line frame origin), or
+    None for None; :class:`~airdrop.errors.InputError` naming ``field`` otherwise."""
+    from .errors import InputError
+
+    if text is None:
+        return None
+    try:
+        lat, lon = (float(v) for v in text.split(","))
+    except ValueError:
+        raise InputError(field, text, "must be LAT,LON in degrees, e.g. 39.70,-107.29") \
+            from None
+    return lat, lon

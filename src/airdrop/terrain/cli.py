@@ -8,22 +8,11 @@ from typing import Optional
 
 import typer
 
-from ..errors import InputError
+from ..frame import parse_origin
 from .readers import KINDS
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, rich_markup_mode=None,
                   help="Read and inspect terrain files (GeoTIFF, DTED, ..., wrfout, met_em).")
-
-
-def _origin(text):
-    if text is None:
-        return None
-    try:
-        lat, lon = (float(v) for v in text.split(","))
-    except ValueError:
-        raise InputError("--origin", text, "must be LAT,LON in degrees, e.g. 39.70,-107.29") \
-            from None
-    return lat, lon
 
 
 @app.command("inspect")
@@ -51,7 +40,7 @@ def inspect_cmd(
         from ..io import check_output_file
 
         check_output_file("--plot", plot, (".png",))
-    terrain = read_terrain(file, kind, origin=_origin(origin), nodata=nodata,
+    terrain = read_terrain(file, kind, origin=parse_origin(origin), nodata=nodata,
                            sea_surface=sea_surface)
     table = Table(title=file.name)
     table.add_column("quantity")

@@ -8,7 +8,7 @@ from typing import Optional
 
 import typer
 
-from ..errors import InputError
+from ..frame import parse_origin
 from . import KINDS
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, rich_markup_mode=None,
@@ -19,17 +19,6 @@ def _time(text):
     if text is None:
         return None
     return int(text) if text.lstrip("-").isdigit() else text
-
-
-def _origin(text):
-    if text is None:
-        return None
-    try:
-        lat, lon = (float(v) for v in text.split(","))
-    except ValueError:
-        raise InputError("--origin", text, "must be LAT,LON in degrees, e.g. 22.8,-90.5") \
-            from None
-    return lat, lon
 
 
 @app.command("inspect")
@@ -59,7 +48,7 @@ def inspect_cmd(
         from ..io import check_output_file
 
         check_output_file("--plot", plot, (".png",))
-    field = read_wind(file, kind, qc=qc, time=_time(time), origin=_origin(origin),
+    field = read_wind(file, kind, qc=qc, time=_time(time), origin=parse_origin(origin),
                       resolution_m=resolution)
     table = Table(title=f"{file.name}")
     table.add_column("quantity")
