@@ -53,7 +53,7 @@ from typing import NamedTuple
 import numba as nb
 import numpy as np
 
-from .altitude_rk4 import MIN_DESCENT_MS, NSTATE, STAGE_ADVANCE, STAGE_HALF_LEVEL, main_slope
+from .altitude_rk4 import MIN_DESCENT_MS, NSTATE, main_slope, stage_offsets
 from .dynamics import DIVERGED, RUNAWAY_SPEED_MS
 from .wind_interp import winds_on_half_level
 
@@ -257,8 +257,9 @@ def _block(p0, p1, chunk, samples, levels, wind, out, path, record, slices, st, 
     for k in range(nsteps):
         for stage in range(4):
             src = st if stage == 0 else tmp
-            lv = 2 * k + STAGE_HALF_LEVEL[stage]
-            f = hs * STAGE_ADVANCE[stage] if stage < 3 else 0.0
+            dl, adv = stage_offsets(stage)
+            lv = 2 * k + dl
+            f = hs * adv
             kz = lvl_k[lv]
             fz = lvl_f[lv] if not planes else 0.0
             dcl = drag_coef[lv]

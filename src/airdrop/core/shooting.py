@@ -24,7 +24,7 @@ from typing import NamedTuple
 import numba as nb
 import numpy as np
 
-from .altitude_rk4 import MIN_DESCENT_MS, NSTATE, STAGE_ADVANCE, STAGE_HALF_LEVEL, main_slope
+from .altitude_rk4 import MIN_DESCENT_MS, NSTATE, main_slope, stage_offsets
 from .descent import LEFT_WIND_DOMAIN, NOT_DESCENDING, OK
 from .dynamics import DIVERGED, runaway
 from .wind_interp import winds_on_half_level
@@ -143,7 +143,8 @@ def _one(p, samples, levels, wind, stops, out, work, wbuf, good):
             break
         for stage in range(4):
             # stage 0 starts from st (equal to tmp here), the others from tmp
-            lv = 2 * level + STAGE_HALF_LEVEL[stage]
+            dl, adv = stage_offsets(stage)
+            lv = 2 * level + dl
             pos[0, 0] = tmp[0]
             pos[1, 0] = tmp[1]
             winds_on_half_level(ax, ay, w, ux, uy, ox, oy, ix, iy, clamp, planes, pos, 1,
@@ -161,7 +162,7 @@ def _one(p, samples, levels, wind, stops, out, work, wbuf, good):
                 else:
                     acc[cc] += d[cc]
             if stage < 3:
-                f = hs * STAGE_ADVANCE[stage]
+                f = hs * adv
                 for cc in range(NSTATE):
                     tmp[cc] = st[cc] + f * d[cc]
         for cc in range(NSTATE):
