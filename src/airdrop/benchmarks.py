@@ -349,6 +349,7 @@ def _studio_figures() -> dict:
     """Time the studio's preview through its HTTP API (a server in a subprocess: the studio
     sits above this module, so it is measured as the page sees it)."""
     import json
+    import re
     import socket
     import subprocess
     import sys
@@ -364,9 +365,11 @@ def _studio_figures() -> dict:
         port = s.getsockname()[1]
     base = f"http://127.0.0.1:{port}"
 
+    headers = {"Content-Type": "application/json", "Origin": base}
+
     def post(body):
         req = urllib.request.Request(base + "/api/preview", data=json.dumps(body).encode(),
-                                     headers={"Content-Type": "application/json"})
+                                     headers=headers)
         t = time.perf_counter()
         with urllib.request.urlopen(req, timeout=120) as r:
             out = json.loads(r.read())
@@ -381,12 +384,15 @@ def _studio_figures() -> dict:
             t0 = time.time()
             while True:
                 try:
-                    urllib.request.urlopen(base + "/api/config", timeout=5).read()
+                    page = urllib.request.urlopen(base + "/", timeout=5).read().decode()
                     break
                 except OSError:
                     if proc.poll() is not None or time.time() - t0 > 120:
                         raise RuntimeError("the studio server did not start") from None
                     time.sleep(0.2)
+            # the page's per-launch token, as the page itself finds it (studio.security)
+            headers["X-Airdrop-Token"] = re.search(
+                r'<meta name="airdrop-token" content="([^"]+)"', page).group(1)
             cold = post(spec)
             warm = [post({**spec, "roads": {**spec["roads"], "alpha": a}})
                     for a in (0.8, 1.2, 0.9, 1.1, 1.0)]
@@ -456,6 +462,7 @@ def _replan_figures(n: int = 200_000, repeat: int = 3) -> dict:
 
     from .onboard import SliceTable
     from .scenario import load_scenario
+    from .study import plan_scenario
 
     tag = f"{n // 1000}k" if n % 1000 == 0 else str(n)
     sonde = SHARED_DATA.joinpath(*REPLAN_SONDE)
@@ -470,7 +477,7 @@ def _replan_figures(n: int = 200_000, repeat: int = 3) -> dict:
             # what `airdrop plan SCENARIO --onboard TABLE` does once its options are checked
             t0 = time.perf_counter()
             sc = load_scenario(scenario)
-            result = sc.plan(scenario.parent)
+            result = plan_scenario(sc, scenario.parent)
             t1 = time.perf_counter()
             SliceTable.from_slices(result.slices).to_npz(table)
             t2 = time.perf_counter()

@@ -69,3 +69,17 @@ def test_plan_without_any_output_is_refused_in_one_line(tmp_path, capsys):
     lines = [ln for ln in (out + err).splitlines() if ln.startswith("error:")]
     assert len(lines) == 1 and "--out" in lines[0] and "--onboard" in lines[0], out + err
     assert "Traceback" not in out + err
+
+
+def test_the_replan_benchmark_runs_the_command_path(shared_data):
+    """The benchmark's re-plan figure goes through the same library calls as the command (a
+    scenario API that moved once broke only the whole ``airdrop bench`` run): at N = 2,000 it
+    returns every key as a positive number of seconds, the parts within the whole."""
+    from airdrop.benchmarks import _replan_figures
+
+    fig = _replan_figures(2000, 1)
+    keys = ("s", "cold_s", "read_s", "plan_s", "bvp_s", "slices_s", "write_s")
+    assert all(isinstance(fig[f"replan_2k_{k}"], float) and fig[f"replan_2k_{k}"] > 0
+               for k in keys), fig
+    assert fig["replan_2k_plan_s"] < fig["replan_2k_s"]
+    assert fig["replan_2k_bvp_s"] + fig["replan_2k_slices_s"] <= fig["replan_2k_plan_s"]
