@@ -22,7 +22,8 @@ def dem(tmp_path_factory):
     from affine import Affine
     from matplotlib.cbook import get_sample_data
 
-    d = get_sample_data("jacksboro_fault_dem.npz")
+    with get_sample_data("jacksboro_fault_dem.npz") as f:  # closed: no ResourceWarning
+        d = {k: f[k] for k in f.files}
     folder = tmp_path_factory.mktemp("jacksboro")
     tif = folder / "jacksboro.tif"
     north = max(float(d["ymin"]), float(d["ymax"]))  # 'ymin' is the northern edge

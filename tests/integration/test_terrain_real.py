@@ -45,7 +45,8 @@ def jacksboro():
     ``ymin - ymax``; 403 columns span ``xmax - xmin``)."""
     from matplotlib.cbook import get_sample_data
 
-    d = get_sample_data("jacksboro_fault_dem.npz")
+    with get_sample_data("jacksboro_fault_dem.npz") as f:  # closed: no ResourceWarning
+        d = {k: f[k] for k in f.files}
     z = d["elevation"].astype("float32")
     north, south = max(d["ymin"], d["ymax"]), min(d["ymin"], d["ymax"])
     west, dx, dy = float(d["xmin"]), float(d["dx"]), float(d["dy"])
@@ -204,7 +205,8 @@ def test_topobathy_mercator_grid_not_developed_on(tmp_path, input_error):
     import pyproj
     from matplotlib.cbook import get_sample_data
 
-    d = get_sample_data("topobathy.npz")
+    with get_sample_data("topobathy.npz") as f:  # closed: no ResourceWarning
+        d = {k: f[k] for k in f.files}
     lon, lat = d["longitude"].astype(float), d["latitude"].astype(float)
     z = d["topo"].astype(float)
     r = 6_371_000.0

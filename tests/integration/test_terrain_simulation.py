@@ -295,7 +295,8 @@ def test_steep_real_dem_jacksboro(vehicle):
     agree with solve_ivp within 0.5 m (measured 2.4e-5 and 3.8e-5 m)."""
     from matplotlib import cbook
 
-    dem = cbook.get_sample_data("jacksboro_fault_dem.npz")
+    with cbook.get_sample_data("jacksboro_fault_dem.npz") as f:  # closed: no ResourceWarning
+        dem = {k: f[k] for k in f.files}
     assert float(dem["ymin"]) > float(dem["ymax"])            # the first row is the northern
     h = dem["elevation"].astype(float)[::-1]                  # row 0 south: x grows north
     lat = math.radians(0.5 * (float(dem["ymin"]) + float(dem["ymax"])))
