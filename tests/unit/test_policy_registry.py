@@ -22,7 +22,7 @@ def test_names_are_checked_once_with_one_line():
     assert check_names("--policy", ("fixed", "learning")) == ["fixed", "learning"]
     for bad in (["fixed", "fixed"], ["optimised"]):
         with pytest.raises(InputError, match=r"^--policy = .* must be distinct names among "
-                                             r"fixed, optimized"):
+                                             r"fixed, fixed_agl, optimized"):
             check_names("--policy", bad)
 
 

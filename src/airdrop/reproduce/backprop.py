@@ -43,8 +43,12 @@ def _desired_mean(distribution, half_width_m=2000.0, step_m=5.0) -> np.ndarray:
 
 def _validate(distribution, sz: Sizes, seed: int):
     wind = jet_wind()
+    # 2 m steps: the jet's 1 mm edges are discontinuities, and a 4 m RK4 step across one lands
+    # up to ~1.5 m off, past the planner's 1 m re-fly check for ~0.8 % of the starts (which
+    # of them the check's 64 samples hit is luck; tests/acceptance/test_backprop_cases.py)
     settings = PlannerSettings(samples=sz.backprop_samples, z_max_m=BP_ALTITUDE_M,
-                               z_min_m=BP_ALTITUDE_M - 100.0, bins=(60, 60), seed=seed)
+                               z_min_m=BP_ALTITUDE_M - 100.0, bins=(60, 60), seed=seed,
+                               step_m=2.0)
     r = plan(distribution, wind, settings=settings)
     rng = np.random.default_rng(seed + 100)
     n = sz.backprop_validation
