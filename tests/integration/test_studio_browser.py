@@ -541,6 +541,13 @@ def test_dropsonde_run_result_layers_and_links(server, browser):
 
 
 @needs_chromium
+def _settled_tiles(state):
+    """``(srcs, centre)`` when every tile image is of one zoom level, else None."""
+    srcs, centre = state
+    zooms = {s.rsplit("/tiles/", 1)[-1].split("/")[0] for s in srcs}
+    return (srcs, centre) if srcs and len(zooms) == 1 else None
+
+
 def test_tile_layer_from_config(tmp_path, browser):
     """With ``--tiles`` the page asks for XYZ tiles of the URL template around the map (the URLs
     point at this server: nothing leaves the machine); Leaflet places them."""
@@ -551,10 +558,12 @@ def test_tile_layer_from_config(tmp_path, browser):
     try:
         browser.get(url + "/")
         _ready(browser)
-        srcs = _wait(browser, lambda d: d.execute_script(
-            "return [...document.querySelectorAll('.leaflet-tile-pane img')].map(i => i.src)"),
-            "the tiles")
-        centre = browser.execute_script("const c = studio.map.getCenter(); return [c.lat, c.lng]")
+        # the tiles and the centre read together, once the zoom has settled: during Leaflet's
+        # zoom animation the pane holds the tiles of two zoom levels (a clean CI run saw it)
+        srcs, centre = _wait(browser, lambda d: _settled_tiles(d.execute_script(
+            "const c = studio.map.getCenter(); return [[...document.querySelectorAll("
+            "'.leaflet-tile-pane img')].map(i => i.src), [c.lat, c.lng]]")),
+            "the tiles of one zoom level")
     finally:
         srv.should_exit = True
         th.join(10)
